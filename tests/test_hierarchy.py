@@ -390,14 +390,48 @@ def test_lambda_dot_equals_gamma_d_plus_transpose(setup: Setup, state):
 
 
 def test_lambda_dot_residual_is_the_controllers_fd_error(aiauv: Plant, random_state):
-    """The residual falls as deriv_step^2: it is truncation error, not a missing term."""
+    """With derivatives=fd the residual falls as deriv_step^2: it is truncation error, not a
+    missing term."""
     d = random_state(aiauv, 200)
     res = []
     for h in (1e-3, 1e-4):
         s = Setup(aiauv, ModelError())
+        s.ctrl.derivatives = "fd"
         s.ctrl.h = h
         res.append(_lambda_dot_residual(s, d, STATE_TIME))
     assert res[0] / res[1] == pytest.approx(100.0, rel=0.2)  # measured ratio 102
+
+
+@pytest.mark.parametrize("seed", [200, 201, 202])
+def test_analytic_rates_are_the_limit_of_the_fd_rates(aiauv: Plant, random_state, seed):
+    """derivatives=analytic is the h -> 0 limit of derivatives=fd: the gap in Jbar^+_dot
+    (through Gamma_d) and in v_r_dot falls as h^2 (truncation error of the differences)."""
+    d = random_state(aiauv, seed)
+    s = Setup(aiauv, ModelError(1.4, 1.4))
+    xa, dec, _ = s.ctrl.law_inputs(d, STATE_TIME)
+    assert s.ctrl.analytic
+    gaps = []
+    for h in (1e-3, 1e-4):
+        s.ctrl.derivatives, s.ctrl.h = "fd", h
+        xf, _, _ = s.ctrl.law_inputs(d, STATE_TIME)
+        gaps.append((rel(xf.Gamma_d, xa.Gamma_d), rel(xf.vr_dot, xa.vr_dot)))
+        s.ctrl.derivatives = "analytic"
+    for k in range(2):
+        # measured at h = 1e-4: <= 1e-6, and 6.4e-6 at seed 201, where a retained singular
+        # value sits close to a cut one (the rate has 1 / (s_r^2 - s_c^2) terms)
+        assert gaps[1][k] < 3e-5
+        assert gaps[0][k] / gaps[1][k] == pytest.approx(100.0, rel=0.3)
+
+
+def test_analytic_lambda_dot_identity_is_limited_by_the_tests_fd(exact: Setup, random_state):
+    """With analytic rates, Gamma_d + Gamma_d^T - dLambda/dt is only the error of this test's
+    own finite difference of Lambda (it falls as that step^2)."""
+    d = random_state(exact.plant, 202)
+    x, dec, _ = exact.ctrl.law_inputs(d, STATE_TIME)
+    res = [rel(x.Gamma_d + x.Gamma_d.T, exact.lambda_dot_fd(d, STATE_TIME, dec.ranks, h))
+           for h in (1e-3, 1e-4)]
+    assert res[1] < 1e-6
+    assert res[0] / res[1] == pytest.approx(100.0, rel=0.3)
 
 
 # ---------------------------------------------------------------- along a real trajectory

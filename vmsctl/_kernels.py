@@ -130,6 +130,8 @@ else:  # pragma: no cover
 #   ``mj_jacDot`` formulas (engine_core_util.c) on ``cdof``, ``cdof_dot``, ``cvel``,
 #   ``subtree_com`` over each body's dof chain (checked against MuJoCo to 1e-12);
 # - the SVD of each task block (n x d, n <= d) is a one-sided Jacobi SVD;
+# - the rates along the flow (Jbar^+_dot, (Jbar Jbar^+)_dot, v_r_dot) are the analytic ones of
+#   vmsctl.hierarchy.decomposition_rate, computed in the same pass as the decomposition;
 # - Gamma and Delta are never formed: the laws need (Gamma_d + a Delta_d) v_r +
 #   (Gamma_s + a Delta_nd) v_x = H_d (v_r - v_x) + H v_x with H = Jbar^+T (K Jbar^+ +
 #   M Jbar^+_dot), K = C (+ D), i.e. matrix-vector products only; likewise Jbar = Jtr L^T is
@@ -282,20 +284,21 @@ def _jacobi_core(A, n, d, U, S, Vt, R, warm, nrm, Ucp, order):
 @_jit
 def _decomp_ws_size(m, d, nmax):
     """(float, int) workspace sizes of :func:`_decomp_fused`."""
-    return m * d + d * d + d * m + 4 * nmax * d + 3 * nmax * nmax + 3 * nmax + d, m + nmax
+    return (2 * m * d + 6 * d * d + 2 * d * m + 8 * nmax * d + 7 * nmax * nmax + 4 * nmax
+            + d, m + nmax)
 
 
 @_jit
-def _decomp_fused(J, dims, offs, Mh, tol, ranks_in, use_ranks, main,
-                  L, W, Jp, Jtr, proj, Lam, rk, svs, Uw, uset, wk, wi):
-    """The recursion (7)-(8) as in :func:`vmsctl.hierarchy.decompose`, writing only what the
-    fused evaluation needs: Jbar^+ (Jp, d x m), proj, and with ``main`` also Jtr (the
-    truncated Jbar in y-coordinates, Jbar = Jtr L^T) and Lambda (block diagonal). False if M
-    is not positive definite.
+def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, projd, Lam,
+                  rk, svs, Uw, wk, wi):
+    """The recursion (7)-(8) as in :func:`vmsctl.hierarchy.decompose` and, along the flow,
+    its exact derivative as in :func:`vmsctl.hierarchy.decomposition_rate` (Jd = dJ/dt,
+    Md = dM/dt). Writes Jbar^+ (Jp, d x m) and its derivative Jpd, Jtr (the truncated Jbar in
+    y-coordinates, Jbar = Jtr L^T), proj = Jbar Jbar^+ and its derivative projd, Lambda
+    (block diagonal). False if M is not positive definite.
 
-    Uw (r, nmax, nmax): the blocks' left singular vectors, stored by the ``main`` call and
-    used as the Jacobi starting guess by the others. Once d directions are retained, P = 0
-    and the remaining tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped.
+    Uw (r, nmax, nmax): the blocks' left singular vectors. Once d directions are retained,
+    P = 0 and the remaining tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped.
     wk, wi: float64 / int64 workspaces of at least :func:`_decomp_ws_size` entries.
     """
     m, d = J.shape
@@ -311,11 +314,28 @@ def _decomp_fused(J, dims, offs, Mh, tol, ranks_in, use_ranks, main,
     w0 = 0
     JL = wk[w0:w0 + m * d].reshape((m, d))
     w0 += m * d
+    JLd = wk[w0:w0 + m * d].reshape((m, d))
+    w0 += m * d
     Ptil = wk[w0:w0 + d * d].reshape((d, d))
     w0 += d * d
+    Ptd = wk[w0:w0 + d * d].reshape((d, d))
+    w0 += d * d
+    G = wk[w0:w0 + d * d].reshape((d, d))
+    w0 += d * d
+    Wd = wk[w0:w0 + d * d].reshape((d, d))
+    w0 += d * d
+    E1 = wk[w0:w0 + d * d].reshape((d, d))
+    w0 += d * d
+    w0 += d * d  # spare
     Ainv = wk[w0:w0 + d * m].reshape((d, m))
     w0 += d * m
+    Ainvd = wk[w0:w0 + d * m].reshape((d, m))
+    w0 += d * m
     A = wk[w0:w0 + nmax * d].reshape((nmax, d))
+    w0 += nmax * d
+    Ad = wk[w0:w0 + nmax * d].reshape((nmax, d))
+    w0 += nmax * d
+    Xd = wk[w0:w0 + nmax * d].reshape((nmax, d))
     w0 += nmax * d
     Vt = wk[w0:w0 + nmax * d].reshape((nmax, d))
     w0 += nmax * d
@@ -323,11 +343,22 @@ def _decomp_fused(J, dims, offs, Mh, tol, ranks_in, use_ranks, main,
     w0 += nmax * d
     Vs = wk[w0:w0 + nmax * d].reshape((nmax, d))
     w0 += nmax * d
+    Qd = wk[w0:w0 + nmax * d].reshape((nmax, d))  # Q^T of the note below (n x d)
+    w0 += nmax * d
+    w0 += nmax * d  # spare
     U = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
     w0 += nmax * nmax
     US = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
     w0 += nmax * nmax
     Ucp = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
+    w0 += nmax * nmax
+    Z = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
+    w0 += nmax * nmax
+    Yw = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
+    w0 += nmax * nmax
+    Bw = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
+    w0 += nmax * nmax
+    Hw = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
     w0 += nmax * nmax
     S = wk[w0:w0 + nmax]
     w0 += nmax
@@ -335,6 +366,7 @@ def _decomp_fused(J, dims, offs, Mh, tol, ranks_in, use_ranks, main,
     w0 += nmax
     nrm = wk[w0:w0 + nmax]
     w0 += nmax
+    w0 += nmax  # spare
     pt = wk[w0:w0 + d]
     active_col = wi[:m]
     order = wi[m:m + nmax]
@@ -348,13 +380,51 @@ def _decomp_fused(J, dims, offs, Mh, tol, ranks_in, use_ranks, main,
             if jik != 0.0:
                 for c in range(k, d):
                     JL[i, c] += jik * W[k, c]
+    # the Cholesky factor's rate: G = L^{-1} Md L^{-T} = W^T Md W, L_dot = L Phi with
+    # Phi = tril(G) - diag(G) / 2, so (L^{-T})_dot = Wd = -W Phi^T (upper triangular)
+    for a in range(d):  # E1 = Md W
+        for c in range(d):
+            sacc = 0.0
+            for k in range(c + 1):
+                sacc += Md[a, k] * W[k, c]
+            E1[a, c] = sacc
+    for a in range(d):  # G = W^T E1, lower triangle only
+        for c in range(a + 1):
+            sacc = 0.0
+            for k in range(a + 1):
+                sacc += W[k, a] * E1[k, c]
+            G[a, c] = sacc
+        G[a, a] *= 0.5
+    for a in range(d):  # Wd[a, c] = -sum_k W[a, k] Phi[c, k], k <= c, k >= a
+        for c in range(d):
+            Wd[a, c] = 0.0
+        for c in range(a, d):
+            sacc = 0.0
+            for k in range(a, c + 1):
+                sacc += W[a, k] * G[c, k]
+            Wd[a, c] = -sacc
+    # JLd = Jd W + J Wd
+    for i in range(m):
+        for c in range(d):
+            JLd[i, c] = 0.0
+        for k in range(d):
+            jdk = Jd[i, k]
+            if jdk != 0.0:
+                for c in range(k, d):
+                    JLd[i, c] += jdk * W[k, c]
+            jik = J[i, k]
+            if jik != 0.0:
+                for c in range(k, d):
+                    JLd[i, c] += jik * Wd[k, c]
     for a in range(d):
         for c in range(d):
             Ptil[a, c] = 0.0
+            Ptd[a, c] = 0.0
         Ptil[a, a] = 1.0
     for c in range(d):
         for a in range(m):
             Ainv[c, a] = 0.0
+            Ainvd[c, a] = 0.0
     for a in range(m):
         active_col[a] = 0
     removed = 0
@@ -366,67 +436,84 @@ def _decomp_fused(J, dims, offs, Mh, tol, ranks_in, use_ranks, main,
             for a in range(min(n, d)):
                 svs[o + a] = 0.0
             continue
-        # A = JL_s Ptil
+        # A = JL_s Ptil and Ad = JLd_s Ptil + JL_s Ptd
         if removed == 0:
             for a in range(n):
                 for c in range(d):
                     A[a, c] = JL[o + a, c]
+                    Ad[a, c] = JLd[o + a, c]
         else:
             # row a of JL_s Ptil as axpys over Ptil's rows (same summation order per entry)
             for a in range(n):
                 for c in range(d):
                     A[a, c] = 0.0
+                    Ad[a, c] = 0.0
                 for k in range(d):
                     jk = JL[o + a, k]
+                    jdk = JLd[o + a, k]
                     for c in range(d):
                         A[a, c] += jk * Ptil[k, c]
+                        Ad[a, c] += jdk * Ptil[k, c] + jk * Ptd[k, c]
         if n == 1:
             s = 0.0
             for c in range(d):
                 s += A[0, c] * A[0, c]
             sig = np.sqrt(s)
             svs[o] = sig
-            k = _retained_scalar(sig, tol, use_ranks, ranks_in[i])
+            k = _retained_scalar(sig, tol, False, 0)
             rk[i] = k
             if k == 1:
                 active_col[o] = 1
                 inv = 1.0 / sig
+                ad = 0.0
                 for c in range(d):
                     vc = A[0, c] * inv
                     Vt[0, c] = vc
                     Ainv[c, o] = vc * inv
+                    ad += A[0, c] * Ad[0, c]
+                # X^+ = a^T / s^2: its rate a_dot^T / s^2 - 2 a^T (a . a_dot) / s^4; the
+                # projector a^T a / s^2: (a^T b + b^T a) / s^2, b = a_dot - (a . a_dot) a / s^2
+                i2 = inv * inv
+                c2 = ad * i2
+                for c in range(d):
+                    Ainvd[c, o] = (Ad[0, c] - 2.0 * c2 * A[0, c]) * i2
+                    pt[c] = Ad[0, c] - c2 * A[0, c]
                 proj[o, o] = 1.0
-                if main:
-                    for c in range(d):
-                        Jtr[o, c] = A[0, c]
-                    Lam[o, o] = 1.0 / (sig * sig)
+                projd[o, o] = 0.0
+                for c in range(d):
+                    Jtr[o, c] = A[0, c]
+                Lam[o, o] = i2
                 for a in range(d):
                     va = Vt[0, a]
+                    xa = A[0, a] * i2
+                    pa = pt[a] * i2
                     for c in range(d):
                         Ptil[a, c] -= va * Vt[0, c]
+                        Ptd[a, c] -= xa * pt[c] + pa * A[0, c]
                 removed += 1
             continue
         if n <= d:
             Ui = Uw[i]
-            _jacobi_core(A, n, d, Ui, S, Vt, Rw, (not main) and uset[i], nrm, Ucp, order)
-            uset[i] = True
+            _jacobi_core(A, n, d, Ui, S, Vt, Rw, False, nrm, Ucp, order)
             for a in range(n):
                 for j in range(n):
                     U[a, j] = Ui[a, j]
             ns = n
-        else:  # more rows than dofs: LAPACK
-            Uf, Sf, Vtf = np.linalg.svd(A[:n].copy(), full_matrices=False)
+        else:  # more rows than dofs: LAPACK (U square: the cut directions include U's
+            # n - d null directions, singular value 0)
+            Uf, Sf, Vtf = np.linalg.svd(A[:n].copy(), full_matrices=True)
             ns = Sf.shape[0]
             for a in range(n):
-                for j in range(ns):
+                for j in range(n):
                     U[a, j] = Uf[a, j]
+            for j in range(n):
+                S[j] = Sf[j] if j < ns else 0.0
             for j in range(ns):
-                S[j] = Sf[j]
                 for c in range(d):
                     Vt[j, c] = Vtf[j, c]
         for j in range(ns):
             svs[o + j] = S[j]
-        k = _retained(S, ns, tol, use_ranks, ranks_in[i])
+        k = _retained(S, ns, tol, False, 0)
         rk[i] = k
         if k == 0:
             continue
@@ -448,28 +535,23 @@ def _decomp_fused(J, dims, offs, Mh, tol, ranks_in, use_ranks, main,
                     s += Vs[j, c] * U[a, j]
                 Ainv[c, o + a] = s
         for a in range(n):
-            if main:
+            for c in range(d):
+                Jtr[o + a, c] = 0.0
+            for j in range(k):
+                uaj = US[a, j]
                 for c in range(d):
-                    Jtr[o + a, c] = 0.0
+                    Jtr[o + a, c] += uaj * Vt[j, c]
+            for b in range(n):
+                s1 = 0.0
+                s2 = 0.0
                 for j in range(k):
-                    uaj = US[a, j]
-                    for c in range(d):
-                        Jtr[o + a, c] += uaj * Vt[j, c]
-                for b in range(n):
-                    s1 = 0.0
-                    s2 = 0.0
-                    for j in range(k):
-                        uu = U[a, j] * U[b, j]
-                        s1 += uu / SS[j]
-                        s2 += uu
-                    proj[o + a, o + b] = s2
-                    Lam[o + a, o + b] = s1
-            else:
-                for b in range(n):
-                    s2 = 0.0
-                    for j in range(k):
-                        s2 += U[a, j] * U[b, j]
-                    proj[o + a, o + b] = s2
+                    uu = U[a, j] * U[b, j]
+                    s1 += uu / SS[j]
+                    s2 += uu
+                proj[o + a, o + b] = s2
+                Lam[o + a, o + b] = s1
+        _block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
+                    Xd, Qd, Z, Yw, Bw, Hw, E1)
         for a in range(d):
             for c in range(d):
                 pt[c] = 0.0
@@ -480,19 +562,157 @@ def _decomp_fused(J, dims, offs, Mh, tol, ranks_in, use_ranks, main,
             for c in range(d):
                 Ptil[a, c] -= pt[c]
         removed += k
-    # Jbar^+ = L^{-T} Ainv (active columns only; the others stay 0)
-    # (row rr as axpys over Ainv's rows: the same summation order per entry)
+    # Jbar^+ = L^{-T} Ainv and its rate Wd Ainv + W Ainvd (active columns only; the others
+    # stay 0). Row rr as axpys over Ainv's rows: the same summation order per entry.
     for rr in range(d):
         for col in range(m):
             Jp[rr, col] = 0.0
+            Jpd[rr, col] = 0.0
         for k in range(rr, d):
-            wk = W[rr, k]
+            wk_ = W[rr, k]
+            wdk = Wd[rr, k]
             for col in range(m):
-                Jp[rr, col] += wk * Ainv[k, col]
+                Jp[rr, col] += wk_ * Ainv[k, col]
+                Jpd[rr, col] += wdk * Ainv[k, col] + wk_ * Ainvd[k, col]
         for col in range(m):
             if active_col[col] == 0:
                 Jp[rr, col] = 0.0
+                Jpd[rr, col] = 0.0
     return True
+
+
+@_jit
+def _block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
+                Xd, Qd, Z, Y, B, H, E1):
+    """The rates of one task block (n > 1, rank k > 0) at rows/columns o..o+n, as in
+    :func:`vmsctl.hierarchy.decomposition_rate`: X = U_k S_k V_k^T (Jtr rows), X^+ (Ainv
+    columns), Pi_U = X X^+ (proj block), Lambda_i = X^+T X^+ (Lam block).
+
+    X_dot (:func:`vmsctl.hierarchy._truncated_rate`), Z = X_dot X^+ (n x n), Q = X_dot^T
+    Lambda_i (d x n); then X^+_dot = X^+ (Z^T (I - Pi_U) - Z - X Q) + Q,
+    Pi_U_dot = (I - Pi_U) Z + its transpose, and Ptd -= E + E^T with E = X^+ (X_dot - Z X)
+    (= X^+ X_dot (I - Pi_V))."""
+    # X_dot: Ad itself when nothing is cut
+    if k == n:
+        for a in range(n):
+            for c in range(d):
+                Xd[a, c] = Ad[a, c]
+    else:
+        nc = n - k
+        # B = U_k^T Ad A^T U_c (k x nc) via H = Ad A^T (n x n); Pcr = U_c^T Ad V_k (nc x k)
+        for a in range(n):
+            for b in range(n):
+                sacc = 0.0
+                for c in range(d):
+                    sacc += Ad[a, c] * A[b, c]
+                H[a, b] = sacc
+        for rr in range(k):
+            sr = S[rr]
+            for cc in range(nc):
+                sc = S[k + cc]
+                bsum = 0.0
+                for a in range(n):
+                    ua = U[a, rr]
+                    for b in range(n):
+                        bsum += ua * H[a, b] * U[b, k + cc]
+                # Pcr = u_c^T Ad v_r, v_r = Vt[rr]
+                psum = 0.0
+                for a in range(n):
+                    sacc = 0.0
+                    for c in range(d):
+                        sacc += Ad[a, c] * Vt[rr, c]
+                    psum += U[a, k + cc] * sacc
+                Y[rr, cc] = (sr * psum + bsum) / (sr * sr - sc * sc)
+        # X_dot = U_k (U_k^T Ad + Y U_c^T A) + U_c Y^T S_k V_k^T; with Pi_U = U_k U_k^T,
+        # U_k U_k^T Ad = Pi_U Ad (proj block), U_c^T A = S_c V_c^T
+        for a in range(n):
+            for c in range(d):
+                sacc = 0.0
+                for b in range(n):
+                    sacc += proj[o + a, o + b] * Ad[b, c]
+                Xd[a, c] = sacc
+        # B[rr, c-part] = (Y U_c^T A) row rr: sum_cc Y[rr, cc] sum_b U[b, k+cc] A[b, c]
+        for a in range(n):
+            for rr in range(k):
+                sacc = 0.0
+                for cc in range(nc):
+                    sacc += Y[rr, cc] * U[a, k + cc]
+                B[a, rr] = sacc  # (U_c Y^T)[a, rr]
+        # U_k Y U_c^T A = U_k (B^T A), B = U_c Y^T; Qd rows 0..k-1 hold B^T A (k x d)
+        for rr in range(k):
+            for c in range(d):
+                sacc = 0.0
+                for b in range(n):
+                    sacc += B[b, rr] * A[b, c]
+                Qd[rr, c] = sacc
+        for a in range(n):
+            for c in range(d):
+                s1 = 0.0
+                s2 = 0.0
+                for rr in range(k):
+                    s1 += U[a, rr] * Qd[rr, c]
+                    s2 += B[a, rr] * S[rr] * Vt[rr, c]
+                Xd[a, c] += s1 + s2
+    # Z = X_dot X^+ (n x n), X^+ = Ainv[:, o:o+n]
+    for a in range(n):
+        for b in range(n):
+            sacc = 0.0
+            for c in range(d):
+                sacc += Xd[a, c] * Ainv[c, o + b]
+            Z[a, b] = sacc
+    # Qd = Q^T = Lambda_i X_dot (n x d)
+    for a in range(n):
+        for c in range(d):
+            sacc = 0.0
+            for b in range(n):
+                sacc += Lam[o + a, o + b] * Xd[b, c]
+            Qd[a, c] = sacc
+    # H = Z^T (I - Pi_U) - Z - X Q (n x n), X = Jtr rows
+    for a in range(n):
+        for b in range(n):
+            sacc = Z[b, a]
+            for j in range(n):
+                sacc -= Z[j, a] * proj[o + j, o + b]
+            xq = 0.0
+            for c in range(d):
+                xq += Jtr[o + a, c] * Qd[b, c]
+            H[a, b] = sacc - Z[a, b] - xq
+    # X^+_dot = X^+ H + Q
+    for c in range(d):
+        for b in range(n):
+            sacc = Qd[b, c]
+            for a in range(n):
+                sacc += Ainv[c, o + a] * H[a, b]
+            Ainvd[c, o + b] = sacc
+    # Pi_U_dot = (I - Pi_U) Z + ((I - Pi_U) Z)^T
+    for a in range(n):
+        for b in range(n):
+            sacc = Z[a, b]
+            for j in range(n):
+                sacc -= proj[o + a, o + j] * Z[j, b]
+            B[a, b] = sacc
+    for a in range(n):
+        for b in range(n):
+            projd[o + a, o + b] = B[a, b] + B[b, a]
+    # E = X^+ (X_dot - Z X): Xd -= Z X in place, then E1 = X^+ Xd; Ptd -= E1 + E1^T
+    for a in range(n):
+        for c in range(d):
+            sacc = 0.0
+            for b in range(n):
+                sacc += Z[a, b] * Jtr[o + b, c]
+            Qd[a, c] = Xd[a, c] - sacc
+    for a in range(d):
+        for c in range(d):
+            sacc = 0.0
+            for b in range(n):
+                sacc += Ainv[a, o + b] * Qd[b, c]
+            E1[a, c] = sacc
+    for a in range(d):
+        for c in range(a, d):
+            e = E1[a, c] + E1[c, a]
+            Ptd[a, c] -= e
+            if c != a:
+                Ptd[c, a] -= e
 
 
 @_jit
@@ -517,6 +737,18 @@ def _ref_vel(kind, tfp, ti, t, out, o, n):
         cw = np.cos(w * t)
         for j in range(n):
             out[o + j] = tfp[ti, n + j] * w * cw
+
+
+@_jit
+def _ref_acc(kind, tfp, ti, t, out, o, n):
+    if kind == REF_CONST:
+        for j in range(n):
+            out[o + j] = 0.0
+    else:
+        w = tfp[ti, 2 * n]
+        sw = np.sin(w * t)
+        for j in range(n):
+            out[o + j] = -tfp[ti, n + j] * w * w * sw
 
 
 @_jit
@@ -615,16 +847,20 @@ def _jacdot_point(point, body, lastdof, root, dof_parent, dof_quat, dof_body, cd
 
 
 @_jit
-def _stack(tasks, tfp, m, nv, t, qpos, site_xpos, site_xmat, cdof, subtree_com,
-           dof_parent, J, err, xd, jw, sw):
-    """The task stack at one state: x~ (err), J, x_d_dot (xd). ``tasks`` rows:
-    [kind, row, site or qposadr, dof, lastdof of the site's body, rootid, refkind].
-    Workspaces: jw (6 x nv) the site Jacobian [jp; jr]; sw (>= 21) x_d (3), E (9, row-major),
-    E Rd^T (9)."""
+def _stack(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, dof_quat,
+           dof_body, cdof, cdof_dot, cvel, subtree_com, J, Jd, err, xd, xdd, jw, jwd, sw):
+    """The task stack at one state: x~ (err), J, x_d_dot (xd), and along the flow dJ/dt (Jd)
+    and x_d_ddot (xdd), as the tasks' ``jacobian_dot`` / ``desired_acceleration``. ``tasks``
+    rows: [kind, row, site or qposadr, dof or the site's body, lastdof of the site's body,
+    rootid, refkind]. Workspaces: jw, jwd (6 x nv) the site Jacobian [jp; jr] and its rate;
+    sw (>= 48) x_d (3), E (9, row-major), E Rd^T (9), E_dot (9), E_dot Rd^T (9), omega,
+    omega_d."""
     for a in range(m):
         xd[a] = 0.0
+        xdd[a] = 0.0
         for c in range(nv):
             J[a, c] = 0.0
+            Jd[a, c] = 0.0
     for ti in range(tasks.shape[0]):
         kind, row, idx = tasks[ti, 0], tasks[ti, 1], tasks[ti, 2]
         refk = tasks[ti, 6]
@@ -633,9 +869,12 @@ def _stack(tasks, tfp, m, nv, t, qpos, site_xpos, site_xmat, cdof, subtree_com,
             err[row] = qpos[idx] - sw[0]
             J[row, tasks[ti, 3]] = 1.0
             _ref_vel(refk, tfp, ti, t, xd, row, 1)
+            _ref_acc(refk, tfp, ti, t, xdd, row, 1)
             continue
         _jac_rows(site_xpos, idx, tasks[ti, 4], tasks[ti, 5], dof_parent, cdof,
                    subtree_com, jw, 0)
+        _jacdot_rows(site_xpos, idx, tasks[ti, 3], tasks[ti, 4], tasks[ti, 5], dof_parent,
+                     dof_quat, dof_body, cdof, cdof_dot, cvel, subtree_com, jwd, 0)
         ro = row
         if kind == TASK_POS or kind == TASK_POSE:
             _ref_eval(refk, tfp, ti, t, sw, 0, 3)
@@ -643,7 +882,9 @@ def _stack(tasks, tfp, m, nv, t, qpos, site_xpos, site_xmat, cdof, subtree_com,
                 err[row + a] = site_xpos[idx, a] - sw[a]
                 for c in range(nv):
                     J[row + a, c] = jw[a, c]
+                    Jd[row + a, c] = jwd[a, c]
             _ref_vel(refk, tfp, ti, t, xd, row, 3)
+            _ref_acc(refk, tfp, ti, t, xdd, row, 3)
             ro = row + 3
         if kind == TASK_ORI or kind == TASK_POSE:
             # q_e = q_d^* (x) q_site (mju_mat2Quat, mju_mulQuat), scalar part >= 0
@@ -714,63 +955,127 @@ def _stack(tasks, tfp, m, nv, t, qpos, site_xpos, site_xmat, cdof, subtree_com,
                 for c in range(nv):
                     J[ro + a, c] = r0 * jw[3, c] + r1 * jw[4, c] + r2 * jw[5, c]
                 xd[ro + a] = 0.0
+            # the rate (tasks._orientation_rates): omega = jr zeta (world), omega_d =
+            # Rd^T omega, eps_dot = E omega_d, eta_dot = -eps . omega_d / 2,
+            # E_dot = 0.5 (eta_dot I - [eps_dot]x), J_dot = E_dot Rd^T jr + E Rd^T jr_dot
+            for a in range(3):
+                sacc = 0.0
+                for c in range(nv):
+                    sacc += jw[3 + a, c] * qvel[c]
+                sw[39 + a] = sacc
+            for k in range(3):
+                sw[42 + k] = (tfp[ti, ko + 4 + k] * sw[39] + tfp[ti, ko + 7 + k] * sw[40]
+                              + tfp[ti, ko + 10 + k] * sw[41])
+            ed1 = sw[3] * sw[42] + sw[4] * sw[43] + sw[5] * sw[44]
+            ed2 = sw[6] * sw[42] + sw[7] * sw[43] + sw[8] * sw[44]
+            ed3 = sw[9] * sw[42] + sw[10] * sw[43] + sw[11] * sw[44]
+            ed0 = -0.5 * (e1 * sw[42] + e2 * sw[43] + e3 * sw[44])
+            sw[21] = 0.5 * ed0
+            sw[22] = 0.5 * ed3
+            sw[23] = -0.5 * ed2
+            sw[24] = -0.5 * ed3
+            sw[25] = 0.5 * ed0
+            sw[26] = 0.5 * ed1
+            sw[27] = 0.5 * ed2
+            sw[28] = -0.5 * ed1
+            sw[29] = 0.5 * ed0
+            for a in range(3):
+                for b in range(3):
+                    sacc = 0.0
+                    for k in range(3):
+                        sacc += sw[21 + 3 * a + k] * tfp[ti, ko + 4 + 3 * b + k]
+                    sw[30 + 3 * a + b] = sacc
+            for a in range(3):
+                r0, r1, r2 = sw[12 + 3 * a], sw[13 + 3 * a], sw[14 + 3 * a]
+                p0, p1, p2 = sw[30 + 3 * a], sw[31 + 3 * a], sw[32 + 3 * a]
+                for c in range(nv):
+                    Jd[ro + a, c] = (p0 * jw[3, c] + p1 * jw[4, c] + p2 * jw[5, c]
+                                     + r0 * jwd[3, c] + r1 * jwd[4, c] + r2 * jwd[5, c])
 
 
 @_jit
-def _ref_velocity(dims, offs, proj, Jp, J, err, xd, Kp, vr, wv):
-    """v_r = P T^{-1} xd - P (Kp (P err)); T^{-1} xd by block forward substitution
-    (T_ij = J_i Jbar_j^+ below the diagonal blocks)."""
+def _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, Kp, vr,
+                  vrdot, wv):
+    """v_r = P (y - K_p P x~), y = T^{-1} x_d_dot by block forward substitution
+    (T_ij = J_i Jbar_j^+ below the diagonal blocks), and its rate along the flow as in
+    :meth:`vmsctl.controller.HierarchicalController._rates`:
+    v_r_dot = P_dot (y - K_p P x~) + P (y_dot - K_p (P_dot x~ + P x~_dot)), with
+    y_dot_i = x_d_ddot_i - J_dot_i z_i - J_i z_dot_i (z_i = sum_j<i Jbar_j^+ y_j) and
+    x~_dot = J zeta - x_d_dot. Workspace wv (>= 7 m + 2 d)."""
     m = err.shape[0]
     d = J.shape[1]
     r = dims.shape[0]
-    # workspace wv (>= 3 m + d): y, pe, kpe, z
     y = wv[:m]
-    pe = wv[m:2 * m]
-    kpe = wv[2 * m:3 * m]
-    z = wv[3 * m:3 * m + d]
+    yd = wv[m:2 * m]
+    pe = wv[2 * m:3 * m]
+    ped = wv[3 * m:4 * m]
+    kpe = wv[4 * m:5 * m]
+    kped = wv[5 * m:6 * m]
+    ed = wv[6 * m:7 * m]
+    z = wv[7 * m:7 * m + d]
+    zd = wv[7 * m + d:7 * m + 2 * d]
     for a in range(m):
         y[a] = 0.0
+        yd[a] = 0.0
     anyxd = False
     for a in range(m):
-        if xd[a] != 0.0:
+        if xd[a] != 0.0 or xdd[a] != 0.0:
             anyxd = True
             break
     if anyxd:
-        for c in range(d):  # z = sum_j<i Jbar_j^+ y_j
+        for c in range(d):  # z = sum_j<i Jbar_j^+ y_j and its rate
             z[c] = 0.0
+            zd[c] = 0.0
         for i in range(r):
             o, n = offs[i], dims[i]
             for a in range(n):
                 s = xd[o + a]
+                sd = xdd[o + a]
                 for c in range(d):
                     s -= J[o + a, c] * z[c]
+                    sd -= Jd[o + a, c] * z[c] + J[o + a, c] * zd[c]
                 y[o + a] = s
+                yd[o + a] = sd
             for a in range(n):
                 ya = y[o + a]
-                if ya != 0.0:
-                    for c in range(d):
-                        z[c] += Jp[c, o + a] * ya
+                yda = yd[o + a]
+                for c in range(d):
+                    z[c] += Jp[c, o + a] * ya
+                    zd[c] += Jpd[c, o + a] * ya + Jp[c, o + a] * yda
     for a in range(m):
-        pe[a] = 0.0
+        sacc = -xd[a]
+        for c in range(d):
+            sacc += J[a, c] * qvel[c]
+        ed[a] = sacc
     for i in range(r):
         o, n = offs[i], dims[i]
         for a in range(n):
             s = 0.0
+            sd = 0.0
             for b in range(n):
                 s += proj[o + a, o + b] * err[o + b]
+                sd += projd[o + a, o + b] * err[o + b] + proj[o + a, o + b] * ed[o + b]
             pe[o + a] = s
+            ped[o + a] = sd
     for a in range(m):
-        sacc = 0.0
+        s1 = 0.0
+        s2 = 0.0
         for b in range(m):
-            sacc += Kp[a, b] * pe[b]
-        kpe[a] = sacc
+            s1 += Kp[a, b] * pe[b]
+            s2 += Kp[a, b] * ped[b]
+        kpe[a] = s1
+        kped[a] = s2
     for i in range(r):
         o, n = offs[i], dims[i]
         for a in range(n):
             s = 0.0
+            sd = 0.0
             for b in range(n):
-                s += proj[o + a, o + b] * (y[o + b] - kpe[o + b])
+                w = y[o + b] - kpe[o + b]
+                s += proj[o + a, o + b] * w
+                sd += projd[o + a, o + b] * w + proj[o + a, o + b] * (yd[o + b] - kped[o + b])
             vr[o + a] = s
+            vrdot[o + a] = sd
 
 
 def fused_layout(nv, m, nu):
@@ -904,9 +1209,8 @@ def _matvec2(A, x, B, z, y):
 def fused_ws_size(nv, m, nu, r, nmax, nb, ns):
     """Float workspace entries :func:`fused_evaluate` uses (it allocates if given fewer)."""
     nwk, _ = _decomp_ws_size(m, nv, nmax)
-    return (nwk + 12 * nb * nv + 6 * ns * nv + 18 + 6 * nv + 24 + 2 * m * nv
-            + 7 * nv * nv + 4 * m * m + 2 * nv * m + r * nmax * nmax + 12 * m + 12 * nv
-            + 3 * m + nv)
+    return (nwk + 12 * nb * nv + 6 * ns * nv + 18 + 12 * nv + 48 + 2 * m * nv
+            + 7 * m + 2 * nv + 6 * nv * nv + 3 * m * m + r * nmax * nmax + 9 * m + 9 * nv)
 
 
 @_jit
@@ -914,15 +1218,13 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
                    bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
                    actfp, t, qpos, qvel, M0, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
                    site_xpos, site_xmat, geom_xpos, act_moment, m_rownnz, m_rowadr, m_colind,
-                   qpos_p, M_p, cdof_p, stc_p, sxp_p, sxm_p,
-                   qpos_m, M_m, cdof_m, stc_m, sxp_m, sxm_m,
                    out, ranks_out, ws):
     """One controller evaluation (see the section comment). Returns a status code.
 
     ws: a float64 workspace of at least :func:`fused_ws_size` entries, overwritten (no
     allocation per call); a smaller one (e.g. empty) is replaced by a fresh allocation."""
     hydro, slide, use_vr, grav_on, fast_alloc = ip[0], ip[1], ip[2], ip[3], ip[4]
-    s_I, s_C, h, tol, eps = fsc[0], fsc[1], fsc[2], fsc[3], fsc[4]
+    s_I, s_C, tol, eps = fsc[0], fsc[1], fsc[3], fsc[4]
     gvec = fsc[5:8]
     nv = qvel.shape[0]
     m = Kp.shape[0]
@@ -951,47 +1253,41 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
     w0 += 18
     jw6 = ws[w0:w0 + 6 * nv].reshape((6, nv))
     w0 += 6 * nv
-    sw = ws[w0:w0 + 24]
-    w0 += 24
+    jwd6 = ws[w0:w0 + 6 * nv].reshape((6, nv))
+    w0 += 6 * nv
+    sw = ws[w0:w0 + 48]
+    w0 += 48
     Jtr = ws[w0:w0 + m * nv].reshape((m, nv))
     w0 += m * nv
-    Jw = ws[w0:w0 + m * nv].reshape((m, nv))
+    Jd = ws[w0:w0 + m * nv].reshape((m, nv))
     w0 += m * nv
-    wv = ws[w0:w0 + 3 * m + nv]  # _ref_velocity's workspace
-    w0 += 3 * m + nv
+    wv = ws[w0:w0 + 7 * m + 2 * nv]  # _ref_velocity's workspace
+    w0 += 7 * m + 2 * nv
     L = ws[w0:w0 + nv * nv].reshape((nv, nv))
     w0 += nv * nv
     W = ws[w0:w0 + nv * nv].reshape((nv, nv))
-    w0 += nv * nv
-    Mw = ws[w0:w0 + nv * nv].reshape((nv, nv))
-    w0 += nv * nv
-    Lw = ws[w0:w0 + nv * nv].reshape((nv, nv))
-    w0 += nv * nv
-    Ww = ws[w0:w0 + nv * nv].reshape((nv, nv))
     w0 += nv * nv
     K = ws[w0:w0 + nv * nv].reshape((nv, nv))
     w0 += nv * nv
     LG = ws[w0:w0 + nv * nv].reshape((nv, nv))
     w0 += nv * nv
+    Md = ws[w0:w0 + nv * nv].reshape((nv, nv))
+    w0 += nv * nv
+    G = ws[w0:w0 + nv * nv].reshape((nv, nv))
+    w0 += nv * nv
     proj = ws[w0:w0 + m * m].reshape((m, m))
+    w0 += m * m
+    projd = ws[w0:w0 + m * m].reshape((m, m))
     w0 += m * m
     Lam = ws[w0:w0 + m * m].reshape((m, m))
     w0 += m * m
-    projw = ws[w0:w0 + m * m].reshape((m, m))
-    w0 += m * m
-    w0 += m * m  # spare
-    Jpw = ws[w0:w0 + nv * m].reshape((nv, m))
-    w0 += nv * m
-    w0 += nv * m  # spare
     Uw = ws[w0:w0 + r * nmax * nmax].reshape((r, nmax, nmax))
     w0 += r * nmax * nmax
     xd = ws[w0:w0 + m]
     w0 += m
+    xdd = ws[w0:w0 + m]
+    w0 += m
     svs = ws[w0:w0 + m]
-    w0 += m
-    ew = ws[w0:w0 + m]
-    w0 += m
-    vrw = ws[w0:w0 + m]
     w0 += m
     F = ws[w0:w0 + m]
     w0 += m
@@ -1005,7 +1301,6 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
     w0 += m
     kss = ws[w0:w0 + m]
     w0 += m
-    w0 += 2 * m  # spare
     ly = ws[w0:w0 + nv]
     w0 += nv
     a1 = ws[w0:w0 + nv]
@@ -1024,9 +1319,7 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
     w0 += nv
     yv = ws[w0:w0 + nv]
     w0 += nv
-    wi = np.empty(nwi + r, dtype=np.int64)
-    rkw = wi[nwi:]
-    uset = np.zeros(r, dtype=np.bool_)
+    wi = np.empty(nwi, dtype=np.int64)
     lay_o = 0
     tau = out[lay_o:lay_o + nv]
     lay_o += nv
@@ -1071,63 +1364,31 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
     _model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
                     grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
                     geom_xpos, Ch, g, D, Pw, Qw, Sw, I3)
+    # M_hat_dot = s_I (C + C^T) (4b), from the plant's C before the controller's scaling
+    for a in range(nv):
+        for c in range(nv):
+            Md[a, c] = s_I * (Ch[a, c] + Ch[c, a])
     for a in range(nv):
         for c in range(nv):
             Ch[a, c] *= s_C
 
-    # ---------------------------------------------------------------- hierarchy here
-    _stack(tasks, tfp, m, nv, t, qpos, site_xpos, site_xmat, cdof, subtree_com,
-              dof_parent, J, err, xd, jw6, sw)
+    # ---------------------------------------------------------------- hierarchy and rates
+    _stack(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, dof_quat,
+           dof_body, cdof, cdof_dot, cvel, subtree_com, J, Jd, err, xd, xdd, jw6, jwd6, sw)
     for a in range(m):
         svs[a] = 0.0
         for c in range(nv):
             Jtr[a, c] = 0.0
         for c in range(m):
             proj[a, c] = 0.0
+            projd[a, c] = 0.0
             Lam[a, c] = 0.0
-    for i in range(r):
-        for a in range(nmax):
-            for c in range(nmax):
-                Uw[i, a, c] = 0.0
     rk = ranks_out
-    if not _decomp_fused(J, dims, offs, Mh, tol, rk, False, True, L, W, Jp, Jtr, proj,
-                         Lam, rk, svs, Uw, uset, wk, wi):
+    if not _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, projd,
+                         Lam, rk, svs, Uw, wk, wi):
         return ERR_M_NOT_PD
-    _ref_velocity(dims, offs, proj, Jp, J, err, xd, Kp, vr, wv)
-
-    # ---------------------------------------------------------------- along the flow
-    inv2h = 0.5 / h
-    for side in range(2):
-        if side == 0:
-            sg = 1.0
-            qp, Mx, cd, stc, sxp, sxm = qpos_p, M_p, cdof_p, stc_p, sxp_p, sxm_p
-        else:
-            sg = -1.0
-            qp, Mx, cd, stc, sxp, sxm = qpos_m, M_m, cdof_m, stc_m, sxp_m, sxm_m
-        for a in range(nv):
-            for c in range(nv):
-                Mw[a, c] = s_I * Mx[a, c]
-        _stack(tasks, tfp, m, nv, t + sg * h, qp, sxp, sxm, cd, stc, dof_parent, Jw, ew,
-                  xd, jw6, sw)
-        for a in range(m):
-            for b in range(m):
-                projw[a, b] = 0.0
-        if not _decomp_fused(Jw, dims, offs, Mw, tol, rk, True, False, Lw, Ww, Jpw, Jtr,
-                             projw, Lam, rkw, svs, Uw, uset, wk, wi):
-            return ERR_M_NOT_PD
-        _ref_velocity(dims, offs, projw, Jpw, Jw, ew, xd, Kp, vrw, wv)
-        if side == 0:
-            for a in range(nv):
-                for c in range(m):
-                    Jpd[a, c] = Jpw[a, c]
-            for a in range(m):
-                vrdot[a] = vrw[a]
-        else:
-            for a in range(nv):
-                for c in range(m):
-                    Jpd[a, c] = (Jpd[a, c] - Jpw[a, c]) * inv2h
-            for a in range(m):
-                vrdot[a] = (vrdot[a] - vrw[a]) * inv2h
+    _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, Kp, vr,
+                  vrdot, wv)
 
     # ---------------------------------------------------------------- the law
     # v = Jbar zeta = Jtr (L^T zeta)
@@ -1242,7 +1503,13 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
             B[m_colind[adr + k], c] = act_moment[adr + k] * gain
     if not fast_alloc:
         return OK
-    G = B @ B.T
+    for a in range(nv):  # G = B B^T
+        for c in range(a + 1):
+            sacc = 0.0
+            for k in range(nu):
+                sacc += B[a, k] * B[c, k]
+            G[a, c] = sacc
+            G[c, a] = sacc
     if not _chol(G, LG):
         return ALLOC_FALLBACK
     dmin = LG[0, 0]

@@ -38,7 +38,8 @@ class ControllerConf:
     eps: float = 0.01  # (15)
     sv_tol: float = 0.01  # singular-value cut-off of the weighted pseudo-inverse
     use_vr: bool = False  # v_r in place of v in (12)-(16)
-    deriv_step: float = 1e-4  # s, central differences along the flow
+    derivatives: str = "analytic"  # analytic (exact rates of Jbar^+, v_r) | fd (differences)
+    deriv_step: float = 1e-4  # s, central differences along the flow (derivatives=fd)
     allocation: str = "lsq_clip"  # lsq_clip | bounded
     backend: str = "numba"  # numba (compiled hot path) | numpy (reference); same mathematics
 

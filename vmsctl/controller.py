@@ -3,21 +3,25 @@
     MjData -> model view (M, C, g, D_lin; controller-side model error) -> task stack
       -> hierarchy (Jbar, Jbar^+, T, Lambda) -> Gamma, Delta, v, v_r, s -> law -> allocation
 
-Time derivatives (Jbar^+_dot for Gamma, v_r_dot for the feed-forward) are **stateless**: they
-are central differences *along the current flow*, evaluating the hierarchy at q (+) (+-h) zeta
-and t +- h on a scratch MjData (positions only; ``mj_kinematics``/``mj_comPos``/``mj_crb``,
-never ``mj_forward``, so this is safe inside MuJoCo's control callback), with the current
-state's ranks frozen (see :mod:`vmsctl.hierarchy`). No history, no dependence on which RK4
-stage is evaluating. v_r depends on (q, t) only, so this is its exact total derivative to
-O(h^2); Jbar^+ depends on q only.
+Time derivatives (Jbar^+_dot for Gamma, v_r_dot for the feed-forward) are **stateless** and
+taken *along the current flow*, with the current state's ranks frozen (see
+:mod:`vmsctl.hierarchy`), so they never depend on which RK4 stage is evaluating or on history:
+
+- ``derivatives=analytic`` (default): exact, from the tasks' dJ/dt (``mj_jacDot``) and
+  Mdot = C + C^T (4b), by :func:`vmsctl.hierarchy.decomposition_rate` and
+  :meth:`HierarchicalController._rates`. A frozen rank makes a rate switch at the cut-off a
+  jump of Jbar^+ and Lambda in time, never a spike in a derivative.
+- ``derivatives=fd``: central differences, evaluating the hierarchy at q (+) (+-h) zeta and
+  t +- h on a scratch MjData (positions only; ``mj_kinematics``/``mj_comPos``/``mj_crb``, never
+  ``mj_forward``, so this is safe inside MuJoCo's control callback). Its error is O(h^2)
+  (h = ``deriv_step``); it is also what runs when a user task gives no ``jacobian_dot``.
 
 Backends: ``numpy`` is the reference implementation (:meth:`HierarchicalController.law_inputs`
 step by step). ``numba`` (default) runs the same mathematics fused into one compiled call,
-:func:`vmsctl._kernels.fused_evaluate`, after MuJoCo's own stages (``mj_fullM`` here;
-``mj_integratePos``/``mj_kinematics``/``mj_comPos``/``mj_crb``/``mj_fullM`` at the two
-neighbouring states), for the built-in tasks, references, laws and ``lsq_clip`` allocation;
-anything else (user tasks or laws) runs the reference path with the compiled decomposition.
-``tests/test_fast_path.py`` holds the two backends equal to 1e-10.
+:func:`vmsctl._kernels.fused_evaluate`, after MuJoCo's own ``mj_fullM``, for the built-in
+tasks, references, laws and ``lsq_clip`` allocation with analytic derivatives; anything else
+(user tasks or laws, ``derivatives=fd``) runs the reference path with the compiled
+decomposition. ``tests/test_fast_path.py`` holds the two backends equal to 1e-10.
 """
 
 from __future__ import annotations
@@ -30,7 +34,14 @@ import numpy as np
 from . import _kernels as K
 from .allocation import Allocation, Allocator
 from .dynamics import ModelView
-from .hierarchy import Decomposition, block_diagonal, block_gain, decompose
+from .hierarchy import (
+    Decomposition,
+    _block_masks,
+    block_diagonal,
+    block_gain,
+    decompose,
+    decomposition_rate,
+)
 from .laws import CSMALaw, HierarchicalLaw, HydrodynamicLaw, LawInputs, SlidingModeLaw, StandardLaw
 from .plant import Plant
 from .references import Constant, Sinusoid
@@ -43,7 +54,12 @@ from .tasks import (
     TaskStack,
 )
 
-__all__ = ["ModelError", "Gains", "ControlOutput", "HierarchicalController"]
+__all__ = ["ModelError", "Gains", "ControlOutput", "HierarchicalController", "DERIVATIVES"]
+
+#: How the time derivatives of Jbar^+ and v_r are taken: ``analytic`` (exact, from dJ/dt and
+#: Mdot = C + C^T; needs every task's ``jacobian_dot``, else falls back to ``fd``) or ``fd``
+#: (central differences along the flow with step ``deriv_step``).
+DERIVATIVES = ("analytic", "fd")
 
 
 @dataclass(frozen=True)
@@ -95,6 +111,7 @@ class HierarchicalController:
         allocator: Allocator | None = None,
         deriv_step: float = 1e-4,
         backend: str = "numba",
+        derivatives: str = "analytic",
     ):
         self.plant = plant
         self.model = plant.model
@@ -106,6 +123,9 @@ class HierarchicalController:
         self.allocator = allocator or Allocator(lo, hi)
         self.h = float(deriv_step)
         self.backend = backend
+        if derivatives not in DERIVATIVES:
+            raise ValueError(f"derivatives={derivatives!r}: expected one of {list(DERIVATIVES)}")
+        self.derivatives = derivatives
         self.view = ModelView(self.model)
         self._scratch = mujoco.MjData(self.model)
         self._Mbuf = np.zeros((self.model.nv, self.model.nv))
@@ -138,16 +158,47 @@ class HierarchicalController:
                         backend=self.backend)
         return dec, self.reference_velocity(dec, ev)
 
+    @property
+    def analytic(self) -> bool:
+        """Whether this controller takes the analytic derivatives (``derivatives=analytic``
+        and every task gives ``jacobian_dot``)."""
+        return self.derivatives == "analytic" and self.stack.has_jacobian_dot
+
+    def _rates(self, data, t, dec: Decomposition, ev: StackEvaluation, M, Mdot):
+        """(d/dt Jbar^+, d/dt v_r) along the current flow, exactly, at the current ranks.
+
+        v_r = P y - P K_p P x~ with y = T^{-1} x_d_dot and P = Jbar Jbar^+, so
+        v_r_dot = P_dot (y - K_p P x~) + P (y_dot - K_p (P_dot x~ + P x~_dot)), with
+        y_dot = T^{-1} (x_d_ddot - T_dot y), T_dot = lower(J_dot Jbar^+ + J Jbar^+_dot) (10),
+        x~_dot = J zeta - x_d_dot."""
+        m = self.model
+        J, e, xd = ev.J, ev.error, ev.xd_dot
+        Jd = self.stack.jacobian_dot(m, data)
+        rate = decomposition_rate(J, Jd, self.stack.dims, M, Mdot, self.gains.sv_tol,
+                                  dec.ranks)
+        Jp, Jp_dot = dec.Jbar_pinv, rate.Jbar_pinv
+        lower = _block_masks(tuple(self.stack.dims))[0]
+        T_dot = np.where(lower, Jd @ Jp + J @ Jp_dot, 0.0)
+        y = np.linalg.solve(dec.T, xd)
+        y_dot = np.linalg.solve(dec.T, self.stack.desired_acceleration(t) - T_dot @ y)
+        e_dot = J @ data.qvel - xd
+        P, P_dot, Kp = dec.proj, rate.proj, self.Kp
+        vr_dot = (P_dot @ (y - Kp @ (P @ e))
+                  + P @ (y_dot - Kp @ (P_dot @ e + P @ e_dot)))
+        return Jp_dot, vr_dot
+
     def _fast_path(self) -> _FastPath | None:
         """The fused evaluation for the current configuration (None: the reference path)."""
         key = self._fast_key
-        if (len(key) == 7 and key[0] is self.stack and key[1] is self.law
+        if (len(key) == 8 and key[0] is self.stack and key[1] is self.law
                 and key[2] is self.allocator and key[3] is self.model_error
-                and key[4] is self.gains and key[5] == self.backend and key[6] is self.model):
+                and key[4] is self.gains and key[5] == self.backend and key[6] is self.model
+                and key[7] == self.derivatives):
             return self._fast
         self._fast_key = (self.stack, self.law, self.allocator, self.model_error, self.gains,
-                          self.backend, self.model)
-        self._fast = _FastPath.build(self) if self.backend == "numba" else None
+                          self.backend, self.model, self.derivatives)
+        self._fast = (_FastPath.build(self)
+                      if self.backend == "numba" and self.derivatives == "analytic" else None)
         return self._fast
 
     # ---------------------------------------------------------------- evaluation
@@ -164,11 +215,15 @@ class HierarchicalController:
         dims = self.stack.dims
         dec = decompose(ev.J, dims, M, self.gains.sv_tol, backend=self.backend)
         v_r = self.reference_velocity(dec, ev)
-        dec_p, vr_p = self._perturbed(data, t, +1.0, dec.ranks)
-        dec_m, vr_m = self._perturbed(data, t, -1.0, dec.ranks)
-        inv2h = 0.5 / self.h
-        Jp_dot = (dec_p.Jbar_pinv - dec_m.Jbar_pinv) * inv2h
-        vr_dot = (vr_p - vr_m) * inv2h
+        if self.analytic:
+            Mdot = me.inertia_scale * (terms.C + terms.C.T)  # (4b) for M_hat = s M
+            Jp_dot, vr_dot = self._rates(data, t, dec, ev, M, Mdot)
+        else:
+            dec_p, vr_p = self._perturbed(data, t, +1.0, dec.ranks)
+            dec_m, vr_m = self._perturbed(data, t, -1.0, dec.ranks)
+            inv2h = 0.5 / self.h
+            Jp_dot = (dec_p.Jbar_pinv - dec_m.Jbar_pinv) * inv2h
+            vr_dot = (vr_p - vr_m) * inv2h
         v = dec.Jbar @ data.qvel
         x = assemble_law_inputs(dec, dec.Jbar_pinv, Jp_dot, M, C, terms.D, terms.g, v, v_r,
                                 vr_dot, v - v_r, self.Kd, self.Ks)
@@ -200,7 +255,6 @@ _MAIN_FIELDS = ("qpos", "qvel", "xipos", "ximat", "cdof", "cdof_dot", "cvel", "s
                 "site_xpos", "site_xmat", "geom_xpos", "actuator_moment", "moment_rownnz",
                 "moment_rowadr", "moment_colind")
 _DSBL_GRAVITY = int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
-_FLOW_FIELDS = ("qpos", "cdof", "subtree_com", "site_xpos", "site_xmat")
 
 
 def assemble_law_inputs(dec: Decomposition, Jp, Jp_dot, M, C, D, g, v, v_r, vr_dot, s, Kd,
@@ -273,7 +327,7 @@ class _FastPath:
             if rp is None:
                 return None
             body = int(model.site_bodyid[site])
-            tasks.append([kind, row, site, 0, _last_dof(model, body),
+            tasks.append([kind, row, site, body, _last_dof(model, body),
                           int(model.body_rootid[body]), rp[0]])
             f = [rp[1]]
             if ori is not None:
@@ -324,10 +378,6 @@ class _FastPath:
                                 alloc._hi_sat, alloc._lo_sat]).astype(float)
         self.layout = K.fused_layout(self.nv, self.m, self.nu)
         self.size = self.layout["size"][0]
-        self.sp, self.sm = mujoco.MjData(model), mujoco.MjData(model)
-        self.Mp = np.zeros((self.nv, self.nv))
-        self.Mm = np.zeros((self.nv, self.nv))
-        self.flow = tuple(getattr(sd, f) for sd in (self.sp, self.sm) for f in _FLOW_FIELDS)
         self.bound = None
         nb = len(self.bodies)
         ns = len(self.geoms) + len(self.boxes)
@@ -343,17 +393,15 @@ class _FastPath:
         self.bound = data
         self.M0 = np.zeros((self.nv, self.nv))
         self.views = v = tuple(getattr(data, f) for f in _MAIN_FIELDS)
-        fl = self.flow
         # the kernel's arguments after t (all fixed arrays once bound)
-        self._post = (v[0], v[1], self.M0, *v[2:], fl[0], self.Mp, *fl[1:5], fl[5], self.Mm,
-                      *fl[6:10])
+        self._post = (v[0], v[1], self.M0, *v[2:])
         self._gravity = self.model.opt.gravity  # a live view of the model's option
 
     def run(self, data: mujoco.MjData, t: float):
         """The fused kernel at the state in ``data``; (out buffer, ranks, status)."""
         if data is not self.bound:
             self._bind(data)
-        m, h = self.model, self.ctl.h
+        m = self.model
         opt = m.opt
         ctl = self.ctl
         fsc, ip = self.fsc, self.ip
@@ -361,7 +409,7 @@ class _FastPath:
         me, law = ctl.model_error, ctl.law
         fsc[0] = me.inertia_scale
         fsc[1] = me.coriolis_scale
-        fsc[2] = h
+        fsc[2] = ctl.h  # unused by the analytic rates (kept: the slot layout is shared)
         fsc[3] = ctl.gains.sv_tol
         fsc[4] = law.eps
         ip[2] = law.use_vr
@@ -373,15 +421,6 @@ class _FastPath:
                 np.ascontiguousarray(x, dtype=float) for x in (ctl.Kp, ctl.Kd, ctl.Ks)
             ) + st[9:]
         mujoco.mj_fullM(m, data, self.M0)
-        qpos, qvel = self.views[0], self.views[1]
-        for sd, Mx, sign in ((self.sp, self.Mp, 1.0), (self.sm, self.Mm, -1.0)):
-            q = sd.qpos
-            q[:] = qpos
-            mujoco.mj_integratePos(m, q, qvel, sign * h)
-            mujoco.mj_kinematics(m, sd)
-            mujoco.mj_comPos(m, sd)
-            mujoco.mj_crb(m, sd)
-            mujoco.mj_fullM(m, sd, Mx)
         out = np.empty(self.size)
         ranks = np.empty(len(self.dims), dtype=np.int64)
         status = K.fused_evaluate(*st, t, *self._post, out, ranks, self.ws)

@@ -42,6 +42,8 @@ __all__ = [
     "weighted_pinv",
     "Decomposition",
     "decompose",
+    "DecompositionRate",
+    "decomposition_rate",
     "block_diagonal",
     "block_slices",
     "projected_gain",
@@ -227,6 +229,111 @@ def decompose(
     T = np.where(lower, J @ Jbar_pinv, 0.0) + eye
     P_last = Linv_T @ Ptil @ L.T
     return Decomposition(dims, Jbar, Jbar_pinv, rk, svs, proj, T, Lam, P_last, Jbar_full)
+
+
+@dataclass
+class DecompositionRate:
+    """Time derivatives along the flow of the hierarchy at frozen ranks (see
+    :func:`decomposition_rate`)."""
+
+    Jbar_pinv: np.ndarray  # (d, m), d/dt [Jbar_1^+ ... Jbar_r^+]
+    proj: np.ndarray  # (m, m), d/dt Jbar Jbar^+ (block diagonal, symmetric)
+
+
+def _chol_rate(L: np.ndarray, Mdot: np.ndarray) -> np.ndarray:
+    """Phi with L_dot = L Phi for M = L L^T (Phi lower triangular, half diagonal)."""
+    Linv = np.linalg.inv(L)
+    G = Linv @ Mdot @ Linv.T
+    return np.tril(G, -1) + 0.5 * np.diag(np.diag(G))
+
+
+def _truncated_rate(A, Adot, U, S, k):
+    """X_dot for the rank-k truncation X = U_k S_k V_k^T of A (n x d, n <= d).
+
+    In the SVD basis, with P_cr = u_c^T A_dot v_r, the retained left singular vectors turn
+    towards the cut ones at Y_rc = (s_r P_cr + u_r^T A_dot A^T u_c) / (s_r^2 - s_c^2)
+    (first-order perturbation of the eigenvectors of A A^T), and
+    X_dot = U_k (U_k^T A_dot + Y U_c^T A) + U_c Y^T S_k V_k^T.
+    Only retained-vs-cut pairs enter (s_r >= cut-off > s_c); s_c = 0 is fine."""
+    n = A.shape[0]
+    Uk, Uc, Sk = U[:, :k], U[:, k:], S[:k]
+    if k == n:
+        return Adot.copy()
+    Sc = S[k:n]
+    Vk = (Uk.T @ A).T / Sk  # d x k
+    Pcr = Uc.T @ Adot @ Vk  # (n-k) x k
+    Rrc = Uk.T @ Adot @ A.T @ Uc  # k x (n-k)
+    Y = (Sk[:, None] * Pcr.T + Rrc) / (Sk[:, None] ** 2 - Sc[None, :] ** 2)
+    return Uk @ (Uk.T @ Adot + Y @ (Uc.T @ A)) + Uc @ (Y.T * Sk[None, :]) @ Vk.T
+
+
+def _pinv_rate(X, Xp, Xdot):
+    """d/dt X^+ for X of constant rank (Golub and Pereyra 1973):
+    -X^+ X_dot X^+ + X^+ X^+T X_dot^T (I - X X^+) + (I - X^+ X) X_dot^T X^+T X^+."""
+    n, d = X.shape
+    PU = X @ Xp
+    PV = Xp @ X
+    return (-Xp @ Xdot @ Xp + Xp @ Xp.T @ Xdot.T @ (np.eye(n) - PU)
+            + (np.eye(d) - PV) @ Xdot.T @ Xp.T @ Xp)
+
+
+def decomposition_rate(J, Jdot, dims, M, Mdot, tol=0.01, ranks=None) -> DecompositionRate:
+    """The exact time derivatives of Jbar^+ and of Jbar Jbar^+ along the flow, at frozen ranks.
+
+    ``Jdot`` = dJ/dt and ``Mdot`` = dM/dt along the current flow (for the plant,
+    Mdot = C + C^T, (4b)). The recursion (7)-(8) of :func:`decompose` is differentiated step by
+    step in the coordinates y = L^T zeta: L_dot = L Phi (Cholesky), (L^{-T})_dot = -L^{-T}
+    Phi^T; per task, A_i = J_i L^{-T} P~_{i-1} and its rank-k_i truncation X_i
+    (:func:`_truncated_rate`), then the constant-rank derivative of X_i^+ and of the projectors
+    X_i^+ X_i (into P~_i) and X_i X_i^+ (the block of Jbar Jbar^+). With ``ranks`` (default:
+    the ranks :func:`decompose` retains at this state), this is the limit h -> 0 of the central
+    difference of :func:`decompose` at q (+) (+-h) zeta with those ranks frozen.
+    """
+    J = np.asarray(J, dtype=float)
+    Jdot = np.asarray(Jdot, dtype=float)
+    dims = [int(n) for n in dims]
+    m, d = J.shape
+    L = _chol(M)
+    W = np.linalg.inv(L).T  # L^{-T}
+    Phi = _chol_rate(L, np.asarray(Mdot, dtype=float))
+    Wdot = -W @ Phi.T
+    JL = J @ W
+    JLdot = Jdot @ W + J @ Wdot
+    Pt = np.eye(d)
+    Ptdot = np.zeros((d, d))
+    Ainv = np.zeros((d, m))
+    Ainv_dot = np.zeros((d, m))
+    proj_dot = np.zeros((m, m))
+    o = 0
+    for i, n in enumerate(dims):
+        s = slice(o, o + n)
+        o += n
+        A = JL[s] @ Pt
+        Adot = JLdot[s] @ Pt + JL[s] @ Ptdot
+        if n == 1:
+            sig = float(np.sqrt(A[0] @ A[0]))
+            k = int(sig >= tol) if ranks is None else int(ranks[i] and sig > 0)
+            U, S = np.ones((1, 1)), np.array([sig])
+        else:
+            U, S, _ = np.linalg.svd(A, full_matrices=False)
+            k = int(np.sum(S >= tol)) if ranks is None else int(ranks[i])
+        if k == 0:
+            continue
+        Uk = U[:, :k]
+        X = Uk @ (Uk.T @ A)  # U_k S_k V_k^T
+        Xp = (A.T @ Uk / S[:k] ** 2) @ Uk.T  # V_k S_k^{-1} U_k^T
+        Xdot = _truncated_rate(A, Adot, U, S, k)
+        Xp_dot = _pinv_rate(X, Xp, Xdot)
+        Ainv[:, s] = Xp
+        Ainv_dot[:, s] = Xp_dot
+        PV = Xp @ X
+        PVdot = Xp @ Xdot @ (np.eye(d) - PV)
+        Pt = Pt - PV
+        Ptdot = Ptdot - (PVdot + PVdot.T)
+        PU = X @ Xp
+        PUdot = (np.eye(n) - PU) @ Xdot @ Xp
+        proj_dot[s, s] = PUdot + PUdot.T
+    return DecompositionRate(Jbar_pinv=Wdot @ Ainv + W @ Ainv_dot, proj=proj_dot)
 
 
 def _decompose_compiled(J, dims, M, tol, ranks) -> Decomposition:

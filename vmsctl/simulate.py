@@ -141,6 +141,7 @@ class Experiment:
             Gains(kp=cc.kp, kd=cc.kd, ks=cc.ks, eps=cc.eps, sv_tol=cc.sv_tol),
             ModelError(c.model_error.inertia_scale, c.model_error.coriolis_scale),
             Allocator(lo, hi, cc.allocation), deriv_step=cc.deriv_step, backend=cc.backend,
+            derivatives=cc.derivatives,
         )
         dc = c.disturbance
         self.disturbance = make_disturbance(

@@ -67,6 +67,15 @@ class Task(ABC):
     def desired_acceleration(self, t: float) -> np.ndarray:
         return np.zeros(self.dim)
 
+    def jacobian_dot(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray | None:
+        """dJ_i/dt along the current flow (m_i x nv), or None if the task does not know it
+        (the controller then differentiates the hierarchy numerically along the flow).
+
+        Needs MuJoCo's velocity stages (``cvel``, ``cdof_dot``), as inside the control
+        callback or after ``mj_forward``. A task that gives it must also give
+        :meth:`desired_acceleration` when its reference moves."""
+        return None
+
     def evaluate(self, model: mujoco.MjModel, data: mujoco.MjData, t: float):
         """(x~_i, J_i, xd_dot_i) at once; override when the pieces share work."""
         return self.error(model, data, t), self.jacobian(model, data), self.desired_velocity(t)
@@ -96,6 +105,36 @@ class SitePositionTask(Task):
 
     def desired_acceleration(self, t):
         return self.reference.acceleration(t)
+
+    def jacobian_dot(self, model, data):
+        jpd = np.zeros((3, model.nv))
+        mujoco.mj_jacDot(model, data, jpd, None, data.site_xpos[self.site],
+                         int(model.site_bodyid[self.site]))
+        return jpd
+
+
+def _orientation_rates(ori: "SiteOrientationTask", model, data):
+    """(J, J_dot) of the error quaternion's vector part (3 x nv each).
+
+    With omega_d = R_d^T omega (world angular velocity in the desired frame),
+    epsilon_dot = E omega_d, eta_dot = -1/2 epsilon . omega_d, E = 1/2 (eta I - [epsilon]x), so
+    J = E R_d^T J_r and J_dot = E_dot R_d^T J_r + E R_d^T J_r_dot,
+    E_dot = 1/2 (eta_dot I - [epsilon_dot]x)."""
+    nv = model.nv
+    jr = np.zeros((3, nv))
+    jrd = np.zeros((3, nv))
+    body = int(model.site_bodyid[ori.site])
+    mujoco.mj_jacSite(model, data, None, jr, ori.site)
+    mujoco.mj_jacDot(model, data, None, jrd, data.site_xpos[ori.site], body)
+    qe = ori._qe(data)
+    eta, eps = qe[0], qe[1:]
+    E = 0.5 * (eta * np.eye(3) - _skew(eps))
+    Rj = ori.Rd.T @ jr
+    w_d = Rj @ data.qvel
+    eps_dot = E @ w_d
+    eta_dot = -0.5 * float(eps @ w_d)
+    E_dot = 0.5 * (eta_dot * np.eye(3) - _skew(eps_dot))
+    return E @ Rj, E_dot @ Rj + E @ (ori.Rd.T @ jrd)
 
 
 class SiteOrientationTask(Task):
@@ -129,6 +168,9 @@ class SiteOrientationTask(Task):
         qe = self._qe(data)
         E = 0.5 * (qe[0] * np.eye(3) - _skew(qe[1:]))
         return E @ self.Rd.T @ jr
+
+    def jacobian_dot(self, model, data):
+        return _orientation_rates(self, model, data)[1]
 
 
 class SitePoseTask(Task):
@@ -174,6 +216,10 @@ class SitePoseTask(Task):
     def desired_acceleration(self, t):
         return np.concatenate([self.pos.desired_acceleration(t), np.zeros(3)])
 
+    def jacobian_dot(self, model, data):
+        return np.vstack([self.pos.jacobian_dot(model, data),
+                          self.ori.jacobian_dot(model, data)])
+
 
 class JointTask(Task):
     """One hinge angle theta_j tracking a scalar reference (Corollary 10's configuration task)."""
@@ -204,6 +250,9 @@ class JointTask(Task):
 
     def desired_acceleration(self, t):
         return np.asarray(self.reference.acceleration(t), dtype=float).reshape(1)
+
+    def jacobian_dot(self, model, data):
+        return np.zeros((1, model.nv))  # the row is constant
 
 
 @dataclass
@@ -261,3 +310,18 @@ class TaskStack:
 
     def desired_acceleration(self, t: float) -> np.ndarray:
         return np.concatenate([tk.desired_acceleration(t) for tk in self.tasks])
+
+    def jacobian_dot(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray | None:
+        """The stacked dJ/dt along the current flow, or None if a task does not give it."""
+        rows = []
+        for tk in self.tasks:
+            jd = tk.jacobian_dot(model, data)
+            if jd is None:
+                return None
+            rows.append(np.asarray(jd, dtype=float).reshape(tk.dim, model.nv))
+        return np.vstack(rows)
+
+    @property
+    def has_jacobian_dot(self) -> bool:
+        """Whether every task overrides :meth:`Task.jacobian_dot` (analytic derivatives)."""
+        return all(type(tk).jacobian_dot is not Task.jacobian_dot for tk in self.tasks)

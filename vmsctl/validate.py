@@ -24,6 +24,7 @@ __all__ = ["validate", "INTEGRATORS", "CONTROL_MODES"]
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 CONTROL_MODES = ("callback", "sampled")
 BACKENDS = ("numba", "numpy")
+DERIVATIVES = ("analytic", "fd")  # = vmsctl.controller.DERIVATIVES
 
 
 def _finite_positive(key: str, value, allow_zero: bool = False) -> None:
@@ -72,6 +73,8 @@ def validate(c: ExperimentConf) -> None:
         raise ConfigError("controller.allocation", cc.allocation, f"one of {list(ALLOCATORS)}")
     if cc.backend not in BACKENDS:
         raise ConfigError("controller.backend", cc.backend, f"one of {list(BACKENDS)}")
+    if cc.derivatives not in DERIVATIVES:
+        raise ConfigError("controller.derivatives", cc.derivatives, f"one of {list(DERIVATIVES)}")
     _finite_positive("model_error.inertia_scale", c.model_error.inertia_scale)
     _finite_positive("model_error.coriolis_scale", c.model_error.coriolis_scale)
 
