@@ -1550,3 +1550,217 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
         residual[a] = tau[a] - sacc
     return OK
 
+
+
+# =====================================================================================
+# The compiled control callback (vmsctl._callback): one RK4 stage of the closed loop —
+# disturbance, M from MuJoCo's sparse inertia, the fused evaluation, allocation fallback,
+# ctrl, stage-1 bookkeeping — with no Python in between. MuJoCo calls a C function pointer
+# (a small numba cfunc built by vmsctl._callback) that forwards to cb_stage, compiled as a
+# cached cfunc, with the address of a context: an int64 array [mjData*, offsetof(mjData,
+# time), then (address, n0, n1) per array in the order of CB_ARRAYS]. cb_stage lives in this
+# module so that its on-disk cache is invalidated together with the kernels it calls.
+# =====================================================================================
+
+CB_ARRAYS = (
+    "ip", "fsc", "dims", "offs", "tasks", "tfp", "Kp", "Kd", "Ks", "bodies", "bfp",
+    "dof_parent", "dof_quat", "dof_body", "geoms", "gfp", "boxes", "bxfp", "actfp",
+    "qpos", "qvel", "M0", "xipos", "ximat", "cdof", "cdof_dot", "cvel", "subtree_com",
+    "site_xpos", "site_xmat", "geom_xpos", "actuator_moment", "moment_rownnz",
+    "moment_rowadr", "moment_colind", "out", "ranks", "ws", "M", "M_rownnz", "M_rowadr",
+    "M_colind", "ctrl", "qfrc_applied", "xmat", "state", "last_out", "last_ranks", "u_hold",
+    "err_buf", "dist", "dsc",
+)
+# the callback's int64 state array
+CB_STAGE, CB_STATUS, CB_NEVAL, CB_CALLS, CB_SAMPLE_DUE, CB_MODE, CB_NSTATE = 0, 1, 2, 3, 4, 5, 8
+# CB_STATUS codes (0 = OK)
+CB_ERR_M_NOT_PD, CB_ERR_WRONG_DATA = 1, 2
+
+if HAVE_NUMBA:
+    from llvmlite import ir as _ir
+    from numba.core import cgutils as _cgutils
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def _i2p(typingctx, src):
+        """int64 -> void* (an address as a pointer)."""
+        def codegen(context, builder, sig, args):
+            return builder.inttoptr(args[0], _cgutils.voidptr_t)
+        return numba.types.voidptr(src), codegen
+
+    @_intrinsic
+    def _p2i(typingctx, src):
+        """void* -> int64."""
+        def codegen(context, builder, sig, args):
+            return builder.ptrtoint(args[0], _ir.IntType(64))
+        return numba.types.int64(src), codegen
+
+    @_jit
+    def _cf1(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), c[o + 1], np.float64)
+
+    @_jit
+    def _cf2(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), (c[o + 1], c[o + 2]), np.float64)
+
+    @_jit
+    def _ci1(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), c[o + 1], np.int64)
+
+    @_jit
+    def _ci2(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), (c[o + 1], c[o + 2]), np.int64)
+
+    @_jit
+    def _cj1(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), c[o + 1], np.int32)
+
+    def cb_stage(ctx_addr, ctx_len, d_addr):
+        """One callback call (one RK4 stage); see the section comment and vmsctl._callback,
+        which compiles this as a cached C function (``void(int64, int64, int64)``)."""
+        c = numba.carray(_i2p(ctx_addr), ctx_len, np.int64)
+        st = _ci1(c, 45)
+        if d_addr != c[0]:  # MuJoCo is stepping another MjData: leave it alone
+            st[CB_STATUS] = CB_ERR_WRONG_DATA
+            return
+        t = numba.carray(_i2p(d_addr + c[1]), 1, np.float64)[0]
+        st[CB_CALLS] += 1
+        first = st[CB_STAGE] == 0
+        st[CB_STAGE] += 1
+        ctrl = _cf1(c, 42)
+        if st[CB_STATUS] != 0:
+            for a in range(ctrl.shape[0]):
+                ctrl[a] = 0.0
+            return
+        # the disturbance f of (3b), body-fixed base part: qfrc = [R f_lin, f_ang, f_joints]
+        qfrc = _cf1(c, 43)
+        _cb_disturbance(t, _cf2(c, 50), _cf1(c, 51), _cf2(c, 44), qfrc)
+        u_hold = _cf1(c, 48)
+        out = _cf1(c, 35)
+        ranks = _ci1(c, 36)
+        dims = _ci1(c, 2)
+        evaluate = st[CB_MODE] == 0 or (first and st[CB_SAMPLE_DUE] != 0)
+        if evaluate:
+            M0 = _cf2(c, 21)
+            _cb_full_m(_cf1(c, 38), _cj1(c, 39), _cj1(c, 40), _cj1(c, 41), M0)
+            ip = _ci1(c, 0)
+            actfp = _cf2(c, 18)
+            status = fused_evaluate(
+                ip, _cf1(c, 1), dims, _ci1(c, 3), _ci2(c, 4), _cf2(c, 5), _cf2(c, 6),
+                _cf2(c, 7), _cf2(c, 8), _ci2(c, 9), _cf2(c, 10), _ci1(c, 11), _ci1(c, 12),
+                _ci1(c, 13), _ci2(c, 14), _cf2(c, 15), _ci2(c, 16), _cf2(c, 17), actfp, t,
+                _cf1(c, 19), _cf1(c, 20), M0, _cf2(c, 22), _cf2(c, 23), _cf2(c, 24),
+                _cf2(c, 25), _cf2(c, 26), _cf2(c, 27), _cf2(c, 28), _cf2(c, 29), _cf2(c, 30),
+                _cf1(c, 31), _cj1(c, 32), _cj1(c, 33), _cj1(c, 34), out, ranks, _cf1(c, 37))
+            st[CB_NEVAL] += 1
+            if status == ERR_M_NOT_PD:
+                st[CB_STATUS] = CB_ERR_M_NOT_PD
+                for a in range(ctrl.shape[0]):
+                    ctrl[a] = 0.0
+                return
+            nv = M0.shape[0]
+            nu = ctrl.shape[0]
+            m = _cf2(c, 6).shape[0]
+            if status == ALLOC_FALLBACK:
+                _cb_alloc_lstsq(out, nv, nu, m, actfp)
+            for a in range(nu):
+                ctrl[a] = out[nv + a]
+            if first:
+                last = _cf1(c, 46)
+                for a in range(out.shape[0]):
+                    last[a] = out[a]
+                lr = _ci1(c, 47)
+                for a in range(ranks.shape[0]):
+                    lr[a] = ranks[a]
+                for a in range(nu):
+                    u_hold[a] = out[nv + a]
+        else:
+            if first:  # sampled mode between samples: the task error for the recorder
+                _cb_task_error(c, t)
+            for a in range(ctrl.shape[0]):
+                ctrl[a] = u_hold[a]
+
+    @_jit
+    def _cb_task_error(c, t):
+        """x~ at the current state into err_buf (J and the rest go to scratch)."""
+        tasks = _ci2(c, 4)
+        Kp = _cf2(c, 6)
+        m = Kp.shape[0]
+        qvel = _cf1(c, 20)
+        nv = qvel.shape[0]
+        err = _cf1(c, 49)
+        J = np.empty((m, nv))
+        Jd = np.empty((m, nv))
+        xd = np.empty(m)
+        xdd = np.empty(m)
+        _stack(tasks, _cf2(c, 5), m, nv, t, _cf1(c, 19), qvel, _cf2(c, 28), _cf2(c, 29),
+               _ci1(c, 11), _ci1(c, 12), _ci1(c, 13), _cf2(c, 24), _cf2(c, 25), _cf2(c, 26),
+               _cf2(c, 27), J, Jd, err, xd, xdd, np.empty((6, nv)), np.empty((6, nv)),
+               np.empty(48))
+
+    @_jit
+    def _cb_disturbance(t, dist, dsc, xmat, qfrc):
+        """qfrc_applied from f(t) = [t >= t_start] (c + sum_k a_k sin(w_k t + p_k)) per
+        component; dist = [c | a (K) | w (K) | p (K)] (nv x (1 + 3 K)); dsc = [enabled,
+        t_start, base body]; the base part is body-fixed (Plant.paper_to_qfrc)."""
+        nv = qfrc.shape[0]
+        if dsc[0] == 0.0 or t < dsc[1]:
+            for a in range(nv):
+                qfrc[a] = 0.0
+            return
+        nk = (dist.shape[1] - 1) // 3
+        f = np.empty(nv)
+        for a in range(nv):
+            s = dist[a, 0]
+            for k in range(nk):
+                s += dist[a, 1 + k] * np.sin(dist[a, 1 + nk + k] * t + dist[a, 1 + 2 * nk + k])
+            f[a] = s
+        b = int(dsc[2])
+        for a in range(3):
+            qfrc[a] = xmat[b, 3 * a] * f[0] + xmat[b, 3 * a + 1] * f[1] + xmat[b, 3 * a + 2] * f[2]
+        for a in range(3, nv):
+            qfrc[a] = f[a]
+
+    @_jit
+    def _cb_full_m(Ms, rownnz, rowadr, colind, M0):
+        """mj_fullM: the dense inertia from MuJoCo's sparse lower triangle (d.M, CSR)."""
+        nv = M0.shape[0]
+        for i in range(nv):
+            for j in range(nv):
+                M0[i, j] = 0.0
+        for i in range(nv):
+            adr = rowadr[i]
+            for k in range(rownnz[i]):
+                j = colind[adr + k]
+                v = Ms[adr + k]
+                M0[i, j] = v
+                M0[j, i] = v
+
+    @_jit
+    def _cb_alloc_lstsq(out, nv, nu, m, actfp):
+        """The allocator's fallback (B B^T not safely invertible): u = lstsq(B, tau) with
+        rcond 1e-10, clipped, then achieved / residual / saturated, in the fused layout."""
+        tau = out[0:nv]
+        o = 3 * nv + 2 * nu + 5 * m + m * nv + nv * nv  # fused_layout: B
+        B = out[o:o + nv * nu].reshape((nv, nu))
+        u = np.linalg.lstsq(B.copy(), tau.copy(), rcond=1e-10)[0]
+        for a in range(nu):
+            x = u[a]
+            lo, hi = actfp[1, a], actfp[2, a]
+            if x > hi:
+                x = hi
+            elif x < lo:
+                x = lo
+            out[nv + a] = x
+            out[3 * nv + nu + a] = 1.0 if (x >= actfp[3, a] or x <= actfp[4, a]) else 0.0
+        for a in range(nv):
+            s = 0.0
+            for k in range(nu):
+                s += B[a, k] * out[nv + k]
+            out[nv + nu + a] = s
+            out[2 * nv + nu + a] = tau[a] - s

@@ -84,6 +84,7 @@ class SimConf:
     record_every: int = 10  # steps between recorded samples
     max_error: float = 10.0  # m or rad: a task error beyond this counts as divergence
     progress_every: float = 2.0  # simulated seconds between progress lines (0: never)
+    compiled: bool = True  # the compiled control callback where it covers the configuration
 
 
 @dataclass

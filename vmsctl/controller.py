@@ -397,12 +397,12 @@ class _FastPath:
         self._post = (v[0], v[1], self.M0, *v[2:])
         self._gravity = self.model.opt.gravity  # a live view of the model's option
 
-    def run(self, data: mujoco.MjData, t: float):
-        """The fused kernel at the state in ``data``; (out buffer, ranks, status)."""
+    def prepare(self, data: mujoco.MjData) -> None:
+        """Bind ``data`` and copy in what a caller may have changed on the controller since
+        the last evaluation (model error, law parameters, gains, gravity)."""
         if data is not self.bound:
             self._bind(data)
-        m = self.model
-        opt = m.opt
+        opt = self.model.opt
         ctl = self.ctl
         fsc, ip = self.fsc, self.ip
         # what a caller may change between evaluations
@@ -420,7 +420,12 @@ class _FastPath:
             self.static = st = st[:6] + tuple(
                 np.ascontiguousarray(x, dtype=float) for x in (ctl.Kp, ctl.Kd, ctl.Ks)
             ) + st[9:]
-        mujoco.mj_fullM(m, data, self.M0)
+
+    def run(self, data: mujoco.MjData, t: float):
+        """The fused kernel at the state in ``data``; (out buffer, ranks, status)."""
+        self.prepare(data)
+        st = self.static
+        mujoco.mj_fullM(self.model, data, self.M0)
         out = np.empty(self.size)
         ranks = np.empty(len(self.dims), dtype=np.int64)
         status = K.fused_evaluate(*st, t, *self._post, out, ranks, self.ws)

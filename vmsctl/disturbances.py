@@ -6,7 +6,10 @@ stage (the base rotates within a step). Every time-varying disturbance is a pure
 time, so RK4 stages see a consistent f and runs are deterministic. ``current`` is a uniform
 ocean current: MuJoCo's ``opt.wind`` (world frame), which enters the fluid forces.
 
-Extension point: subclass :class:`Disturbance` and add it to :data:`DISTURBANCES`.
+Extension point: subclass :class:`Disturbance` and add it to :data:`DISTURBANCES`. A subclass
+that can be written as a gated sum of sinusoids may also give :meth:`Disturbance.compiled_form`
+so that the compiled control callback (:mod:`vmsctl._callback`) can apply it; otherwise the
+closed loop runs the Python callback.
 """
 
 from __future__ import annotations
@@ -49,6 +52,28 @@ class Disturbance:
     def paper_force(self, t: float) -> np.ndarray | None:
         return None
 
+    def compiled_form(self):
+        """(table, params) for the compiled callback, or None (then the Python callback runs).
+
+        f_j(t) = [t >= t_start] (c_j + sum_k a_jk sin(w_jk t + p_jk)) with
+        table = [c | a (K) | w (K) | p (K)] (nv x (1 + 3 K)) and params = [enabled, t_start,
+        base body]. The base: f = 0, and any subclass that overrides :meth:`paper_force`
+        without overriding this method gets None."""
+        if type(self).paper_force is not Disturbance.paper_force:
+            return None
+        return self._form(np.zeros(self.nv), enabled=False)
+
+    def _form(self, c, a=None, w=None, p=None, t_start: float = -math.inf,
+              enabled: bool = True):
+        k = 0 if a is None else a.shape[1]
+        table = np.zeros((self.nv, 1 + 3 * k))
+        table[:, 0] = c
+        if k:
+            table[:, 1:1 + k] = a
+            table[:, 1 + k:1 + 2 * k] = w
+            table[:, 1 + 2 * k:] = p
+        return table, np.array([1.0 if enabled else 0.0, t_start, float(self.plant.base_body)])
+
     def apply(self, data: mujoco.MjData, t: float) -> None:
         f = self.paper_force(t)
         if f is None:
@@ -69,6 +94,9 @@ class ConstantDisturbance(Disturbance):
     def paper_force(self, t):
         return self.f
 
+    def compiled_form(self):
+        return self._form(self.f) if type(self) is ConstantDisturbance else None
+
 
 class StepDisturbance(ConstantDisturbance):
     """f = value for t >= t_start, 0 before."""
@@ -84,6 +112,9 @@ class StepDisturbance(ConstantDisturbance):
     def paper_force(self, t):
         return self.f if t >= self.t_start else None
 
+    def compiled_form(self):
+        return self._form(self.f, t_start=self.t_start) if type(self) is StepDisturbance else None
+
 
 class SinusoidDisturbance(ConstantDisturbance):
     """f = value * sin(2 pi frequency t)."""
@@ -98,6 +129,12 @@ class SinusoidDisturbance(ConstantDisturbance):
 
     def paper_force(self, t):
         return self.f * math.sin(self.w * t)
+
+    def compiled_form(self):
+        if type(self) is not SinusoidDisturbance:
+            return None
+        n = self.nv
+        return self._form(np.zeros(n), self.f[:, None], np.full((n, 1), self.w), np.zeros((n, 1)))
 
 
 class NoiseDisturbance(ConstantDisturbance):
@@ -123,6 +160,12 @@ class NoiseDisturbance(ConstantDisturbance):
     def paper_force(self, t):
         return self.scale * np.sin(self.freq * t + self.phase).sum(axis=1)
 
+    def compiled_form(self):
+        if type(self) is not NoiseDisturbance:
+            return None
+        a = np.repeat(self.scale[:, None], self.n_terms, axis=1)
+        return self._form(np.zeros(self.nv), a, self.freq, self.phase)
+
 
 class CurrentDisturbance(Disturbance):
     """A uniform ocean current (world frame, m/s), through MuJoCo's ``opt.wind``."""
@@ -138,6 +181,10 @@ class CurrentDisturbance(Disturbance):
 
     def setup(self, model):
         model.opt.wind[:] = self.current
+
+    def compiled_form(self):  # f = 0: the current acts through the fluid model
+        return self._form(np.zeros(self.nv), enabled=False) if type(self) is CurrentDisturbance \
+            else None
 
 
 DISTURBANCES: dict[str, type[Disturbance]] = {

@@ -6,7 +6,11 @@ evaluated at every RK4 stage, like the paper's continuous controller under ode4.
 stage of a sampling step (which sees exactly the state at the sampling instant).
 
 In both modes the callback also applies the disturbance f (plant side) at every stage, so a
-body-fixed f follows the base through the stages. The callback is process-global: it is
+body-fixed f follows the base through the stages. With ``sim.compiled=true`` (default) the
+callback is compiled code wherever the fused kernel covers the configuration
+(:mod:`vmsctl._callback`: no Python per stage); otherwise, and with ``sim.compiled=false``, it
+is the Python method :meth:`_ClosedLoop.__call__`. Both compute the same thing; metrics.json
+records which ran (``callback``). The callback is process-global: it is
 installed for one run and always removed (also on error); it never calls ``mj_forward`` or
 ``mj_step``. The recorder samples at step starts (= previous step ends) from the stage-1
 evaluation, every step for the metrics and every ``sim.record_every`` steps for the saved
@@ -30,6 +34,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from ._callback import CompiledCallback
 from .allocation import Allocator
 from .config import ExperimentConf
 from .controller import ControlOutput, Gains, HierarchicalController, ModelError
@@ -234,15 +239,33 @@ class _ClosedLoop:
         ee0 = int(offs[ee_i]) if ee_i is not None else 0
         eep0 = int(offs[eep_i]) if eep_i is not None else 0
         max_error = c.sim.max_error
-        with control_callback(self):
+        cb = (CompiledCallback.build(exp.controller, exp.disturbance, d,
+                                     sampled=not self.callback_mode)
+              if c.sim.compiled else None)
+        self.compiled = cb is not None
+        installed = cb.installed() if cb is not None else control_callback(self)
+        with installed:
             for k in range(n_steps):
                 self.stage = 0
                 self.sample_due = (k % exp.hold) == 0
+                if cb is not None:
+                    cb.begin_step(self.sample_due)
                 try:
                     mujoco.mj_step(m, d)
                 except Exception as exc:
                     status, message = "failed", f"{type(exc).__name__}: {exc}"
                     break
+                if cb is not None:
+                    if cb.status:
+                        status, message = "failed", f"controller raised {cb.status_message()}"
+                        break
+                    if self.sample_due:
+                        self.last = cb.last_output()
+                    else:
+                        self.last_error = cb.last_error
+                    u_now = cb.u_hold
+                else:
+                    u_now = self.u_hold
                 out = self.last
                 if self.sample_due:
                     err, ranks = out.error, out.ranks
@@ -250,7 +273,7 @@ class _ClosedLoop:
                     err = self.last_error
                 t = k * dt  # the stage-1 evaluation was at the step start
                 t_arr[k] = t
-                u_arr[k] = self.u_hold  # the stage-1 command (callback) or the held one
+                u_arr[k] = u_now  # the stage-1 command (callback) or the held one
                 if ee_i is not None:
                     e = err[ee0 : ee0 + 6]
                     ee_pos[k] = math.hypot(e[0], e[1], e[2])
@@ -287,6 +310,9 @@ class _ClosedLoop:
                           f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
                     next_progress += c.sim.progress_every
         wall = time.perf_counter() - wall0
+        if cb is not None:
+            self.stage_calls += cb.calls
+            exp.controller.n_evaluations += cb.evaluations
         if status == "failed" and self.error is not None:
             message = f"controller raised {type(self.error).__name__}: {self.error}"
         ts = pd.DataFrame(rows)
@@ -303,6 +329,7 @@ class _ClosedLoop:
             rtf=float(k_done * dt / wall) if wall > 0 else float("nan"),
             n_steps=int(k_done),
             callback_calls=int(self.stage_calls),
+            callback="compiled" if self.compiled else "python",
             controller_evaluations=int(exp.controller.n_evaluations),
             active_set_switches=int(switches),
             active_set_switch_rate=float(switches / max(k_done * dt, dt)),

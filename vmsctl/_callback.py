@@ -1,0 +1,232 @@
+"""The compiled control callback: the closed loop's RK4 stages without Python.
+
+With ``sim.compiled=true`` (default) and a configuration the fused kernel covers (built-in
+tasks, references and laws, ``lsq_clip`` allocation, analytic derivatives, a disturbance with
+a :meth:`~vmsctl.disturbances.Disturbance.compiled_form`), MuJoCo's ``mjcb_control`` is a C
+function pointer: a numba ``cfunc`` that calls :func:`vmsctl._kernels._cb_stage`. Per stage
+it applies the disturbance, rebuilds M from MuJoCo's sparse inertia (``mj_fullM``'s result,
+bit for bit), runs :func:`vmsctl._kernels.fused_evaluate` and writes ``ctrl``; at the first
+stage of a step it copies the output to the buffer the recorder reads. This is the same
+computation as the Python callback of :class:`vmsctl.simulate._ClosedLoop` (held equal by
+``tests/test_fast_path.py``) without the per-stage Python calls.
+
+How the C callback finds its arrays: :data:`_SLOT` (one per process, its address compiled
+into the cfunc) holds the address and length of the active *context*, an int64 array
+``[mjData*, offsetof(mjData, time), (address, n0, n1) per array of CB_ARRAYS]``. Every array
+it points to is kept alive by :class:`CompiledCallback`. The callback checks the ``mjData*``
+MuJoCo passes against the context's and does nothing to any other MjData (status
+``CB_ERR_WRONG_DATA``). It cannot raise: errors are status codes that the loop checks after
+each step.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from contextlib import contextmanager
+
+import mujoco
+import numpy as np
+
+from . import _kernels as K
+
+__all__ = ["CompiledCallback", "time_offset"]
+
+_SLOT = np.zeros(2, dtype=np.int64)  # [context address, context length]; 0 = inactive
+_CFUNC = None
+_STAGE = None
+_TIME_OFFSET: int | None = None
+
+
+def _stage_cfunc():
+    """:func:`vmsctl._kernels.cb_stage` as a C function, cached on disk like the kernels."""
+    global _STAGE
+    if _STAGE is None:
+        import numba
+
+        sig = numba.types.void(numba.types.int64, numba.types.int64, numba.types.int64)
+        _STAGE = numba.cfunc(sig, cache=True)(K.cb_stage)
+    return _STAGE
+
+
+def _cfunc():
+    """The process's MuJoCo callback: reads :data:`_SLOT` (its address is a constant here) and
+    calls the stage function through its address, so compiling it is cheap (nothing of the
+    kernels is compiled again)."""
+    global _CFUNC
+    if _CFUNC is None:
+        import numba
+
+        stage = ctypes.CFUNCTYPE(None, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)(
+            _stage_cfunc().address)
+        slot = int(_SLOT.ctypes.data)
+        i2p, p2i = K._i2p, K._p2i
+
+        @numba.cfunc(numba.types.void(numba.types.voidptr, numba.types.voidptr))
+        def control(m, d):  # noqa: ARG001 - MuJoCo's mjfGeneric(const mjModel*, mjData*)
+            s = numba.carray(i2p(slot), 2, np.int64)
+            if s[0] != 0:
+                stage(s[0], s[1], p2i(d))
+
+        _CFUNC = (control, stage)
+    return _CFUNC[0]
+
+
+def _find_u64(base: int, value: int, limit: int = 1 << 22, step: int = 512) -> int:
+    """The first 8-aligned byte offset from ``base`` whose uint64 equals ``value``, reading in
+    small chunks so that nothing far past the field found is read."""
+    off = 0
+    while off < limit:
+        a = np.frombuffer((ctypes.c_uint64 * (step // 8)).from_address(base + off), np.uint64)
+        hit = np.flatnonzero(a == np.uint64(value))
+        if hit.size:
+            return off + int(hit[0]) * 8
+        off += step
+    raise RuntimeError("field not found in mjData")
+
+
+def time_offset(data: mujoco.MjData) -> int:
+    """offsetof(mjData, time), found once per process: ``time`` lies before the array pointers
+    (``qpos`` first among them), and is the one double there that follows three sentinel
+    values written to ``data.time``."""
+    global _TIME_OFFSET
+    if _TIME_OFFSET is None:
+        base = int(data._address)
+        end = _find_u64(base, int(data.qpos.ctypes.data))
+        arr = np.frombuffer((ctypes.c_double * (end // 8)).from_address(base), np.float64)
+        old, hits = data.time, None
+        try:
+            for s in (1234.5678125, -9876.25, 3.0e-300):
+                data.time = s
+                h = set(np.flatnonzero(arr == s).tolist())
+                hits = h if hits is None else hits & h
+        finally:
+            data.time = old
+        if not hits or len(hits) != 1:
+            raise RuntimeError(f"offsetof(mjData, time) not found ({hits})")
+        _TIME_OFFSET = hits.pop() * 8
+    return _TIME_OFFSET
+
+
+def _unchanged(obj, name: str) -> bool:
+    """Whether ``obj.name`` is the library's method: not replaced on the instance (e.g. a test
+    or a user wrapping it) nor overridden by a subclass outside vmsctl; otherwise the Python
+    callback runs, so that the replacement is what gets called."""
+    if name in vars(obj):
+        return False
+    return getattr(type(obj), name).__module__.startswith("vmsctl.")
+
+
+class CompiledCallback:
+    """The context of one closed loop (see the module docstring); ``build`` gives None when
+    the configuration is not covered (the Python callback runs instead)."""
+
+    def __init__(self):
+        self.arrays: dict[str, np.ndarray] = {}
+
+    @classmethod
+    def build(cls, controller, disturbance, data: mujoco.MjData, sampled: bool):
+        if not K.HAVE_NUMBA or not _unchanged(controller, "evaluate") \
+                or not _unchanged(disturbance, "apply"):
+            return None
+        fp = controller._fast_path()
+        form = disturbance.compiled_form()
+        if fp is None or not fp.fast_alloc or form is None:
+            return None
+        self = cls()
+        self.fp, self.data, self.model = fp, data, fp.model
+        fp.prepare(data)  # binds the data, refreshes ip/fsc/gains from the controller
+        dist, dsc = form
+        nv, nu = fp.nv, fp.nu
+        st = np.zeros(K.CB_NSTATE, dtype=np.int64)
+        st[K.CB_MODE] = 1 if sampled else 0
+        m, d = self.model, data
+        arrays = dict(zip(("ip", "fsc", "dims", "offs", "tasks", "tfp", "Kp", "Kd", "Ks",
+                           "bodies", "bfp", "dof_parent", "dof_quat", "dof_body", "geoms",
+                           "gfp", "boxes", "bxfp", "actfp"), fp.static, strict=True))
+        arrays.update(
+            qpos=d.qpos, qvel=d.qvel, M0=fp.M0, xipos=d.xipos, ximat=d.ximat, cdof=d.cdof,
+            cdof_dot=d.cdof_dot, cvel=d.cvel, subtree_com=d.subtree_com, site_xpos=d.site_xpos,
+            site_xmat=d.site_xmat, geom_xpos=d.geom_xpos, actuator_moment=d.actuator_moment,
+            moment_rownnz=d.moment_rownnz, moment_rowadr=d.moment_rowadr,
+            moment_colind=d.moment_colind, out=np.zeros(fp.size),
+            ranks=np.zeros(len(fp.dims), dtype=np.int64), ws=fp.ws, M=d.M,
+            M_rownnz=m.M_rownnz, M_rowadr=m.M_rowadr, M_colind=m.M_colind, ctrl=d.ctrl,
+            qfrc_applied=d.qfrc_applied, xmat=d.xmat, state=st,
+            last_out=np.full(fp.size, np.nan), last_ranks=np.zeros(len(fp.dims), np.int64),
+            u_hold=np.zeros(nu), err_buf=np.full(fp.m, np.nan),
+            dist=np.ascontiguousarray(dist, dtype=float), dsc=np.asarray(dsc, dtype=float),
+        )
+        ints = {"ip", "dims", "offs", "tasks", "bodies", "dof_parent", "dof_quat", "dof_body",
+                "geoms", "boxes", "ranks", "state", "last_ranks"}
+        int32s = {"moment_rownnz", "moment_rowadr", "moment_colind", "M_rownnz", "M_rowadr",
+                  "M_colind"}
+        ctx = [int(d._address), time_offset(d)]
+        for name in K.CB_ARRAYS:
+            a = arrays[name]
+            want = np.int64 if name in ints else np.int32 if name in int32s else np.float64
+            if a.dtype != want or not a.flags.c_contiguous or a.ndim > 2:
+                raise TypeError(f"compiled callback: {name} is {a.dtype} {a.shape}, "
+                                f"expected C-contiguous {np.dtype(want).name}")
+            n0 = a.shape[0] if a.ndim else 1
+            n1 = a.shape[1] if a.ndim == 2 else 0
+            ctx += [int(a.ctypes.data), n0, n1]
+        self.arrays = arrays
+        self.ctx = np.array(ctx, dtype=np.int64)
+        self.state = st
+        self.nv, self.nu = nv, nu
+        return self
+
+    @contextmanager
+    def installed(self):
+        """MuJoCo's control callback is the compiled one for a ``with`` block (restored after,
+        also on error)."""
+        fn = _cfunc()
+        prev = mujoco.get_mjcb_control()
+        _SLOT[1] = self.ctx.size
+        _SLOT[0] = self.ctx.ctypes.data
+        mujoco.set_mjcb_control(fn.ctypes)
+        try:
+            yield self
+        finally:
+            mujoco.set_mjcb_control(prev)
+            _SLOT[0] = 0
+            _SLOT[1] = 0
+
+    def begin_step(self, sample_due: bool) -> None:
+        self.state[K.CB_STAGE] = 0
+        self.state[K.CB_SAMPLE_DUE] = 1 if sample_due else 0
+
+    @property
+    def status(self) -> int:
+        return int(self.state[K.CB_STATUS])
+
+    def status_message(self) -> str:
+        code = self.status
+        if code == K.CB_ERR_M_NOT_PD:
+            return "ValueError: the inertia matrix M is not symmetric positive definite"
+        if code == K.CB_ERR_WRONG_DATA:
+            return "RuntimeError: the compiled callback was called for another MjData"
+        return ""
+
+    def last_output(self):
+        """The stage-1 output of the last evaluated step (a view of the context's buffer)."""
+        from .controller import _FastOutput
+
+        return _FastOutput(self.fp, self.arrays["last_out"], self.arrays["last_ranks"], None)
+
+    @property
+    def last_error(self) -> np.ndarray:
+        """The task error at the last step start between samples (sampled mode)."""
+        return self.arrays["err_buf"]
+
+    @property
+    def u_hold(self) -> np.ndarray:
+        return self.arrays["u_hold"]
+
+    @property
+    def evaluations(self) -> int:
+        return int(self.state[K.CB_NEVAL])
+
+    @property
+    def calls(self) -> int:
+        return int(self.state[K.CB_CALLS])
