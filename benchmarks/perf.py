@@ -7,8 +7,11 @@ Measures, in one run on this machine (one process, one core unless stated):
   the flow, law, allocation) at the paper's initial state, default backend (numba: the fused
   kernel :func:`vmsctl._kernels.fused_evaluate`);
 - ``controller_eval_us_numpy``: the same with the numpy reference backend;
-- ``rtf_callback``: closed loop, controller at every RK4 stage, simulated s per wall s;
-- ``rtf_sampled``: closed loop, 1 kHz zero-order hold;
+- ``compiled_stage_us``: one RK4 stage of the compiled control callback (disturbance, M,
+  fused evaluation, ctrl; no Python), from closed-loop steps minus bare steps;
+- ``rtf_callback``: closed loop, controller at every RK4 stage, simulated s per wall s, with
+  the default compiled callback (``rtf_callback_python``: ``sim.compiled=false``);
+- ``rtf_sampled``: closed loop, 1 kHz zero-order hold (``rtf_sampled_python`` likewise);
 - ``sweep_wall_s_basic`` / ``sweep_wall_s_joblib``: the Table 2 sweep (4 laws) through the real
   Hydra launchers, basic and joblib (2 workers), with ``scenario.duration`` = --sweep-duration
   (0 skips them); ``sweep_duration_s`` records which duration was measured;
@@ -79,11 +82,37 @@ def controller_eval_us(mjcf: str | None = None, backend: str = "numba") -> float
     return _median_us(lambda: e.controller.evaluate(e.data), 100)
 
 
-def rtf(control: str, duration: float) -> float:
-    e = Experiment(_conf(**{"sim.control": control, "scenario.duration": duration,
-                            "scenario.transient": 0.0}))
-    r = e.run()
+def rtf(control: str, duration: float, compiled: bool = True) -> float:
+    """Simulated s per wall s of the closed loop (recorder included), after a warm-up run that
+    loads the compiled kernels and builds the process's C callback."""
+    over = {"sim.control": control, "scenario.duration": duration, "scenario.transient": 0.0,
+            "sim.compiled": compiled}
+    Experiment(_conf(**{**over, "scenario.duration": 0.01})).run()
+    r = Experiment(_conf(**over)).run()
+    assert r.metrics["callback"] == ("compiled" if compiled else "python"), r.metrics["callback"]
     return float(r.metrics["rtf"])
+
+
+def compiled_stage_us() -> float:
+    """One RK4 stage of the compiled callback (disturbance, M, fused evaluation, ctrl): the
+    time of a closed-loop mj_step minus a bare plant step, over 4, measured back to back."""
+    from vmsctl._callback import CompiledCallback
+
+    e = Experiment(_conf())
+    m, d = e.model, e.data
+    cb = CompiledCallback.build(e.controller, e.disturbance, d, sampled=False)
+
+    def step():
+        cb.begin_step(True)
+        mujoco.mj_step(m, d)
+
+    with cb.installed():
+        step()
+        loop = _median_us(step, 500)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    bare = _median_us(lambda: mujoco.mj_step(m, d), 500)
+    return (loop - bare) / 4.0
 
 
 def sweep_wall(launcher: str, duration: float) -> float:
@@ -118,7 +147,11 @@ t1 = time.perf_counter()
 decompose_kernel(np.eye(2, 3), np.array([1, 1]), np.eye(3), 0.01, np.zeros(2, dtype=np.int64),
                  False)  # the compiled decomposition (law_inputs, ControlOutput.decomposition)
 t2 = time.perf_counter()
-print(json.dumps({"fused_evaluate": t1 - t0, "decompose_kernel": t2 - t1}))
+from vmsctl._callback import _cfunc
+_cfunc()  # the compiled callback's stage function (cached) and the process's C callback
+t3 = time.perf_counter()
+print(json.dumps({"fused_evaluate": t1 - t0, "decompose_kernel": t2 - t1,
+                  "compiled_callback": t3 - t2}))
 """
 
 
@@ -151,8 +184,11 @@ def main(argv: list[str] | None = None) -> dict:
     rep["controller_eval_us"] = controller_eval_us()
     rep["controller_eval_us_numpy"] = controller_eval_us(backend="numpy")
     rep["eval_over_step"] = rep["controller_eval_us"] / rep["plant_step_us"]
+    rep["compiled_stage_us"] = compiled_stage_us()
     rep["rtf_callback"] = rtf("callback", a.rtf_duration)
     rep["rtf_sampled"] = rtf("sampled", a.rtf_duration)
+    rep["rtf_callback_python"] = rtf("callback", a.rtf_duration, compiled=False)
+    rep["rtf_sampled_python"] = rtf("sampled", a.rtf_duration, compiled=False)
     rep["rtf_duration_s"] = a.rtf_duration
     rep["controller_eval_us_snake"] = {str(n): snake_eval_us(n) for n in (8, 16, 32)}
     rep["numba_first_compile"] = numba_first_compile()

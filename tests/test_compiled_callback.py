@@ -1,0 +1,213 @@
+"""The compiled control callback (vmsctl._callback) against the Python callback.
+
+Both compute the same closed loop; on the same configuration their metrics and recorded time
+series are bit-identical (the stage function calls the same compiled kernel on the same
+inputs; M from MuJoCo's sparse inertia equals mj_fullM exactly). Configurations the compiled
+callback does not cover fall back to the Python one, and errors come back as statuses.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from vmsctl import _callback
+from vmsctl.config import ExperimentConf
+from vmsctl.disturbances import ConstantDisturbance
+from vmsctl.simulate import Experiment
+
+VOLATILE = {"wall_time", "rtf", "callback"}
+
+
+@pytest.fixture(autouse=True)
+def no_callback_left():
+    assert mujoco.get_mjcb_control() is None
+    yield
+    left = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(None)
+    assert left is None, "a control callback was left installed"
+    assert _callback._SLOT[0] == 0, "the compiled callback's context was left active"
+
+
+def conf(law="csma", duration=0.2, transient=0.1, **over) -> ExperimentConf:
+    c = ExperimentConf()
+    c.quiet = True
+    c.controller.name = law
+    c.scenario.duration = duration
+    c.scenario.transient = transient
+    for k, v in over.items():
+        sec, key = k.split(".")
+        setattr(getattr(c, sec), key, v)
+    return c
+
+
+def run_both(c: ExperimentConf):
+    out = {}
+    for compiled in (True, False):
+        c.sim.compiled = compiled
+        out[compiled] = Experiment(c).run()
+    assert out[True].metrics["callback"] == "compiled"
+    assert out[False].metrics["callback"] == "python"
+    return out[True], out[False]
+
+
+def assert_same_run(a, b):
+    assert a.status == b.status and a.message == b.message
+    for k, v in a.metrics.items():
+        if k in VOLATILE:
+            continue
+        w = b.metrics[k]
+        if isinstance(v, float) and np.isnan(v):
+            assert np.isnan(w), k
+        else:
+            assert v == w, k
+    assert list(a.timeseries.columns) == list(b.timeseries.columns)
+    np.testing.assert_array_equal(a.timeseries.to_numpy(), b.timeseries.to_numpy())
+
+
+@pytest.mark.parametrize("law", ["standard", "hydrodynamic", "smc", "csma"])
+def test_compiled_equals_python_callback_mode(law):
+    a, b = run_both(conf(law))
+    assert a.status == "ok"
+    assert a.metrics["callback_calls"] == 4 * a.metrics["n_steps"]
+    assert a.metrics["controller_evaluations"] == 4 * a.metrics["n_steps"]
+    assert_same_run(a, b)
+
+
+def test_compiled_equals_python_sampled_mode_250hz():
+    a, b = run_both(conf(**{"sim.control": "sampled", "sim.control_rate": 250.0}))
+    assert a.metrics["controller_evaluations"] == a.metrics["n_steps"] // 4
+    assert_same_run(a, b)
+
+
+@pytest.mark.parametrize("kind,params", [
+    ("none", {}),
+    ("step", {"value": 2.0, "t_start": 0.05}),
+    ("sinusoid", {"value": 3.0, "frequency": 5.0}),
+    ("noise", {"value": 2.0, "bandwidth": 4.0, "seed": 3}),
+    ("current", {"current": [0.2, -0.1, 0.0]}),
+])
+def test_compiled_equals_python_for_each_disturbance(kind, params):
+    c = conf(duration=0.1, transient=0.05)
+    c.disturbance.kind = kind
+    for k, v in params.items():
+        setattr(c.disturbance, k, v)
+    a, b = run_both(c)
+    if kind in ("noise", "sinusoid"):
+        # the kernel's sin may differ from math.sin / numpy's by an ulp, and numpy sums the
+        # noise's 32 sinusoids pairwise; equal to round-off
+        np.testing.assert_allclose(a.timeseries.to_numpy(float), b.timeseries.to_numpy(float),
+                                   rtol=1e-9, atol=1e-12)
+    else:
+        assert_same_run(a, b)
+
+
+@pytest.mark.parametrize("kind", ["constant", "step", "sinusoid", "noise", "none", "current"])
+def test_compiled_disturbance_form_maps_like_paper_to_qfrc(aiauv, random_state, kind):
+    """The kernel's f(t) -> qfrc_applied ([R f_lin, f_ang, f_joints], R of a random base
+    orientation) equals Disturbance.apply at several times (the step's gate included)."""
+    from vmsctl import _kernels as K
+    from vmsctl.disturbances import make_disturbance
+
+    dist = make_disturbance(aiauv, kind, value=np.linspace(-2, 3, aiauv.nv), t_start=0.3,
+                            frequency=2.0, bandwidth=3.0, seed=1, current=[0.1, 0, 0])
+    d = random_state(aiauv, 11)
+    table, params = dist.compiled_form()
+    ref = np.empty(aiauv.nv)
+    got = np.empty(aiauv.nv)
+    for t in (0.0, 0.29, 0.3, 0.77, 4.1):
+        dist.apply(d, t)
+        ref[:] = d.qfrc_applied
+        K._cb_disturbance(t, table, params, d.xmat, got)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+    assert (kind in ("none", "current")) == (not np.any(ref))
+
+
+def test_full_m_from_the_sparse_inertia_is_mj_fullM(aiauv, random_state):
+    from vmsctl import _kernels as K
+
+    m = aiauv.model
+    d = random_state(aiauv, 5)
+    ref = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, ref)
+    M = np.full((m.nv, m.nv), np.nan)
+    K._cb_full_m(d.M, m.M_rownnz, m.M_rowadr, m.M_colind, M)
+    np.testing.assert_array_equal(M, ref)
+
+
+def test_time_offset_reads_the_stage_time(aiauv):
+    import ctypes
+
+    d = mujoco.MjData(aiauv.model)
+    off = _callback.time_offset(d)
+    for t in (0.0, 1.25, -3.5e7):
+        d.time = t
+        assert ctypes.c_double.from_address(d._address + off).value == t
+
+
+def test_uncovered_configurations_fall_back_to_python():
+    # bounded allocation: not in the fused kernel
+    r = Experiment(conf(duration=0.02, transient=0.01, **{"controller.allocation": "bounded"})
+                   ).run()
+    assert r.status == "ok" and r.metrics["callback"] == "python"
+    # numpy backend, finite differences, and sim.compiled=false
+    for over in ({"controller.backend": "numpy"}, {"controller.derivatives": "fd"},
+                 {"sim.compiled": False}):
+        r = Experiment(conf(duration=0.01, transient=0.005, **over)).run()
+        assert r.status == "ok" and r.metrics["callback"] == "python", over
+    # a user disturbance (subclass overriding paper_force) and a wrapped evaluate
+
+    class Wobble(ConstantDisturbance):
+        def paper_force(self, t):
+            return self.f * np.cos(t)
+
+    exp = Experiment(conf(duration=0.01, transient=0.005))
+    exp.disturbance = Wobble(exp.plant, 0.5)
+    r = exp.run()
+    assert r.metrics["callback"] == "python"
+    exp = Experiment(conf(duration=0.01, transient=0.005))
+    calls = []
+    orig = exp.controller.evaluate
+
+    def counted(data, t=None):
+        calls.append(1)
+        return orig(data, t)
+
+    exp.controller.evaluate = counted
+    r = exp.run()
+    assert r.metrics["callback"] == "python" and len(calls) == 40
+
+
+def test_compiled_callback_ignores_another_mjdata_and_reports_it():
+    """The callback is process-global: stepping a second MjData while it is installed leaves
+    that MjData's ctrl alone and sets a status the loop turns into a failed run."""
+    exp = Experiment(conf(duration=0.01, transient=0.005))
+    cb = _callback.CompiledCallback.build(exp.controller, exp.disturbance, exp.data,
+                                          sampled=False)
+    assert cb is not None
+    other = mujoco.MjData(exp.model)
+    other.ctrl[:] = 0.25
+    with cb.installed():
+        cb.begin_step(True)
+        mujoco.mj_step(exp.model, other)
+    assert cb.status == _callback.K.CB_ERR_WRONG_DATA
+    assert "another MjData" in cb.status_message()
+    np.testing.assert_array_equal(other.ctrl, 0.25)
+    assert mujoco.get_mjcb_control() is None
+
+
+def test_inertia_not_positive_definite_is_a_failed_run(monkeypatch):
+    """A non-PD M inside the compiled stage: status, ctrl = 0, the run is 'failed' with the
+    Python path's message, and the callback is removed."""
+    exp = Experiment(conf(duration=0.01, transient=0.005))
+    exp.controller.model_error = type(exp.controller.model_error)(-1.0, 1.0)  # M_hat = -M
+    r = exp.run()
+    assert r.metrics["callback"] == "compiled"
+    assert r.status == "failed"
+    assert "not symmetric positive definite" in r.message
+    c = conf(duration=0.01, transient=0.005, **{"sim.compiled": False})
+    exp2 = Experiment(c)
+    exp2.controller.model_error = type(exp2.controller.model_error)(-1.0, 1.0)
+    r2 = exp2.run()
+    assert r2.status == "failed" and "not symmetric positive definite" in r2.message
