@@ -172,6 +172,10 @@ class CompiledCallback:
             ctx += [int(a.ctypes.data), n0, n1]
         self.arrays = arrays
         self.ctx = np.array(ctx, dtype=np.int64)
+        from .controller import _FastOutput
+
+        self._last = _FastOutput(fp, arrays["last_out"], arrays["last_ranks"], None)
+        self._last_err = fp.view(arrays["last_out"], "error")
         self.state = st
         self.nv, self.nu = nv, nu
         return self
@@ -209,10 +213,17 @@ class CompiledCallback:
         return ""
 
     def last_output(self):
-        """The stage-1 output of the last evaluated step (a view of the context's buffer)."""
-        from .controller import _FastOutput
+        """The stage-1 output of the last evaluated step: one object over the context's fixed
+        buffer, its lazily computed parts reset (valid until the next step)."""
+        out = self._last
+        out._alloc = None
+        out._dec = None
+        return out
 
-        return _FastOutput(self.fp, self.arrays["last_out"], self.arrays["last_ranks"], None)
+    @property
+    def last_task_error(self) -> np.ndarray:
+        """x~ of the last evaluated stage 1 (a fixed view of the output buffer)."""
+        return self._last_err
 
     @property
     def last_error(self) -> np.ndarray:

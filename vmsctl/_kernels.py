@@ -284,7 +284,7 @@ def _jacobi_core(A, n, d, U, S, Vt, R, warm, nrm, Ucp, order):
 @_jit
 def _decomp_ws_size(m, d, nmax):
     """(float, int) workspace sizes of :func:`_decomp_fused`."""
-    return (2 * m * d + 6 * d * d + 2 * d * m + 8 * nmax * d + 7 * nmax * nmax + 4 * nmax
+    return (3 * m * d + 6 * d * d + 3 * d * m + 8 * nmax * d + 7 * nmax * nmax + 4 * nmax
             + d, m + nmax)
 
 
@@ -315,6 +315,8 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
     JL = wk[w0:w0 + m * d].reshape((m, d))
     w0 += m * d
     JLd = wk[w0:w0 + m * d].reshape((m, d))
+    w0 += m * d
+    JLt = wk[w0:w0 + m * d].reshape((m, d))
     w0 += m * d
     Ptil = wk[w0:w0 + d * d].reshape((d, d))
     w0 += d * d
@@ -370,52 +372,26 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
     pt = wk[w0:w0 + d]
     active_col = wi[:m]
     order = wi[m:m + nmax]
-    # JL = J L^{-T} (W upper triangular); joint-task rows are a gather
-    for i in range(m):
-        for c in range(d):
-            JL[i, c] = 0.0
-    for i in range(m):
-        for k in range(d):
-            jik = J[i, k]
-            if jik != 0.0:
-                for c in range(k, d):
-                    JL[i, c] += jik * W[k, c]
+    # JL = J L^{-T} (the larger products go to BLAS: several times faster than loops here)
+    np.dot(J, W, JL)
     # the Cholesky factor's rate: G = L^{-1} Md L^{-T} = W^T Md W, L_dot = L Phi with
     # Phi = tril(G) - diag(G) / 2, so (L^{-T})_dot = Wd = -W Phi^T (upper triangular)
-    for a in range(d):  # E1 = Md W
-        for c in range(d):
-            sacc = 0.0
-            for k in range(c + 1):
-                sacc += Md[a, k] * W[k, c]
-            E1[a, c] = sacc
-    for a in range(d):  # G = W^T E1, lower triangle only
-        for c in range(a + 1):
-            sacc = 0.0
-            for k in range(a + 1):
-                sacc += W[k, a] * E1[k, c]
-            G[a, c] = sacc
+    np.dot(Md, W, E1)
+    np.dot(W.T, E1, G)
+    for a in range(d):  # G -> Phi
         G[a, a] *= 0.5
-    for a in range(d):  # Wd[a, c] = -sum_k W[a, k] Phi[c, k], k <= c, k >= a
+        for c in range(a + 1, d):
+            G[a, c] = 0.0
+    np.dot(W, G.T, Wd)
+    for a in range(d):
         for c in range(d):
-            Wd[a, c] = 0.0
-        for c in range(a, d):
-            sacc = 0.0
-            for k in range(a, c + 1):
-                sacc += W[a, k] * G[c, k]
-            Wd[a, c] = -sacc
+            Wd[a, c] = -Wd[a, c]
     # JLd = Jd W + J Wd
+    np.dot(Jd, W, JLd)
+    np.dot(J, Wd, JLt)
     for i in range(m):
         for c in range(d):
-            JLd[i, c] = 0.0
-        for k in range(d):
-            jdk = Jd[i, k]
-            if jdk != 0.0:
-                for c in range(k, d):
-                    JLd[i, c] += jdk * W[k, c]
-            jik = J[i, k]
-            if jik != 0.0:
-                for c in range(k, d):
-                    JLd[i, c] += jik * Wd[k, c]
+            JLd[i, c] += JLt[i, c]
     for a in range(d):
         for c in range(d):
             Ptil[a, c] = 0.0
@@ -562,22 +538,17 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
             for c in range(d):
                 Ptil[a, c] -= pt[c]
         removed += k
-    # Jbar^+ = L^{-T} Ainv and its rate Wd Ainv + W Ainvd (active columns only; the others
-    # stay 0). Row rr as axpys over Ainv's rows: the same summation order per entry.
+    # Jbar^+ = L^{-T} Ainv and its rate Wd Ainv + W Ainvd (inactive columns exactly 0)
+    np.dot(W, Ainv, Jp)
+    np.dot(Wd, Ainv, Jpd)
+    np.dot(W, Ainvd, Ainv)  # Ainv is free now: W Ainvd
     for rr in range(d):
-        for col in range(m):
-            Jp[rr, col] = 0.0
-            Jpd[rr, col] = 0.0
-        for k in range(rr, d):
-            wk_ = W[rr, k]
-            wdk = Wd[rr, k]
-            for col in range(m):
-                Jp[rr, col] += wk_ * Ainv[k, col]
-                Jpd[rr, col] += wdk * Ainv[k, col] + wk_ * Ainvd[k, col]
         for col in range(m):
             if active_col[col] == 0:
                 Jp[rr, col] = 0.0
                 Jpd[rr, col] = 0.0
+            else:
+                Jpd[rr, col] += Ainv[rr, col]
     return True
 
 

@@ -229,6 +229,7 @@ class _ClosedLoop:
         rows: list[dict] = []
         status, message = "ok", ""
         warn = d.warning.number  # a live view of MuJoCo's warning counters
+        qpos_v, qvel_v = d.qpos, d.qvel  # live views (an attribute access makes a new one)
         n_warn0 = int(warn.sum())
         prev_ranks = None
         switches = 0
@@ -259,18 +260,19 @@ class _ClosedLoop:
                     if cb.status:
                         status, message = "failed", f"controller raised {cb.status_message()}"
                         break
-                    if self.sample_due:
-                        self.last = cb.last_output()
-                    else:
-                        self.last_error = cb.last_error
                     u_now = cb.u_hold
+                    if self.sample_due:
+                        out = self.last = cb.last_output()
+                        err, ranks = cb.last_task_error, out.ranks
+                    else:
+                        out, err = self.last, cb.last_error
                 else:
                     u_now = self.u_hold
-                out = self.last
-                if self.sample_due:
-                    err, ranks = out.error, out.ranks
-                else:
-                    err = self.last_error
+                    out = self.last
+                    if self.sample_due:
+                        err, ranks = out.error, out.ranks
+                    else:
+                        err = self.last_error
                 t = k * dt  # the stage-1 evaluation was at the step start
                 t_arr[k] = t
                 u_arr[k] = u_now  # the stage-1 command (callback) or the held one
@@ -291,7 +293,7 @@ class _ClosedLoop:
                                           thr, mot, u_arr[k]))
                 # divergence checks at the step end (a sum is non-finite iff an entry is)
                 emax = float(np.abs(err).max())
-                if not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
+                if not math.isfinite(float(qpos_v.sum()) + float(qvel_v.sum())):
                     status, message = "diverged", f"non-finite state at t={t + dt:.4f} s"
                 elif int(warn.sum()) > n_warn0:
                     kinds = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning)
@@ -361,34 +363,37 @@ class _ClosedLoop:
         for key, i in (("ee", ee_i), ("base", base_i)):
             if i is None:
                 continue
-            s = slice(offs[i], offs[i] + 6)
-            row[f"{key}_pos_err"] = float(np.linalg.norm(err[s][:3]))
-            row[f"{key}_ori_err"] = float(np.linalg.norm(err[s][3:]))
-        act = [abs(err[offs[i]]) for i in joint_idx if ranks[i] > 0]
-        ina = [abs(err[offs[i]]) for i in joint_idx if ranks[i] == 0]
+            e = err[offs[i]:offs[i] + 6].tolist()
+            row[f"{key}_pos_err"] = math.hypot(e[0], e[1], e[2])
+            row[f"{key}_ori_err"] = math.hypot(e[3], e[4], e[5])
+        el, rl = err.tolist(), ranks.tolist()
+        act = [abs(el[offs[i]]) for i in joint_idx if rl[i] > 0]
+        ina = [abs(el[offs[i]]) for i in joint_idx if rl[i] == 0]
         row["joint_active_err_l1"] = float(sum(act))
         row["joint_inactive_err_l1"] = float(sum(ina))
         row["n_active_joint_tasks"] = len(act)
-        row["rank_total"] = int(np.sum(ranks))
+        row["rank_total"] = int(sum(rl))
         names = self.exp.plant.names
         if out is not None:
-            s_vec, tau = out.s, out.tau
-            sat = out.allocation.saturated
-            row["s_norm"] = float(np.linalg.norm(s_vec))
-            row["tau_norm"] = float(np.linalg.norm(tau))
-            row["residual_norm"] = float(np.linalg.norm(out.allocation.residual))
-            row["n_saturated"] = int(np.sum(sat))
+            s_vec, tau = out.s.tolist(), out.tau.tolist()
+            alloc = out.allocation
+            sat = alloc.saturated.tolist()
+            row["s_norm"] = math.hypot(*s_vec)
+            row["tau_norm"] = math.hypot(*tau)
+            row["residual_norm"] = math.hypot(*alloc.residual.tolist())
+            row["n_saturated"] = int(sum(sat))
             cols = self._vector_columns()
-            row.update(zip(cols["s"], map(float, s_vec), strict=True))
-            row.update(zip(cols["tau"], map(float, tau), strict=True))
+            row.update(zip(cols["s"], s_vec, strict=True))
+            row.update(zip(cols["tau"], tau, strict=True))
             row.update(zip(cols["sat"], map(bool, sat), strict=True))
-        row["thrust_l1"] = float(np.sum(np.abs(u[thr])))
-        row["torque_l1"] = float(np.sum(np.abs(u[mot])))
+        ul = u.tolist()
+        row["thrust_l1"] = float(sum(abs(ul[a]) for a in thr))
+        row["torque_l1"] = float(sum(abs(ul[a]) for a in mot))
         for a, n in zip(thr, names["thrusters"], strict=True):
-            row[f"u_{n}"] = float(u[a])
+            row[f"u_{n}"] = ul[a]
         for a, n in zip(mot, names["motors"], strict=True):
-            row[f"u_{n}"] = float(u[a])
-        for i, r in enumerate(ranks):
+            row[f"u_{n}"] = ul[a]
+        for i, r in enumerate(rl):
             row[f"rank_{i}"] = int(r)
         return row
 
