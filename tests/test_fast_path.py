@@ -215,18 +215,28 @@ def test_model_terms_equal_dynamics(vms: Plant, seed):
 
 
 @pytest.mark.parametrize("shape", [(6, 14), (3, 9), (6, 6), (2, 5)])
-def test_jacobi_svd_equals_lapack(shape):
+def test_gram_svd_equals_lapack(shape):
+    """The fused kernel's SVD (Jacobi on the Gram matrix): singular values to 1e-12 relative
+    at a 1e-3 spread (1e-9 at 1e-6: the eps S_max^2 / S error of the Gram route), a
+    reconstruction to 1e-13, orthonormal factors; a rank-deficient block gives S = 0."""
     rng = np.random.default_rng(sum(shape))
     n, dd = shape
-    for scale in (1.0, 1e-3):
+    ws = (np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n, dtype=np.int64))
+    for scale, rtol in ((1.0, 1e-12), (1e-3, 1e-12), (1e-6, 1e-9)):
         A = rng.normal(size=shape) * np.geomspace(1.0, scale, n)[:, None]
-        U, S, Vt, R = np.empty((n, n)), np.empty(n), np.empty((n, dd)), np.empty((n, dd))
-        K._jacobi_svd(A, n, dd, U, S, Vt, R)
+        U, S, Vt = np.empty((n, n)), np.empty(n), np.empty((n, dd))
+        K._gram_svd(A, n, dd, U, S, Vt, *ws)
         S_ref = np.linalg.svd(A, compute_uv=False)
-        np.testing.assert_allclose(S, S_ref, rtol=1e-12)
+        np.testing.assert_allclose(S, S_ref, rtol=rtol)
         assert rel((U * S) @ Vt, A) < 1e-13
         np.testing.assert_allclose(U.T @ U, np.eye(n), atol=1e-13)
-        np.testing.assert_allclose(Vt @ Vt.T, np.eye(n), atol=1e-13)
+        np.testing.assert_allclose(Vt @ Vt.T, np.eye(n), atol=1e-12)
+    A = rng.normal(size=shape)
+    A[-1] = 0.5 * A[0] - 2.0 * A[1] if n > 2 else 3.0 * A[0]
+    U, S, Vt = np.empty((n, n)), np.empty(n), np.empty((n, dd))
+    K._gram_svd(A, n, dd, U, S, Vt, *ws)
+    assert S[-1] < 1e-7 * S[0]
+    assert rel((U * S) @ Vt, A) < 1e-12
 
 
 def test_non_positive_definite_inertia_raises(aiauv):

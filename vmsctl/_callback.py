@@ -155,6 +155,7 @@ class CompiledCallback:
             last_out=np.full(fp.size, np.nan), last_ranks=np.zeros(len(fp.dims), np.int64),
             u_hold=np.zeros(nu), err_buf=np.full(fp.m, np.nan),
             dist=np.ascontiguousarray(dist, dtype=float), dsc=np.asarray(dsc, dtype=float),
+            summary=np.full(3, np.nan),
         )
         ints = {"ip", "dims", "offs", "tasks", "bodies", "dof_parent", "dof_quat", "dof_body",
                 "geoms", "boxes", "ranks", "state", "last_ranks"}
@@ -195,6 +196,20 @@ class CompiledCallback:
             mujoco.set_mjcb_control(prev)
             _SLOT[0] = 0
             _SLOT[1] = 0
+
+    def set_summary(self, ee_row: int | None, pose: bool) -> None:
+        """Which rows of x~ the per-step summary's end-effector norms take: a pose task at
+        ``ee_row`` (position and orientation), a position task (``pose`` false), or none."""
+        st = self.state
+        st[K.CB_EE_ROW] = 0 if ee_row is None else int(ee_row)
+        st[K.CB_EE_KIND] = (K.CB_EE_NONE if ee_row is None else
+                            K.CB_EE_POSE if pose else K.CB_EE_POS)
+
+    @property
+    def summary(self) -> np.ndarray:
+        """[|x~_ee,pos|, |x~_ee,ori|, max |x~|] of the last step's stage 1 (NaN: no such
+        task)."""
+        return self.arrays["summary"]
 
     def begin_step(self, sample_due: bool) -> None:
         self.state[K.CB_STAGE] = 0

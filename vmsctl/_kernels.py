@@ -129,7 +129,8 @@ else:  # pragma: no cover
 # - body/site/geom Jacobians and their time derivatives are MuJoCo's ``mj_jac`` /
 #   ``mj_jacDot`` formulas (engine_core_util.c) on ``cdof``, ``cdof_dot``, ``cvel``,
 #   ``subtree_com`` over each body's dof chain (checked against MuJoCo to 1e-12);
-# - the SVD of each task block (n x d, n <= d) is a one-sided Jacobi SVD;
+# - the SVD of each task block (n x d, n <= d) is a Jacobi eigen-decomposition of its Gram
+#   matrix (n x n);
 # - the rates along the flow (Jbar^+_dot, (Jbar Jbar^+)_dot, v_r_dot) are the analytic ones of
 #   vmsctl.hierarchy.decomposition_rate, computed in the same pass as the decomposition;
 # - Gamma and Delta are never formed: the laws need (Gamma_d + a Delta_d) v_r +
@@ -185,76 +186,62 @@ def _inv_lower_T(L, W):
 
 
 @_jit
-def _jacobi_svd(A, n, d, U, S, Vt, R, warm=False):
-    """A (n x d, n <= d) = U diag(S) Vt, one-sided Jacobi on the rows; S descending.
-
-    R is an (n x d) workspace. U (n x n), S (n), Vt (n x d). With ``warm``, U holds an
-    orthogonal starting guess (the left singular vectors at a nearby state): the rotations
-    start from U^T A, which converges in fewer sweeps to the same decomposition.
-    """
-    _jacobi_core(A, n, d, U, S, Vt, R, warm, np.empty(n), np.empty((n, n)),
-                 np.empty(n, dtype=np.int64))
-
-
-@_jit
-def _jacobi_core(A, n, d, U, S, Vt, R, warm, nrm, Ucp, order):
-    """:func:`_jacobi_svd` on the leading n rows / n x n block of its (possibly larger)
-    arrays, with workspaces nrm (>= n), Ucp (>= n x n), order (>= n, int64)."""
-    if warm:
-        for i in range(n):
+def _gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order):
+    """A (n x d, n <= d) = U diag(S) Vt from the eigen-decomposition of the Gram matrix
+    G = A A^T = U diag(S^2) U^T (cyclic Jacobi, n x n), then Vt = diag(1/S) U^T A; S
+    descending. About a quarter faster than a one-sided Jacobi SVD on the rows for the task
+    blocks here (n <= 6, d = 14; 3.0 vs 4.1 us measured). Singular values follow from
+    eigenvalues, so a
+    small one carries an absolute error of about eps S_max^2 / S (1e-14 relative at
+    S_max / S = 100, far below what the cut-off or the 1e-10 backend agreement can see).
+    Workspaces: G (>= n x n), nrm (>= n), Ucp (>= n x n), order (>= n, int64)."""
+    for a in range(n):
+        for b in range(a + 1):
+            sacc = 0.0
             for c in range(d):
-                s = 0.0
-                for k in range(n):
-                    s += U[k, i] * A[k, c]
-                R[i, c] = s
-    else:
-        for i in range(n):
-            for c in range(d):
-                R[i, c] = A[i, c]
-            for j in range(n):
-                U[i, j] = 0.0
-            U[i, i] = 1.0
+                sacc += A[a, c] * A[b, c]
+            G[a, b] = sacc
+            G[b, a] = sacc
+        for b in range(n):
+            U[a, b] = 0.0
+        U[a, a] = 1.0
     for _sweep in range(60):
         rotated = False
         for p in range(n - 1):
             for q in range(p + 1, n):
-                alpha = 0.0
-                beta = 0.0
-                gamma = 0.0
-                for c in range(d):
-                    a = R[p, c]
-                    b = R[q, c]
-                    alpha += a * a
-                    beta += b * b
-                    gamma += a * b
-                if gamma == 0.0 or abs(gamma) <= 1e-15 * np.sqrt(alpha * beta):
+                gpq = G[p, q]
+                if gpq == 0.0 or abs(gpq) <= 1e-15 * np.sqrt(abs(G[p, p] * G[q, q])):
                     continue
                 rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                if zeta >= 0.0:
-                    t = 1.0 / (zeta + np.sqrt(1.0 + zeta * zeta))
+                theta = (G[q, q] - G[p, p]) / (2.0 * gpq)
+                if theta >= 0.0:
+                    t = 1.0 / (theta + np.sqrt(1.0 + theta * theta))
                 else:
-                    t = -1.0 / (-zeta + np.sqrt(1.0 + zeta * zeta))
+                    t = -1.0 / (-theta + np.sqrt(1.0 + theta * theta))
                 cs = 1.0 / np.sqrt(1.0 + t * t)
                 sn = cs * t
-                for c in range(d):
-                    a = R[p, c]
-                    b = R[q, c]
-                    R[p, c] = cs * a - sn * b
-                    R[q, c] = sn * a + cs * b
-                for c in range(n):
-                    a = U[c, p]
-                    b = U[c, q]
-                    U[c, p] = cs * a - sn * b
-                    U[c, q] = sn * a + cs * b
+                # G <- R^T G R with R the (p, q) rotation [[c, s], [-s, c]]
+                for k in range(n):
+                    gkp = G[k, p]
+                    gkq = G[k, q]
+                    G[k, p] = cs * gkp - sn * gkq
+                    G[k, q] = sn * gkp + cs * gkq
+                for k in range(n):
+                    gpk = G[p, k]
+                    gqk = G[q, k]
+                    G[p, k] = cs * gpk - sn * gqk
+                    G[q, k] = sn * gpk + cs * gqk
+                G[p, q] = 0.0
+                G[q, p] = 0.0
+                for k in range(n):
+                    ukp = U[k, p]
+                    ukq = U[k, q]
+                    U[k, p] = cs * ukp - sn * ukq
+                    U[k, q] = sn * ukp + cs * ukq
         if not rotated:
             break
-    # norms, then sort descending (selection sort, n is small)
     for i in range(n):
-        s = 0.0
-        for c in range(d):
-            s += R[i, c] * R[i, c]
-        nrm[i] = np.sqrt(s)
+        nrm[i] = np.sqrt(G[i, i]) if G[i, i] > 0.0 else 0.0
     # stable descending order (as argsort(-nrm, kind="mergesort")): insertion sort
     for i in range(n):
         key = i
@@ -275,7 +262,10 @@ def _jacobi_core(A, n, d, U, S, Vt, R, warm, nrm, Ucp, order):
         if sj > 0.0:
             inv = 1.0 / sj
             for c in range(d):
-                Vt[jj, c] = R[j, c] * inv
+                sacc = 0.0
+                for i in range(n):
+                    sacc += Ucp[i, j] * A[i, c]
+                Vt[jj, c] = sacc * inv
         else:
             for c in range(d):
                 Vt[jj, c] = 0.0
@@ -470,7 +460,7 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
             continue
         if n <= d:
             Ui = Uw[i]
-            _jacobi_core(A, n, d, Ui, S, Vt, Rw, False, nrm, Ucp, order)
+            _gram_svd(A, n, d, Ui, S, Vt, Hw, nrm, Ucp, order)
             for a in range(n):
                 for j in range(n):
                     U[a, j] = Ui[a, j]
@@ -1180,7 +1170,7 @@ def _matvec2(A, x, B, z, y):
 def fused_ws_size(nv, m, nu, r, nmax, nb, ns):
     """Float workspace entries :func:`fused_evaluate` uses (it allocates if given fewer)."""
     nwk, _ = _decomp_ws_size(m, nv, nmax)
-    return (nwk + 12 * nb * nv + 6 * ns * nv + 18 + 12 * nv + 48 + 2 * m * nv
+    return (nwk + 12 * nb * nv + 6 * ns * nv + 18 + 12 * nv + 48 + 4 * m * nv
             + 7 * m + 2 * nv + 6 * nv * nv + 3 * m * m + r * nmax * nmax + 9 * m + 9 * nv)
 
 
@@ -1232,6 +1222,10 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
     w0 += m * nv
     Jd = ws[w0:w0 + m * nv].reshape((m, nv))
     w0 += m * nv
+    KJ = ws[w0:w0 + nv * m].reshape((nv, m))
+    w0 += nv * m
+    KJt = ws[w0:w0 + nv * m].reshape((nv, m))
+    w0 += nv * m
     wv = ws[w0:w0 + 7 * m + 2 * nv]  # _ref_velocity's workspace
     w0 += 7 * m + 2 * nv
     L = ws[w0:w0 + nv * nv].reshape((nv, nv))
@@ -1382,10 +1376,14 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
             for c in range(nv):
                 K[a, c] += D[a, c]
     vx = vr if use_vr else v
-    # H v_x, H = Jbar^+T (K Jbar^+ + M Jbar^+_dot)
-    _matvec(Jp, vx, a1)
-    _matvec(Jpd, vx, b1)
-    _matvec2(K, a1, Mh, b1, X1)
+    # H = Jbar^+T KJ with KJ = K Jbar^+ + M Jbar^+_dot (nv x m, two BLAS products)
+    np.dot(K, Jp, KJ)
+    np.dot(Mh, Jpd, KJt)
+    for a in range(nv):
+        for c in range(m):
+            KJ[a, c] += KJt[a, c]
+    # H v_x
+    _matvec(KJ, vx, X1)
     for a in range(m):
         sacc = 0.0
         for c in range(nv):
@@ -1399,14 +1397,9 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
             o, n = offs[i], dims[i]
             for c in range(nv):
                 sa = 0.0
-                sb = 0.0
                 for b in range(n):
-                    wb = vr[o + b] - vx[o + b]
-                    sa += Jp[c, o + b] * wb
-                    sb += Jpd[c, o + b] * wb
-                ai[c] = sa
-                bi[c] = sb
-            _matvec2(K, ai, Mh, bi, Xi)
+                    sa += KJ[c, o + b] * (vr[o + b] - vx[o + b])
+                Xi[c] = sa
             for a in range(n):
                 sacc = 0.0
                 for c in range(nv):
@@ -1474,13 +1467,7 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
             B[m_colind[adr + k], c] = act_moment[adr + k] * gain
     if not fast_alloc:
         return OK
-    for a in range(nv):  # G = B B^T
-        for c in range(a + 1):
-            sacc = 0.0
-            for k in range(nu):
-                sacc += B[a, k] * B[c, k]
-            G[a, c] = sacc
-            G[c, a] = sacc
+    np.dot(B, B.T, G)
     if not _chol(G, LG):
         return ALLOC_FALLBACK
     dmin = LG[0, 0]
@@ -1540,10 +1527,14 @@ CB_ARRAYS = (
     "site_xpos", "site_xmat", "geom_xpos", "actuator_moment", "moment_rownnz",
     "moment_rowadr", "moment_colind", "out", "ranks", "ws", "M", "M_rownnz", "M_rowadr",
     "M_colind", "ctrl", "qfrc_applied", "xmat", "state", "last_out", "last_ranks", "u_hold",
-    "err_buf", "dist", "dsc",
+    "err_buf", "dist", "dsc", "summary",
 )
 # the callback's int64 state array
-CB_STAGE, CB_STATUS, CB_NEVAL, CB_CALLS, CB_SAMPLE_DUE, CB_MODE, CB_NSTATE = 0, 1, 2, 3, 4, 5, 8
+CB_STAGE, CB_STATUS, CB_NEVAL, CB_CALLS, CB_SAMPLE_DUE, CB_MODE, CB_EE_ROW, CB_EE_KIND = range(8)
+CB_NSTATE = 8
+# CB_EE_KIND: which end-effector norms the summary holds (none, pose: position and
+# orientation, position only); summary = [|x~_ee,pos|, |x~_ee,ori|, max_i |x~_i|] at stage 1
+CB_EE_NONE, CB_EE_POSE, CB_EE_POS = 0, 1, 2
 # CB_STATUS codes (0 = OK)
 CB_ERR_M_NOT_PD, CB_ERR_WRONG_DATA = 1, 2
 
@@ -1650,11 +1641,37 @@ if HAVE_NUMBA:
                     lr[a] = ranks[a]
                 for a in range(nu):
                     u_hold[a] = out[nv + a]
+                _cb_summary(st, out[3 * nv + 2 * nu:3 * nv + 2 * nu + m], _cf1(c, 52))
         else:
             if first:  # sampled mode between samples: the task error for the recorder
                 _cb_task_error(c, t)
+                _cb_summary(st, _cf1(c, 49), _cf1(c, 52))
             for a in range(ctrl.shape[0]):
                 ctrl[a] = u_hold[a]
+
+    @_jit
+    def _cb_summary(st, err, summary):
+        """The recorder's per-step scalars from the stage-1 task error (see CB_EE_KIND)."""
+        e = 0.0
+        for a in range(err.shape[0]):
+            x = abs(err[a])
+            if x != x:  # NaN: the maximum is NaN (as numpy's)
+                e = x
+                break
+            if x > e:
+                e = x
+        summary[2] = e
+        kind = st[CB_EE_KIND]
+        o = st[CB_EE_ROW]
+        if kind == CB_EE_NONE:
+            summary[0] = np.nan
+            summary[1] = np.nan
+            return
+        summary[0] = np.sqrt(err[o] ** 2 + err[o + 1] ** 2 + err[o + 2] ** 2)
+        if kind == CB_EE_POSE:
+            summary[1] = np.sqrt(err[o + 3] ** 2 + err[o + 4] ** 2 + err[o + 5] ** 2)
+        else:
+            summary[1] = np.nan
 
     @_jit
     def _cb_task_error(c, t):

@@ -244,6 +244,10 @@ class _ClosedLoop:
                                      sampled=not self.callback_mode)
               if c.sim.compiled else None)
         self.compiled = cb is not None
+        if cb is not None:
+            cb.set_summary(ee0 if ee_i is not None else eep0 if eep_i is not None else None,
+                           pose=ee_i is not None)
+            summary = cb.summary
         installed = cb.installed() if cb is not None else control_callback(self)
         with installed:
             for k in range(n_steps):
@@ -276,13 +280,17 @@ class _ClosedLoop:
                 t = k * dt  # the stage-1 evaluation was at the step start
                 t_arr[k] = t
                 u_arr[k] = u_now  # the stage-1 command (callback) or the held one
-                if ee_i is not None:
-                    e = err[ee0 : ee0 + 6]
-                    ee_pos[k] = math.hypot(e[0], e[1], e[2])
-                    ee_ori[k] = math.hypot(e[3], e[4], e[5])
-                elif eep_i is not None:
-                    e = err[eep0 : eep0 + 3]
-                    ee_pos[k] = math.hypot(e[0], e[1], e[2])
+                if cb is not None:  # the same numbers, computed by the compiled stage
+                    ee_pos[k], ee_ori[k], emax = summary.tolist()
+                else:
+                    if ee_i is not None:
+                        e = err[ee0 : ee0 + 6].tolist()
+                        ee_pos[k] = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+                        ee_ori[k] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+                    elif eep_i is not None:
+                        e = err[eep0 : eep0 + 3].tolist()
+                        ee_pos[k] = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+                    emax = float(np.abs(err).max())
                 rk = ranks.tobytes()
                 if prev_ranks is not None and rk != prev_ranks:
                     switches += 1
@@ -292,7 +300,6 @@ class _ClosedLoop:
                     rows.append(self._row(t, err, out, ranks, offs, ee_i, base_i, joint_idx,
                                           thr, mot, u_arr[k]))
                 # divergence checks at the step end (a sum is non-finite iff an entry is)
-                emax = float(np.abs(err).max())
                 if not math.isfinite(float(qpos_v.sum()) + float(qvel_v.sum())):
                     status, message = "diverged", f"non-finite state at t={t + dt:.4f} s"
                 elif int(warn.sum()) > n_warn0:
