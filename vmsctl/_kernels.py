@@ -274,8 +274,8 @@ def _gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order):
 @_jit
 def _decomp_ws_size(m, d, nmax):
     """(float, int) workspace sizes of :func:`_decomp_fused`."""
-    return (3 * m * d + 6 * d * d + 3 * d * m + 8 * nmax * d + 7 * nmax * nmax + 4 * nmax
-            + d, m + nmax)
+    return (3 * m * d + 7 * d * d + 3 * d * m + 14 * nmax * d + 11 * nmax * nmax
+            + 4 * nmax + d, m + nmax)
 
 
 @_jit
@@ -344,8 +344,7 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
     w0 += nmax * nmax
     Ucp = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
     w0 += nmax * nmax
-    Z = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
-    w0 += nmax * nmax
+    w0 += nmax * nmax  # spare
     Yw = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
     w0 += nmax * nmax
     Bw = wk[w0:w0 + nmax * nmax].reshape((nmax, nmax))
@@ -360,6 +359,8 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
     w0 += nmax
     w0 += nmax  # spare
     pt = wk[w0:w0 + d]
+    w0 += d
+    fw = wk[w0:w0 + 6 * nmax * d + d * d + 4 * nmax * nmax]  # _block_rate's
     active_col = wi[:m]
     order = wi[m:m + nmax]
     # JL = J L^{-T} (the larger products go to BLAS: several times faster than loops here)
@@ -517,7 +518,7 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
                 proj[o + a, o + b] = s2
                 Lam[o + a, o + b] = s1
         _block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
-                    Xd, Qd, Z, Yw, Bw, Hw, E1)
+                    Xd, Qd, Yw, Bw, Hw, fw)
         for a in range(d):
             for c in range(d):
                 pt[c] = 0.0
@@ -544,7 +545,7 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
 
 @_jit
 def _block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
-                Xd, Qd, Z, Y, B, H, E1):
+                Xd, Qd, Y, B, H, fw):
     """The rates of one task block (n > 1, rank k > 0) at rows/columns o..o+n, as in
     :func:`vmsctl.hierarchy.decomposition_rate`: X = U_k S_k V_k^T (Jtr rows), X^+ (Ainv
     columns), Pi_U = X X^+ (proj block), Lambda_i = X^+T X^+ (Lam block).
@@ -614,63 +615,74 @@ def _block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Pt
                     s1 += U[a, rr] * Qd[rr, c]
                     s2 += B[a, rr] * S[rr] * Vt[rr, c]
                 Xd[a, c] += s1 + s2
-    # Z = X_dot X^+ (n x n), X^+ = Ainv[:, o:o+n]
-    for a in range(n):
-        for b in range(n):
-            sacc = 0.0
-            for c in range(d):
-                sacc += Xd[a, c] * Ainv[c, o + b]
-            Z[a, b] = sacc
-    # Qd = Q^T = Lambda_i X_dot (n x d)
+    # the products below by BLAS on contiguous copies: Xp = X^+ (d x n), Lb = Lambda_i,
+    # Pb = Pi_U (n x n), Xr = X (Jtr rows, n x d), Xdc = X_dot (n x d)
+    w = 0
+    Xp = fw[w:w + d * n].reshape((d, n))
+    w += d * n
+    Xdc = fw[w:w + n * d].reshape((n, d))
+    w += n * d
+    Qc = fw[w:w + n * d].reshape((n, d))
+    w += n * d
+    Q2 = fw[w:w + n * d].reshape((n, d))
+    w += n * d
+    Xr = fw[w:w + n * d].reshape((n, d))
+    w += n * d
+    Xpd = fw[w:w + d * n].reshape((d, n))
+    w += d * n
+    Ec = fw[w:w + d * d].reshape((d, d))
+    w += d * d
+    Zc = fw[w:w + n * n].reshape((n, n))
+    w += n * n
+    Lb = fw[w:w + n * n].reshape((n, n))
+    w += n * n
+    Hc = fw[w:w + n * n].reshape((n, n))
+    w += n * n
+    XQ = fw[w:w + n * n].reshape((n, n))
+    w += n * n
+    for c in range(d):
+        for a in range(n):
+            Xp[c, a] = Ainv[c, o + a]
     for a in range(n):
         for c in range(d):
-            sacc = 0.0
-            for b in range(n):
-                sacc += Lam[o + a, o + b] * Xd[b, c]
-            Qd[a, c] = sacc
-    # H = Z^T (I - Pi_U) - Z - X Q (n x n), X = Jtr rows
+            Xdc[a, c] = Xd[a, c]
+            Xr[a, c] = Jtr[o + a, c]
+        for b in range(n):
+            Lb[a, b] = Lam[o + a, o + b]
+    np.dot(Xdc, Xp, Zc)  # Z = X_dot X^+
+    np.dot(Lb, Xdc, Qc)  # Q^T = Lambda_i X_dot
+    np.dot(Xr, Qc.T, XQ)  # X Q
+    # H = Z^T (I - Pi_U) - Z - X Q
     for a in range(n):
         for b in range(n):
-            sacc = Z[b, a]
+            sacc = Zc[b, a]
             for j in range(n):
-                sacc -= Z[j, a] * proj[o + j, o + b]
-            xq = 0.0
-            for c in range(d):
-                xq += Jtr[o + a, c] * Qd[b, c]
-            H[a, b] = sacc - Z[a, b] - xq
+                sacc -= Zc[j, a] * proj[o + j, o + b]
+            Hc[a, b] = sacc - Zc[a, b] - XQ[a, b]
     # X^+_dot = X^+ H + Q
+    np.dot(Xp, Hc, Xpd)
     for c in range(d):
         for b in range(n):
-            sacc = Qd[b, c]
-            for a in range(n):
-                sacc += Ainv[c, o + a] * H[a, b]
-            Ainvd[c, o + b] = sacc
+            Ainvd[c, o + b] = Xpd[c, b] + Qc[b, c]
     # Pi_U_dot = (I - Pi_U) Z + ((I - Pi_U) Z)^T
     for a in range(n):
         for b in range(n):
-            sacc = Z[a, b]
+            sacc = Zc[a, b]
             for j in range(n):
-                sacc -= proj[o + a, o + j] * Z[j, b]
+                sacc -= proj[o + a, o + j] * Zc[j, b]
             B[a, b] = sacc
     for a in range(n):
         for b in range(n):
             projd[o + a, o + b] = B[a, b] + B[b, a]
-    # E = X^+ (X_dot - Z X): Xd -= Z X in place, then E1 = X^+ Xd; Ptd -= E1 + E1^T
+    # E = X^+ (X_dot - Z X); Ptd -= E + E^T
+    np.dot(Zc, Xr, Q2)
     for a in range(n):
         for c in range(d):
-            sacc = 0.0
-            for b in range(n):
-                sacc += Z[a, b] * Jtr[o + b, c]
-            Qd[a, c] = Xd[a, c] - sacc
-    for a in range(d):
-        for c in range(d):
-            sacc = 0.0
-            for b in range(n):
-                sacc += Ainv[a, o + b] * Qd[b, c]
-            E1[a, c] = sacc
+            Q2[a, c] = Xdc[a, c] - Q2[a, c]
+    np.dot(Xp, Q2, Ec)
     for a in range(d):
         for c in range(a, d):
-            e = E1[a, c] + E1[c, a]
+            e = Ec[a, c] + Ec[c, a]
             Ptd[a, c] -= e
             if c != a:
                 Ptd[c, a] -= e
