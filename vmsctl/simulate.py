@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
+from . import _kernels as K
 from ._callback import CompiledCallback
 from .allocation import Allocator
 from .config import ExperimentConf
@@ -248,28 +249,32 @@ class _ClosedLoop:
             cb.set_summary(ee0 if ee_i is not None else eep0 if eep_i is not None else None,
                            pose=ee_i is not None)
             summary = cb.summary
+            cb_state, cb_u, cb_err, cb_err_between = cb.state, cb.u_hold, cb.last_task_error, \
+                cb.last_error
+            ST_STAGE, ST_STATUS, ST_DUE = K.CB_STAGE, K.CB_STATUS, K.CB_SAMPLE_DUE
         installed = cb.installed() if cb is not None else control_callback(self)
         with installed:
             for k in range(n_steps):
                 self.stage = 0
                 self.sample_due = (k % exp.hold) == 0
-                if cb is not None:
-                    cb.begin_step(self.sample_due)
+                if cb is not None:  # CompiledCallback.begin_step, inlined
+                    cb_state[ST_STAGE] = 0
+                    cb_state[ST_DUE] = self.sample_due
                 try:
                     mujoco.mj_step(m, d)
                 except Exception as exc:
                     status, message = "failed", f"{type(exc).__name__}: {exc}"
                     break
                 if cb is not None:
-                    if cb.status:
+                    if cb_state[ST_STATUS]:
                         status, message = "failed", f"controller raised {cb.status_message()}"
                         break
-                    u_now = cb.u_hold
+                    u_now = cb_u
                     if self.sample_due:
                         out = self.last = cb.last_output()
-                        err, ranks = cb.last_task_error, out.ranks
+                        err, ranks = cb_err, out.ranks
                     else:
-                        out, err = self.last, cb.last_error
+                        out, err = self.last, cb_err_between
                 else:
                     u_now = self.u_hold
                     out = self.last
