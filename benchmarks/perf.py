@@ -12,6 +12,7 @@ Measures, in one run on this machine (one process, one core unless stated):
 - ``rtf_callback``: closed loop, controller at every RK4 stage, simulated s per wall s, with
   the default compiled callback (``rtf_callback_python``: ``sim.compiled=false``);
 - ``rtf_sampled``: closed loop, 1 kHz zero-order hold (``rtf_sampled_python`` likewise);
+  each RTF is the best of ``rtf_repeats`` runs;
 - ``sweep_wall_s_basic`` / ``sweep_wall_s_joblib``: the Table 2 sweep (4 laws) through the real
   Hydra launchers, basic and joblib (2 workers), with ``scenario.duration`` = --sweep-duration
   (0 skips them); ``sweep_duration_s`` records which duration was measured;
@@ -82,15 +83,22 @@ def controller_eval_us(mjcf: str | None = None, backend: str = "numba") -> float
     return _median_us(lambda: e.controller.evaluate(e.data), 100)
 
 
+RTF_REPEATS = 3
+
+
 def rtf(control: str, duration: float, compiled: bool = True) -> float:
     """Simulated s per wall s of the closed loop (recorder included), after a warm-up run that
-    loads the compiled kernels and builds the process's C callback."""
+    loads the compiled kernels and builds the process's C callback: the best of
+    :data:`RTF_REPEATS` runs (the least disturbed by other work on a shared machine)."""
     over = {"sim.control": control, "scenario.duration": duration, "scenario.transient": 0.0,
             "sim.compiled": compiled}
     Experiment(_conf(**{**over, "scenario.duration": 0.01})).run()
-    r = Experiment(_conf(**over)).run()
-    assert r.metrics["callback"] == ("compiled" if compiled else "python"), r.metrics["callback"]
-    return float(r.metrics["rtf"])
+    best = 0.0
+    for _ in range(RTF_REPEATS):
+        r = Experiment(_conf(**over)).run()
+        assert r.metrics["callback"] == ("compiled" if compiled else "python")
+        best = max(best, float(r.metrics["rtf"]))
+    return best
 
 
 def compiled_stage_us() -> float:
@@ -190,6 +198,7 @@ def main(argv: list[str] | None = None) -> dict:
     rep["rtf_callback_python"] = rtf("callback", a.rtf_duration, compiled=False)
     rep["rtf_sampled_python"] = rtf("sampled", a.rtf_duration, compiled=False)
     rep["rtf_duration_s"] = a.rtf_duration
+    rep["rtf_repeats"] = RTF_REPEATS
     rep["controller_eval_us_snake"] = {str(n): snake_eval_us(n) for n in (8, 16, 32)}
     rep["numba_first_compile"] = numba_first_compile()
     rep["numba_first_compile_s"] = float(sum(rep["numba_first_compile"].values()))
