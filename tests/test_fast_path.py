@@ -25,8 +25,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-
 from conftest import random_state
+
 from vmsctl import _kernels as K
 from vmsctl.allocation import Allocator
 from vmsctl.controller import Gains, HierarchicalController, ModelError

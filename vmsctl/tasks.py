@@ -113,7 +113,7 @@ class SitePositionTask(Task):
         return jpd
 
 
-def _orientation_rates(ori: "SiteOrientationTask", model, data):
+def _orientation_rates(ori, model, data):
     """(J, J_dot) of the error quaternion's vector part (3 x nv each).
 
     With omega_d = R_d^T omega (world angular velocity in the desired frame),
