@@ -202,6 +202,7 @@ def main(argv: list[str] | None = None) -> dict:
     rep["controller_eval_us_snake"] = {str(n): snake_eval_us(n) for n in (8, 16, 32)}
     rep["numba_first_compile"] = numba_first_compile()
     rep["numba_first_compile_s"] = float(sum(rep["numba_first_compile"].values()))
+    numba_first_compile(cache=True)  # fills this checkout's cache if an edit emptied it
     rep["numba_cache_load_s"] = float(sum(numba_first_compile(cache=True).values()))
     if a.sweep_duration > 0:
         rep["sweep_duration_s"] = a.sweep_duration
