@@ -71,6 +71,28 @@ def _cfunc():
     return _CFUNC[0]
 
 
+_SUPPORTED: bool | None = None
+
+
+def supported(data: mujoco.MjData) -> bool:
+    """Whether this MuJoCo takes a C function pointer as ``mjcb_control`` and exposes what the
+    context needs (``MjData._address``, the sparse inertia ``MjData.M``); probed once per
+    process (MuJoCo 4.0 does). Without it the Python callback runs."""
+    global _SUPPORTED
+    if _SUPPORTED is None:
+        ok = hasattr(data, "_address") and hasattr(data, "M")
+        if ok:
+            prev = mujoco.get_mjcb_control()
+            try:
+                mujoco.set_mjcb_control(_cfunc().ctypes)
+            except (TypeError, ValueError):
+                ok = False
+            finally:
+                mujoco.set_mjcb_control(prev)
+        _SUPPORTED = ok
+    return _SUPPORTED
+
+
 def _find_u64(base: int, value: int, limit: int = 1 << 22, step: int = 512) -> int:
     """The first 8-aligned byte offset from ``base`` whose uint64 equals ``value``, reading in
     small chunks so that nothing far past the field found is read."""
@@ -130,7 +152,7 @@ class CompiledCallback:
             return None
         fp = controller._fast_path()
         form = disturbance.compiled_form()
-        if fp is None or not fp.fast_alloc or form is None:
+        if fp is None or not fp.fast_alloc or form is None or not supported(data):
             return None
         self = cls()
         self.fp, self.data, self.model = fp, data, fp.model
