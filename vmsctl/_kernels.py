@@ -408,6 +408,13 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
                 for c in range(d):
                     A[a, c] = JL[o + a, c]
                     Ad[a, c] = JLd[o + a, c]
+        elif n > 1:  # a block: BLAS (for one row the loops below are cheaper)
+            np.dot(JL[o:o + n], Ptil, A[:n])
+            np.dot(JLd[o:o + n], Ptil, Ad[:n])
+            np.dot(JL[o:o + n], Ptd, Xd[:n])
+            for a in range(n):
+                for c in range(d):
+                    Ad[a, c] += Xd[a, c]
         else:
             # row a of JL_s Ptil as axpys over Ptil's rows (same summation order per entry)
             for a in range(n):
@@ -518,15 +525,10 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
                 Lam[o + a, o + b] = s1
         _block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
                     Xd, Qd, Yw, Bw, Hw, fw)
+        np.dot(Vt[:k].T, Vt[:k], E1)  # V_k V_k^T
         for a in range(d):
             for c in range(d):
-                pt[c] = 0.0
-            for j in range(k):
-                vja = Vt[j, a]
-                for c in range(d):
-                    pt[c] += vja * Vt[j, c]
-            for c in range(d):
-                Ptil[a, c] -= pt[c]
+                Ptil[a, c] -= E1[a, c]
         removed += k
     # Jbar^+ = L^{-T} Ainv and its rate Wd Ainv + W Ainvd (inactive columns exactly 0)
     np.dot(W, Ainv, Jp)
