@@ -211,3 +211,37 @@ def test_inertia_not_positive_definite_is_a_failed_run(monkeypatch):
     exp2.controller.model_error = type(exp2.controller.model_error)(-1.0, 1.0)
     r2 = exp2.run()
     assert r2.status == "failed" and "not symmetric positive definite" in r2.message
+
+
+def test_user_task_without_jacobian_dot_runs_with_finite_differences():
+    """A user task that gives no jacobian_dot: the controller falls back to derivatives along
+    the flow by finite differences (reference path, Python callback), and the run agrees with
+    the analytic one to the differences' truncation error."""
+    from vmsctl.tasks import Task, TaskStack
+
+    class UserJoint(Task):  # a joint task written by a user: error and Jacobian only
+        def __init__(self, inner):
+            self.inner, self.name = inner, "user_" + inner.name
+
+        @property
+        def dim(self):
+            return 1
+
+        def error(self, model, data, t):
+            return self.inner.error(model, data, t)
+
+        def jacobian(self, model, data):
+            return self.inner.jacobian(model, data)
+
+    c = conf(duration=0.05, transient=0.02)
+    ref = Experiment(c).run()
+    exp = Experiment(c)
+    tasks = list(exp.stack.tasks)
+    tasks[-1] = UserJoint(tasks[-1])
+    exp.stack = TaskStack(tasks, exp.model.nv)
+    exp.controller.stack = exp.stack
+    assert not exp.controller.analytic
+    r = exp.run()
+    assert r.status == "ok" and r.metrics["callback"] == "python"
+    for k in ("pos_mean_cm", "ori_mean", "energy_thrusters", "energy_joints"):
+        assert r.metrics[k] == pytest.approx(ref.metrics[k], rel=1e-6), k
