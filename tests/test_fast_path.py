@@ -221,7 +221,8 @@ def test_gram_svd_equals_lapack(shape):
     reconstruction to 1e-13, orthonormal factors; a rank-deficient block gives S = 0."""
     rng = np.random.default_rng(sum(shape))
     n, dd = shape
-    ws = (np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n, dtype=np.int64))
+    ws = (np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n, dtype=np.int64), False,
+          np.empty((n, n)))
     for scale, rtol in ((1.0, 1e-12), (1e-3, 1e-12), (1e-6, 1e-9)):
         A = rng.normal(size=shape) * np.geomspace(1.0, scale, n)[:, None]
         U, S, Vt = np.empty((n, n)), np.empty(n), np.empty((n, dd))
@@ -231,6 +232,17 @@ def test_gram_svd_equals_lapack(shape):
         assert rel((U * S) @ Vt, A) < 1e-13
         np.testing.assert_allclose(U.T @ U, np.eye(n), atol=1e-13)
         np.testing.assert_allclose(Vt @ Vt.T, np.eye(n), atol=1e-12)
+    # a warm start (a random orthogonal basis, then the cold result's own U) converges to the
+    # same decomposition
+    A = rng.normal(size=shape)
+    U0, S0, Vt0 = np.empty((n, n)), np.empty(n), np.empty((n, dd))
+    K._gram_svd(A, n, dd, U0, S0, Vt0, *ws)
+    for start in (np.linalg.qr(rng.normal(size=(n, n)))[0], U0.copy()):
+        U, S, Vt = np.ascontiguousarray(start), np.empty(n), np.empty((n, dd))
+        K._gram_svd(A, n, dd, U, S, Vt, *ws[:4], True, ws[5])
+        np.testing.assert_allclose(S, S0, rtol=1e-12)
+        assert rel((U * S) @ Vt, A) < 1e-13
+        np.testing.assert_allclose(np.abs(np.sum(U * U0, axis=0)), 1.0, atol=1e-9)
     A = rng.normal(size=shape)
     A[-1] = 0.5 * A[0] - 2.0 * A[1] if n > 2 else 3.0 * A[0]
     U, S, Vt = np.empty((n, n)), np.empty(n), np.empty((n, dd))

@@ -186,7 +186,7 @@ def _inv_lower_T(L, W):
 
 
 @_jit
-def _gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order):
+def _gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
     """A (n x d, n <= d) = U diag(S) Vt from the eigen-decomposition of the Gram matrix
     G = A A^T = U diag(S^2) U^T (cyclic Jacobi, n x n), then Vt = diag(1/S) U^T A; S
     descending. About a quarter faster than a one-sided Jacobi SVD on the rows for the task
@@ -194,7 +194,12 @@ def _gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order):
     eigenvalues, so a
     small one carries an absolute error of about eps S_max^2 / S (1e-14 relative at
     S_max / S = 100, far below what the cut-off or the 1e-10 backend agreement can see).
-    Workspaces: G (>= n x n), nrm (>= n), Ucp (>= n x n), order (>= n, int64)."""
+    Workspaces: G (>= n x n), nrm (>= n), Ucp (>= n x n), order (>= n, int64).
+
+    With ``warm``, U holds an orthogonal starting basis (this block's left singular vectors
+    at the previous evaluation, a nearby state in a closed loop): the rotations start from
+    U^T G U, which is nearly diagonal, and converge in fewer sweeps to the same
+    decomposition (equal to round-off; T (>= n x n) is then a workspace)."""
     for a in range(n):
         for b in range(a + 1):
             sacc = 0.0
@@ -202,9 +207,25 @@ def _gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order):
                 sacc += A[a, c] * A[b, c]
             G[a, b] = sacc
             G[b, a] = sacc
-        for b in range(n):
-            U[a, b] = 0.0
-        U[a, a] = 1.0
+    if warm:
+        for a in range(n):  # T = G U
+            for b in range(n):
+                sacc = 0.0
+                for k in range(n):
+                    sacc += G[a, k] * U[k, b]
+                T[a, b] = sacc
+        for a in range(n):  # G = U^T T (symmetric)
+            for b in range(a + 1):
+                sacc = 0.0
+                for k in range(n):
+                    sacc += U[k, a] * T[k, b]
+                G[a, b] = sacc
+                G[b, a] = sacc
+    else:
+        for a in range(n):
+            for b in range(n):
+                U[a, b] = 0.0
+            U[a, a] = 1.0
     for _sweep in range(60):
         rotated = False
         for p in range(n - 1):
@@ -280,14 +301,15 @@ def _decomp_ws_size(m, d, nmax):
 
 @_jit
 def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, projd, Lam,
-                  rk, svs, Uw, wk, wi):
+                  rk, svs, Uw, uval, wk, wi):
     """The recursion (7)-(8) as in :func:`vmsctl.hierarchy.decompose` and, along the flow,
     its exact derivative as in :func:`vmsctl.hierarchy.decomposition_rate` (Jd = dJ/dt,
     Md = dM/dt). Writes Jbar^+ (Jp, d x m) and its derivative Jpd, Jtr (the truncated Jbar in
     y-coordinates, Jbar = Jtr L^T), proj = Jbar Jbar^+ and its derivative projd, Lambda
     (block diagonal). False if M is not positive definite.
 
-    Uw (r, nmax, nmax): the blocks' left singular vectors. Once d directions are retained,
+    Uw (r, nmax, nmax): the blocks' left singular vectors, kept between calls as the next
+    call's starting basis where uval (r) is 1 (:func:`_gram_svd`). Once d directions are retained,
     P = 0 and the remaining tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped.
     wk, wi: float64 / int64 workspaces of at least :func:`_decomp_ws_size` entries.
     """
@@ -467,7 +489,8 @@ def _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, proj
             continue
         if n <= d:
             Ui = Uw[i]
-            _gram_svd(A, n, d, Ui, S, Vt, Hw, nrm, Ucp, order)
+            _gram_svd(A, n, d, Ui, S, Vt, Hw, nrm, Ucp, order, uval[i] == 1.0, Bw)
+            uval[i] = 1.0 if np.isfinite(S[0]) else 0.0  # a warm start for the next call
             for a in range(n):
                 for j in range(n):
                     U[a, j] = Ui[a, j]
@@ -1184,7 +1207,7 @@ def fused_ws_size(nv, m, nu, r, nmax, nb, ns):
     """Float workspace entries :func:`fused_evaluate` uses (it allocates if given fewer)."""
     nwk, _ = _decomp_ws_size(m, nv, nmax)
     return (nwk + 12 * nb * nv + 6 * ns * nv + 18 + 12 * nv + 48 + 4 * m * nv
-            + 7 * m + 2 * nv + 6 * nv * nv + 3 * m * m + r * nmax * nmax + 9 * m + 9 * nv)
+            + 7 * m + 2 * nv + 6 * nv * nv + 3 * m * m + r * nmax * nmax + r + 9 * m + 9 * nv)
 
 
 @_jit
@@ -1195,8 +1218,9 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
                    out, ranks_out, ws):
     """One controller evaluation (see the section comment). Returns a status code.
 
-    ws: a float64 workspace of at least :func:`fused_ws_size` entries, overwritten (no
-    allocation per call); a smaller one (e.g. empty) is replaced by a fresh allocation."""
+    ws: a float64 workspace of at least :func:`fused_ws_size` entries, zeroed when created and
+    then kept: it carries the SVD starting bases from one call to the next (round-off only,
+    see :func:`_gram_svd`); a smaller one (e.g. empty) is replaced by a fresh zeroed one."""
     hydro, slide, use_vr, grav_on, fast_alloc = ip[0], ip[1], ip[2], ip[3], ip[4]
     s_I, s_C, tol, eps = fsc[0], fsc[1], fsc[3], fsc[4]
     gvec = fsc[5:8]
@@ -1212,7 +1236,7 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
             nmax = dims[i]
     need = fused_ws_size(nv, m, nu, r, nmax, nb, ns)
     if ws.shape[0] < need:
-        ws = np.empty(need)
+        ws = np.zeros(need)
     nwk, nwi = _decomp_ws_size(m, nv, nmax)
     w0 = 0
     wk = ws[w0:w0 + nwk]
@@ -1261,6 +1285,8 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
     w0 += m * m
     Uw = ws[w0:w0 + r * nmax * nmax].reshape((r, nmax, nmax))
     w0 += r * nmax * nmax
+    uval = ws[w0:w0 + r]  # 1: Uw[i] is a valid warm start (the workspace starts zeroed)
+    w0 += r
     xd = ws[w0:w0 + m]
     w0 += m
     xdd = ws[w0:w0 + m]
@@ -1359,7 +1385,7 @@ def fused_evaluate(ip, fsc, dims, offs, tasks, tfp, Kp, Kd, Ks,
             Lam[a, c] = 0.0
     rk = ranks_out
     if not _decomp_fused(J, Jd, dims, offs, Mh, Md, tol, L, W, Jp, Jpd, Jtr, proj, projd,
-                         Lam, rk, svs, Uw, wk, wi):
+                         Lam, rk, svs, Uw, uval, wk, wi):
         return ERR_M_NOT_PD
     _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, Kp, vr,
                   vrdot, wv)

@@ -381,7 +381,7 @@ class _FastPath:
         self.bound = None
         nb = len(self.bodies)
         ns = len(self.geoms) + len(self.boxes)
-        self.ws = np.empty(K.fused_ws_size(self.nv, self.m, self.nu, len(self.dims),
+        self.ws = np.zeros(K.fused_ws_size(self.nv, self.m, self.nu, len(self.dims),
                                            int(max(self.dims.max(initial=1), 1)), nb, ns))
         self.static = (self.ip, self.fsc, self.dims, self.offs, self.tasks, self.tfp, self.Kp,
                        self.Kd, self.Ks, self.bodies, self.bfp, self.dof_parent,
