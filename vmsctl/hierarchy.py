@@ -23,10 +23,12 @@ J_i P_{i-1} is kept as ``Jbar_full``; J = T Jbar_full holds exactly, while J - T
 (small, < tol per singular value) cut part.
 
 **Frozen ranks.** :func:`decompose` accepts ``ranks`` to keep the number of retained singular
-values per task fixed. Time derivatives are taken by evaluating the hierarchy at neighbouring
-states along the flow with the *current* state's ranks, so that a rank switch at the cut-off
-never enters a derivative as a jump/h spike; the switch itself stays a jump of Jbar^+ and
-Lambda in time (recorded by the closed loop).
+values per task fixed. Time derivatives are taken at the *current* state's ranks: exactly by
+:func:`decomposition_rate` (the derivative of the rank-k truncations along the flow), or by
+evaluating the hierarchy at neighbouring states along the flow with those ranks frozen (the
+``fd`` option of the controller), so that a rank switch at the cut-off never enters a
+derivative as a jump/h spike; the switch itself stays a jump of Jbar^+ and Lambda in time
+(recorded by the closed loop).
 """
 
 from __future__ import annotations
