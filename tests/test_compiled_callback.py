@@ -245,3 +245,34 @@ def test_user_task_without_jacobian_dot_runs_with_finite_differences():
     assert r.status == "ok" and r.metrics["callback"] == "python"
     for k in ("pos_mean_cm", "ori_mean", "energy_thrusters", "energy_joints"):
         assert r.metrics[k] == pytest.approx(ref.metrics[k], rel=1e-6), k
+
+
+def test_allocation_fallback_in_the_stage_matches_the_allocator(aiauv):
+    """At the straight configuration B(q) has rank 13 (no roll authority): B B^T is singular,
+    the fused kernel returns ALLOC_FALLBACK and the compiled stage allocates by lstsq, as the
+    Allocator does (minimum-norm least squares, clipped, achieved / residual / saturated)."""
+    from vmsctl import _kernels as K
+    from vmsctl.allocation import Allocator
+
+    m = aiauv.model
+    d = mujoco.MjData(m)  # qpos0: straight
+    mujoco.mj_forward(m, d)
+    B = aiauv.actuator_map(d)
+    assert np.linalg.matrix_rank(B) == m.nv - 1
+    nv, nu, mm = m.nv, m.nu, 20
+    lo, hi = aiauv.ctrl_limits()
+    alloc = Allocator(lo, hi)
+    actfp = np.vstack([m.actuator_gainprm[:, 0], alloc.lower, alloc.upper, alloc._hi_sat,
+                       alloc._lo_sat]).astype(float)
+    lay = K.fused_layout(nv, mm, nu)
+    out = np.zeros(lay["size"][0])
+    o, n = lay["B"]
+    out[o:o + n] = B.ravel()
+    for tau in (np.linspace(-30, 30, nv), np.linspace(-1, 2, nv)):
+        out[:nv] = tau
+        K._cb_alloc_lstsq(out, nv, nu, mm, actfp)
+        ref = alloc(B, tau)
+        for name, want in (("u", ref.u), ("achieved", ref.achieved), ("residual", ref.residual),
+                           ("saturated", ref.saturated.astype(float))):
+            o, n = lay[name]
+            np.testing.assert_allclose(out[o:o + n], want, rtol=1e-10, atol=1e-10, err_msg=name)
