@@ -844,6 +844,32 @@ def _jacdot_point(point, body, lastdof, root, dof_parent, dof_quat, dof_body, cd
 
 
 @_jit
+def _half_eta_minus_skew(eta, x, y, z, sw, o):
+    """sw[o:o+9] = 0.5 (eta I - [v]x) row-major, v = (x, y, z): the orientation task's E
+    (and, from the rates, E_dot)."""
+    sw[o] = 0.5 * eta
+    sw[o + 1] = 0.5 * z
+    sw[o + 2] = -0.5 * y
+    sw[o + 3] = -0.5 * z
+    sw[o + 4] = 0.5 * eta
+    sw[o + 5] = 0.5 * x
+    sw[o + 6] = 0.5 * y
+    sw[o + 7] = -0.5 * x
+    sw[o + 8] = 0.5 * eta
+
+
+@_jit
+def _times_rd_t(sw, src, dst, tfp, ti, rd):
+    """sw[dst:dst+9] = X Rd^T for X at sw[src:src+9], Rd row-major at tfp[ti, rd:rd+9]."""
+    for a in range(3):
+        for b in range(3):
+            sacc = 0.0
+            for k in range(3):
+                sacc += sw[src + 3 * a + k] * tfp[ti, rd + 3 * b + k]
+            sw[dst + 3 * a + b] = sacc
+
+
+@_jit
 def _stack(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, dof_quat,
            dof_body, cdof, cdof_dot, cvel, subtree_com, J, Jd, err, xd, xdd, jw, jwd, sw):
     """The task stack at one state: x~ (err), J, x_d_dot (xd), and along the flow dJ/dt (Jd)
@@ -930,23 +956,9 @@ def _stack(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, d
             err[ro] = e1
             err[ro + 1] = e2
             err[ro + 2] = e3
-            # J = E Rd^T jr, E = 0.5 (eta I - [eps]x) at sw[3:12]
-            sw[3] = 0.5 * e0
-            sw[4] = 0.5 * e3
-            sw[5] = -0.5 * e2
-            sw[6] = -0.5 * e3
-            sw[7] = 0.5 * e0
-            sw[8] = 0.5 * e1
-            sw[9] = 0.5 * e2
-            sw[10] = -0.5 * e1
-            sw[11] = 0.5 * e0
-            # E Rd^T: ER[a, b] = sum_k E[a, k] Rd[b, k] at sw[12 + 3 a + b]
-            for a in range(3):
-                for b in range(3):
-                    s = 0.0
-                    for k in range(3):
-                        s += sw[3 + 3 * a + k] * tfp[ti, ko + 4 + 3 * b + k]
-                    sw[12 + 3 * a + b] = s
+            # J = E Rd^T jr, E = 0.5 (eta I - [eps]x) at sw[3:12], E Rd^T at sw[12:21]
+            _half_eta_minus_skew(e0, e1, e2, e3, sw, 3)
+            _times_rd_t(sw, 3, 12, tfp, ti, ko + 4)
             for a in range(3):
                 r0, r1, r2 = sw[12 + 3 * a], sw[13 + 3 * a], sw[14 + 3 * a]
                 for c in range(nv):
@@ -967,21 +979,8 @@ def _stack(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, d
             ed2 = sw[6] * sw[42] + sw[7] * sw[43] + sw[8] * sw[44]
             ed3 = sw[9] * sw[42] + sw[10] * sw[43] + sw[11] * sw[44]
             ed0 = -0.5 * (e1 * sw[42] + e2 * sw[43] + e3 * sw[44])
-            sw[21] = 0.5 * ed0
-            sw[22] = 0.5 * ed3
-            sw[23] = -0.5 * ed2
-            sw[24] = -0.5 * ed3
-            sw[25] = 0.5 * ed0
-            sw[26] = 0.5 * ed1
-            sw[27] = 0.5 * ed2
-            sw[28] = -0.5 * ed1
-            sw[29] = 0.5 * ed0
-            for a in range(3):
-                for b in range(3):
-                    sacc = 0.0
-                    for k in range(3):
-                        sacc += sw[21 + 3 * a + k] * tfp[ti, ko + 4 + 3 * b + k]
-                    sw[30 + 3 * a + b] = sacc
+            _half_eta_minus_skew(ed0, ed1, ed2, ed3, sw, 21)  # E_dot at sw[21:30]
+            _times_rd_t(sw, 21, 30, tfp, ti, ko + 4)  # E_dot Rd^T at sw[30:39]
             for a in range(3):
                 r0, r1, r2 = sw[12 + 3 * a], sw[13 + 3 * a], sw[14 + 3 * a]
                 p0, p1, p2 = sw[30 + 3 * a], sw[31 + 3 * a], sw[32 + 3 * a]
