@@ -94,3 +94,17 @@ def vms(request) -> Plant:
 def random_state_fixture():
     """The :func:`random_state` helper, for tests that prefer a fixture to an import."""
     return random_state
+
+
+@pytest.fixture
+def no_callback_left():
+    """The test starts and ends without a process-global control callback (MuJoCo's, and the
+    compiled callback's active context); modules use it with ``pytest.mark.usefixtures``."""
+    from vmsctl import _callback
+
+    assert mujoco.get_mjcb_control() is None
+    yield
+    left = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(None)
+    assert left is None, "a control callback was left installed"
+    assert _callback._SLOT[0] == 0, "the compiled callback's context was left active"

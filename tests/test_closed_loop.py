@@ -63,14 +63,8 @@ def same_value(a, b) -> bool:
     return a == b
 
 
-@pytest.fixture(autouse=True)
-def no_callback_left():
-    """Every test starts and ends without a process-global control callback."""
-    assert mujoco.get_mjcb_control() is None
-    yield
-    left = mujoco.get_mjcb_control()
-    mujoco.set_mjcb_control(None)
-    assert left is None, "a control callback was left installed"
+# every test starts and ends without a process-global control callback (conftest)
+pytestmark = pytest.mark.usefixtures("no_callback_left")
 
 
 # ------------------------------------------------------------------------ 1. paper runs

@@ -20,14 +20,8 @@ from vmsctl.simulate import Experiment
 VOLATILE = {"wall_time", "rtf", "callback"}
 
 
-@pytest.fixture(autouse=True)
-def no_callback_left():
-    assert mujoco.get_mjcb_control() is None
-    yield
-    left = mujoco.get_mjcb_control()
-    mujoco.set_mjcb_control(None)
-    assert left is None, "a control callback was left installed"
-    assert _callback._SLOT[0] == 0, "the compiled callback's context was left active"
+# every test starts and ends without a process-global control callback (conftest)
+pytestmark = pytest.mark.usefixtures("no_callback_left")
 
 
 def conf(law="csma", duration=0.2, transient=0.1, **over) -> ExperimentConf:
