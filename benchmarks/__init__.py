@@ -18,6 +18,7 @@ from vmsctl.config import (
     ModelErrorConf,
     PlantConf,
     ScenarioConf,
+    SensingConf,
     SimConf,
 )
 
@@ -33,6 +34,7 @@ GROUP_SCHEMAS = {
     "scenario": ScenarioConf,
     "sim": SimConf,
     "plant": PlantConf,
+    "sensing": SensingConf,
 }
 
 

@@ -12,6 +12,7 @@ defaults:
   - scenario: paper
   - sim: default
   - plant: aiauv
+  - sensing: exact
   - _self_
   - experiment: null
 

@@ -23,6 +23,7 @@ __all__ = [
     "ScenarioConf",
     "SimConf",
     "PlantConf",
+    "SensingConf",
     "ExperimentConf",
 ]
 
@@ -42,6 +43,11 @@ class ControllerConf:
     deriv_step: float = 1e-4  # s, central differences along the flow (derivatives=fd)
     allocation: str = "lsq_clip"  # lsq_clip | bounded
     backend: str = "numba"  # numba (compiled hot path) | numpy (reference); same mathematics
+    # how singular directions of each task enter (vmsctl.hierarchy.RANK_RULES): hard (the
+    # paper's cut-off at sv_tol) | damped (damped least squares, lambda = sv_tol) | smooth
+    # (activation rising across [sv_tol (1 - rank_band), sv_tol (1 + rank_band)])
+    rank_rule: str = "hard"
+    rank_band: float = 0.5
 
 
 @dataclass
@@ -49,6 +55,11 @@ class ModelErrorConf:
     name: str = "paper"
     inertia_scale: float = 1.4  # controller's M = scale * M (the paper: 40 % error)
     coriolis_scale: float = 1.4
+    kind: str = "scale"  # scale (the factors above) | random (vmsctl.uncertainty.perturb_model)
+    spread: float = 0.4  # random: relative spread of every factor, 1 + spread U(-1, 1)
+    length_scale: float = 0.02  # m, random: COM / CB offsets are length_scale spread U(-1, 1)
+    static_spread: float = 0.02  # random: relative spread of each link's weight and buoyancy
+    seed: int = 0  # random
 
 
 @dataclass
@@ -61,6 +72,21 @@ class DisturbanceConf:
     bandwidth: float = 1.0  # Hz, noise
     seed: int = 0  # noise
     current: list[float] = field(default_factory=lambda: [0.1, 0.0, 0.0])  # m/s, world
+    peak_period: float = 8.0  # s, waves (JONSWAP T_p)
+    gamma: float = 3.3  # waves (JONSWAP peak enhancement; 1: Pierson-Moskowitz)
+    current_std: float = 0.05  # m/s, current_field
+    current_period: float = 60.0  # s, current_field
+
+
+@dataclass
+class SensingConf:
+    """What the controller measures (vmsctl.uncertainty.SensedController)."""
+
+    name: str = "exact"
+    q_std: Any = 0.0  # scalar or list of nv: noise std on q (tangent space; m, rad)
+    zeta_std: Any = 0.0  # scalar or list of nv: noise std on zeta (m/s, rad/s)
+    delay: int = 0  # control updates of command delay (steps in callback mode)
+    seed: int = 0
 
 
 @dataclass
@@ -107,5 +133,6 @@ class ExperimentConf:
     scenario: ScenarioConf = field(default_factory=ScenarioConf)
     sim: SimConf = field(default_factory=SimConf)
     plant: PlantConf = field(default_factory=PlantConf)
+    sensing: SensingConf = field(default_factory=SensingConf)
     seed: int = 0
     quiet: bool = False

@@ -84,6 +84,10 @@ class Gains:
     ks: object = 0.0
     eps: float = 0.01
     sv_tol: float = 0.01
+    #: :data:`vmsctl.hierarchy.RANK_RULES`; ``damped``/``smooth`` run the numpy reference
+    #: with central-difference derivatives (no compiled or analytic path for them)
+    rank_rule: str = "hard"
+    rank_band: float = 0.5
 
 
 @dataclass
@@ -155,14 +159,16 @@ class HierarchicalController:
         M = self.model_error.inertia_scale * self._Mbuf
         ev = self.stack.evaluate(m, sd, t + sign * h)
         dec = decompose(ev.J, self.stack.dims, M, self.gains.sv_tol, ranks=ranks,
-                        backend=self.backend)
+                        backend=self.backend, rule=self.gains.rank_rule,
+                        band=self.gains.rank_band)
         return dec, self.reference_velocity(dec, ev)
 
     @property
     def analytic(self) -> bool:
         """Whether this controller takes the analytic derivatives (``derivatives=analytic``
-        and every task gives ``jacobian_dot``)."""
-        return self.derivatives == "analytic" and self.stack.has_jacobian_dot
+        and every task gives ``jacobian_dot``, under the hard rank rule)."""
+        return (self.derivatives == "analytic" and self.stack.has_jacobian_dot
+                and self.gains.rank_rule == "hard")
 
     def _rates(self, data, t, dec: Decomposition, ev: StackEvaluation, M, Mdot):
         """(d/dt Jbar^+, d/dt v_r) along the current flow, exactly, at the current ranks.
@@ -189,6 +195,8 @@ class HierarchicalController:
 
     def _fast_path(self) -> _FastPath | None:
         """The fused evaluation for the current configuration (None: the reference path)."""
+        if self.gains.rank_rule != "hard":
+            return None
         key = self._fast_key
         if (len(key) == 8 and key[0] is self.stack and key[1] is self.law
                 and key[2] is self.allocator and key[3] is self.model_error
@@ -213,7 +221,8 @@ class HierarchicalController:
         C = me.coriolis_scale * terms.C
         ev = self.stack.evaluate(self.model, data, t)
         dims = self.stack.dims
-        dec = decompose(ev.J, dims, M, self.gains.sv_tol, backend=self.backend)
+        dec = decompose(ev.J, dims, M, self.gains.sv_tol, backend=self.backend,
+                        rule=self.gains.rank_rule, band=self.gains.rank_band)
         v_r = self.reference_velocity(dec, ev)
         if self.analytic:
             Mdot = me.inertia_scale * (terms.C + terms.C.T)  # (4b) for M_hat = s M

@@ -6,6 +6,10 @@ stage (the base rotates within a step). Every time-varying disturbance is a pure
 time, so RK4 stages see a consistent f and runs are deterministic. ``current`` is a uniform
 ocean current: MuJoCo's ``opt.wind`` (world frame), which enters the fluid forces.
 
+Sea-state kinds (seeded, parameters below): ``waves`` is wave-like forcing, a sum of sinusoids
+whose amplitudes follow a JONSWAP spectrum (:func:`jonswap`); ``current_field`` is a slowly
+varying current, ``opt.wind`` updated at every step start (:meth:`Disturbance.step_update`).
+
 Extension point: subclass :class:`Disturbance` and add it to :data:`DISTURBANCES`. A subclass
 that can be written as a gated sum of sinusoids may also give :meth:`Disturbance.compiled_form`
 so that the compiled control callback (:mod:`vmsctl._callback`) can apply it; otherwise the
@@ -22,7 +26,7 @@ import numpy as np
 from .errors import ConfigError
 from .plant import Plant
 
-__all__ = ["Disturbance", "DISTURBANCES", "make_disturbance"]
+__all__ = ["Disturbance", "DISTURBANCES", "make_disturbance", "jonswap"]
 
 
 def _vector(value, nv: int, key: str) -> np.ndarray:
@@ -46,8 +50,15 @@ class Disturbance:
         self.plant = plant
         self.nv = plant.nv
 
+    #: True if :meth:`step_update` must be called before every step (the closed loop does)
+    updates_model = False
+
     def setup(self, model: mujoco.MjModel) -> None:
         """Called once before the run (e.g. to set ``opt.wind``)."""
+
+    def step_update(self, model: mujoco.MjModel, t: float) -> None:
+        """Called before the step starting at t where :attr:`updates_model` (e.g. a current
+        that varies in time: ``opt.wind`` is held over the step's RK4 stages)."""
 
     def paper_force(self, t: float) -> np.ndarray | None:
         return None
@@ -187,6 +198,100 @@ class CurrentDisturbance(Disturbance):
             else None
 
 
+def jonswap(w: np.ndarray, hs: float, tp: float, gamma: float = 3.3) -> np.ndarray:
+    """JONSWAP wave spectrum S(w) (m^2 s/rad) of significant height ``hs`` (m), peak period
+    ``tp`` (s) and peak enhancement ``gamma`` (gamma = 1: Pierson-Moskowitz); DNV-RP-C205
+    (2010), eq. 3.5.5.1-2: S = A_g 5/16 hs^2 wp^4 w^-5 exp(-5/4 (w/wp)^-4) gamma^r,
+    r = exp(-(w - wp)^2 / (2 s^2 wp^2)), s = 0.07 (w <= wp) / 0.09, A_g = 1 - 0.287 ln gamma."""
+    wp = 2 * math.pi / tp
+    sig = np.where(w <= wp, 0.07, 0.09)
+    r = np.exp(-((w - wp) ** 2) / (2 * sig**2 * wp**2))
+    return ((1 - 0.287 * math.log(gamma)) * 5 / 16 * hs**2 * wp**4 * w**-5.0
+            * np.exp(-1.25 * (w / wp) ** -4) * gamma**r)
+
+
+class WaveDisturbance(ConstantDisturbance):
+    """Wave-like forcing: per component f_j(t) = value_j eta_j(t) / std(eta), eta_j a sea
+    elevation with a JONSWAP spectrum (:func:`jonswap`, ``peak_period`` Tp, ``gamma``).
+
+    ``n_terms`` = 32 frequencies, one per equal bin of [0.5, 3] w_p with a seeded random
+    position inside its bin (no common period), amplitudes sqrt(2 S(w_k) dw), random phases,
+    drawn independently per component (``seed``). The spectrum's shape sets how the force's
+    power spreads over frequency; its level is ``value`` (the force's standard deviation per
+    component, N or N m, like the paper's f = 1), so ``hs`` cancels: no wave-body hydrodynamics
+    (depth attenuation, added mass, excitation transfer functions) is modelled. A sum of
+    sinusoids, so the compiled callback applies it."""
+
+    kind = "waves"
+    n_terms = 32
+
+    def __init__(self, plant, value=1.0, peak_period=8.0, gamma=3.3, seed=0, **_):
+        super().__init__(plant, value)
+        if not (math.isfinite(peak_period) and peak_period > 0):
+            raise ConfigError("disturbance.peak_period", peak_period, "a positive period (s)")
+        if not (math.isfinite(gamma) and 1.0 <= gamma <= 10.0):
+            raise ConfigError("disturbance.gamma", gamma,
+                              "a peak enhancement in [1, 10] (1: Pierson-Moskowitz, 3.3: JONSWAP)")
+        rng = np.random.default_rng(int(seed))
+        wp = 2 * math.pi / float(peak_period)
+        edges = np.linspace(0.5 * wp, 3.0 * wp, self.n_terms + 1)
+        dw = edges[1] - edges[0]
+        self.freq = edges[:-1][None, :] + dw * rng.uniform(0, 1, (self.nv, self.n_terms))
+        a = np.sqrt(2 * jonswap(self.freq, 1.0, float(peak_period), float(gamma)) * dw)
+        a /= np.sqrt((a**2).sum(axis=1, keepdims=True) / 2)  # unit std per component
+        self.amp = a * self.f[:, None]
+        self.phase = rng.uniform(0.0, 2 * math.pi, (self.nv, self.n_terms))
+
+    def paper_force(self, t):
+        return (self.amp * np.sin(self.freq * t + self.phase)).sum(axis=1)
+
+    def compiled_form(self):
+        if type(self) is not WaveDisturbance:
+            return None
+        return self._form(np.zeros(self.nv), self.amp, self.freq, self.phase)
+
+
+class CurrentFieldDisturbance(CurrentDisturbance):
+    """A slowly varying ocean current (world frame, m/s): per axis,
+    c(t) = current + current_std sqrt(2/K) sum_k sin(w_k t + p_k), K = 4 terms with periods
+    uniform in [current_period / 2, 2 current_period] (s) and random phases (``seed``).
+
+    MuJoCo's fluid model takes one uniform ``opt.wind``, so the field varies in time, not in
+    space; it is updated at every step start and held over the step's RK4 stages (at 1 ms
+    steps and periods of tens of seconds the hold changes c by < 1e-4 of its variation)."""
+
+    kind = "current_field"
+    updates_model = True
+    n_terms = 4
+
+    def __init__(self, plant, current=(0.1, 0.0, 0.0), current_std=0.05, current_period=60.0,
+                 seed=0, **_):
+        super().__init__(plant, current)
+        if not (math.isfinite(current_std) and current_std >= 0):
+            raise ConfigError("disturbance.current_std", current_std, "a std >= 0 (m/s)")
+        if not (math.isfinite(current_period) and current_period > 0):
+            raise ConfigError("disturbance.current_period", current_period,
+                              "a positive period (s)")
+        rng = np.random.default_rng(int(seed))
+        T = rng.uniform(0.5 * current_period, 2.0 * current_period, (3, self.n_terms))
+        self.w = 2 * math.pi / T
+        self.p = rng.uniform(0.0, 2 * math.pi, (3, self.n_terms))
+        self.scale = float(current_std) * math.sqrt(2.0 / self.n_terms)
+
+    def current_at(self, t: float) -> np.ndarray:
+        return self.current + self.scale * np.sin(self.w * t + self.p).sum(axis=1)
+
+    def setup(self, model):
+        model.opt.wind[:] = self.current_at(0.0)
+
+    def step_update(self, model, t):
+        model.opt.wind[:] = self.current_at(t)
+
+    def compiled_form(self):  # f = 0; the loop updates opt.wind between steps
+        return self._form(np.zeros(self.nv), enabled=False) \
+            if type(self) is CurrentFieldDisturbance else None
+
+
 DISTURBANCES: dict[str, type[Disturbance]] = {
     "none": Disturbance,
     "constant": ConstantDisturbance,
@@ -194,6 +299,8 @@ DISTURBANCES: dict[str, type[Disturbance]] = {
     "sinusoid": SinusoidDisturbance,
     "noise": NoiseDisturbance,
     "current": CurrentDisturbance,
+    "waves": WaveDisturbance,
+    "current_field": CurrentFieldDisturbance,
 }
 
 

@@ -29,6 +29,34 @@ evaluating the hierarchy at neighbouring states along the flow with those ranks 
 ``fd`` option of the controller), so that a rank switch at the cut-off never enters a
 derivative as a jump/h spike; the switch itself stays a jump of Jbar^+ and Lambda in time
 (recorded by the closed loop).
+
+**Rank rules** (``rule``, :data:`RANK_RULES`; ``controller.rank_rule``). ``hard`` is the
+paper's cut-off above. The two continuous rules weight each singular direction (u_j, s_j, v_j)
+of a task block by an activation h_j in [0, 1] instead of 0 or 1:
+
+- ``smooth``: h = 3 x^2 - 2 x^3, x = (s - tol (1 - band)) / (2 band tol) clipped to [0, 1]
+  (C^1; h = 0 below tol (1 - band), 1 above tol (1 + band), 1/2 at tol): the activation
+  matrices of continuous null-space projections (Dietrich, Albu-Schaeffer and Hirzinger 2012;
+  Mansard, Khatib and Kheddar 2009 smooth the activation the same way);
+- ``damped``: h = s^2 / (s^2 + tol^2), i.e. the damped least-squares inverse
+  V diag(s / (s^2 + tol^2)) U^T (Nakamura and Hanafusa 1986; Wampler 1986).
+
+With these weights Jbar_i^+ = V diag(h / s) U^T, Jbar_i Jbar_i^+ = U diag(h) U^T (Jbar_i keeps
+every direction with h > 0 untruncated), the block Lambda_i = U diag(h^2 / s^2) U^T and the
+null space passed on is P~_i = P~_{i-1} - V diag(h) V^T. Where every h is 0 or 1 (all singular
+values outside the band; for ``damped`` never exactly) this is the hard rule, to round-off in
+``smooth``'s case. What is given up where some 0 < h < 1: Jbar Jbar^+ is no longer a projector
+and P~_i no longer an orthogonal projector, so the lower-priority tasks' Jbar_j^+ are not
+exactly M-orthogonal to task i's and Jbar^+T M Jbar^+ has off-diagonal blocks:
+:class:`Decomposition` keeps Lambda as the block-diagonal part, and Proposition 3 (the
+closed loop decoupled into the tasks' blocks, exact block-diagonal Lambda) and with it the
+proofs of Theorem 8 / Corollary 9 hold only up to those off-diagonal terms. What it keeps
+(tested): Jbar^+ and Lambda are continuous in the singular values (no jump at the cut-off),
+the proj block is symmetric with eigenvalues h in [0, 1], the highest-priority task is still
+solved with its own weighted inverse (J_1 Jbar_1^+ = U diag(h) U^T), and outside the band
+``smooth`` equals ``hard``. ``ranks`` (reported) still counts the s >= tol, so the active set
+means the same; frozen ``ranks`` are ignored (nothing to freeze) and the controller takes its
+time derivatives by central differences.
 """
 
 from __future__ import annotations
@@ -41,6 +69,8 @@ import numpy as np
 from .errors import ConfigError
 
 __all__ = [
+    "RANK_RULES",
+    "activation",
     "weighted_pinv",
     "Decomposition",
     "decompose",
@@ -51,6 +81,23 @@ __all__ = [
     "projected_gain",
     "block_gain",
 ]
+
+
+#: ``controller.rank_rule`` options (see the module docstring)
+RANK_RULES = ("hard", "damped", "smooth")
+
+
+def activation(S: np.ndarray, tol: float, rule: str = "hard", band: float = 0.5) -> np.ndarray:
+    """The activation h in [0, 1] of singular values ``S`` under ``rule`` (module docstring)."""
+    S = np.asarray(S, dtype=float)
+    if rule == "hard":
+        return (S >= tol).astype(float)
+    if rule == "smooth":
+        x = np.clip((S - tol * (1.0 - band)) / (2.0 * band * tol), 0.0, 1.0)
+        return x * x * (3.0 - 2.0 * x)
+    if rule == "damped":
+        return S * S / (S * S + tol * tol)
+    raise ValueError(f"rank_rule={rule!r}: expected one of {list(RANK_RULES)}")
 
 
 def _chol(M: np.ndarray) -> np.ndarray:
@@ -163,10 +210,14 @@ def decompose(
     tol: float = 0.01,
     ranks=None,
     backend: str = "numpy",
+    rule: str = "hard",
+    band: float = 0.5,
 ) -> Decomposition:
     """Run the recursion (7)-(8) on the stacked Jacobian J (m x d) with inertia M.
 
     ``ranks``: if given, retain exactly that many singular values per task (see module doc).
+    ``rule``, ``band``: the rank rule (:data:`RANK_RULES`; ``damped``/``smooth`` always run
+    this numpy reference, and ignore ``ranks``).
     ``backend``: ``numpy`` (this function, the reference) or ``numba`` (the same mathematics
     compiled, :func:`vmsctl._kernels.decompose_kernel`; equal to 1e-10).
     """
@@ -175,6 +226,8 @@ def decompose(
     m, d = J.shape
     if sum(dims) != m:
         raise ValueError(f"task dimensions {dims} sum to {sum(dims)}, but J has {m} rows")
+    if rule != "hard":
+        return _decompose_weighted(J, dims, M, tol, rule, band)
     if backend == "numba":
         return _decompose_compiled(J, dims, M, tol, ranks)
     if backend != "numpy":
@@ -231,6 +284,47 @@ def decompose(
     T = np.where(lower, J @ Jbar_pinv, 0.0) + eye
     P_last = Linv_T @ Ptil @ L.T
     return Decomposition(dims, Jbar, Jbar_pinv, rk, svs, proj, T, Lam, P_last, Jbar_full)
+
+
+def _decompose_weighted(J, dims, M, tol, rule, band) -> Decomposition:
+    """:func:`decompose` under a continuous rank rule (module docstring): each singular
+    direction weighted by its activation h."""
+    m, d = J.shape
+    L = _chol(M)
+    Linv_T = np.linalg.inv(L).T
+    JL = J @ Linv_T
+    Ptil = np.eye(d)
+    Jbar_t = np.empty((m, d))
+    Jtr_t = np.zeros((m, d))
+    Ainv_t = np.zeros((d, m))
+    Lam = np.zeros((m, m))
+    proj = np.zeros((m, m))
+    rk = np.zeros(len(dims), dtype=int)
+    svs: list[np.ndarray] = []
+    o = 0
+    for i, n in enumerate(dims):
+        s = slice(o, o + n)
+        o += n
+        A = JL[s] @ Ptil
+        Jbar_t[s] = A
+        U, S, Vt = np.linalg.svd(A, full_matrices=False)
+        svs.append(S)
+        rk[i] = int(np.sum(S >= tol))
+        h = activation(S, tol, rule, band)
+        keep = (h > 0) & (S > 0)
+        if not keep.any():
+            continue
+        Uk, Sk, Vk, hk = U[:, keep], S[keep], Vt[keep].T, h[keep]
+        Jtr_t[s] = (Uk * Sk) @ Vk.T
+        Ainv_t[:, s] = (Vk * (hk / Sk)) @ Uk.T
+        Lam[s, s] = (Uk * (hk / Sk) ** 2) @ Uk.T
+        proj[s, s] = (Uk * hk) @ Uk.T
+        Ptil = Ptil - (Vk * hk) @ Vk.T
+    lower, eye, _ = _block_masks(tuple(dims))
+    Jbar_pinv = Linv_T @ Ainv_t
+    T = np.where(lower, J @ Jbar_pinv, 0.0) + eye
+    return Decomposition(dims, Jtr_t @ L.T, Jbar_pinv, rk, svs, proj, T, Lam,
+                         Linv_T @ Ptil @ L.T, Jbar_t @ L.T)
 
 
 @dataclass

@@ -23,6 +23,7 @@ with status ``failed``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -45,6 +46,7 @@ from .laws import make_law
 from .plant import Plant
 from .scenario import ScenarioSpec, build_stack
 from .tasks import JointTask
+from .uncertainty import SensedController, perturb_damping, perturb_model
 from .validate import validate
 
 __all__ = ["RunResult", "Experiment", "run_experiment", "control_callback", "resolve_mjcf",
@@ -100,6 +102,10 @@ def control_callback(fn):
         mujoco.set_mjcb_control(prev)
 
 
+def _nonzero(value) -> bool:
+    return bool(np.any(np.asarray(value, dtype=float) != 0))
+
+
 # ---------------------------------------------------------------------------- results
 @dataclass
 class RunResult:
@@ -142,19 +148,42 @@ class Experiment:
         cc = c.controller
         law = make_law(cc.name, eps=cc.eps, use_vr=cc.use_vr)
         lo, hi = self.plant.ctrl_limits()
+        # the controller's model: the plant's, or a randomly perturbed copy (vmsctl.uncertainty)
+        me = c.model_error
+        ctl_plant, perturbation, rng = self.plant, None, None
+        if me.kind == "random":
+            ctl_model, perturbation, rng = perturb_model(m, me.spread, me.seed, me.length_scale,
+                                                        me.static_spread)
+            ctl_plant = dataclasses.replace(self.plant, model=ctl_model)
+        self.perturbation = perturbation
         self.controller = HierarchicalController(
-            self.plant, self.stack, law,
-            Gains(kp=cc.kp, kd=cc.kd, ks=cc.ks, eps=cc.eps, sv_tol=cc.sv_tol),
-            ModelError(c.model_error.inertia_scale, c.model_error.coriolis_scale),
+            ctl_plant, self.stack, law,
+            Gains(kp=cc.kp, kd=cc.kd, ks=cc.ks, eps=cc.eps, sv_tol=cc.sv_tol,
+                  rank_rule=cc.rank_rule, rank_band=cc.rank_band),
+            ModelError(me.inertia_scale, me.coriolis_scale),
             Allocator(lo, hi, cc.allocation), deriv_step=cc.deriv_step, backend=cc.backend,
             derivatives=cc.derivatives,
         )
+        if rng is not None:
+            perturb_damping(self.controller.view.damping, me.spread, rng, perturbation)
         dc = c.disturbance
         self.disturbance = make_disturbance(
             self.plant, dc.kind, value=dc.value, t_start=dc.t_start, frequency=dc.frequency,
             bandwidth=dc.bandwidth, seed=dc.seed, current=list(dc.current),
+            peak_period=dc.peak_period, gamma=dc.gamma, current_std=dc.current_std,
+            current_period=dc.current_period,
         )
         self.disturbance.setup(m)
+        # what the closed loop evaluates: the controller itself, or the controller on what it
+        # knows and sees (a perturbed model, noisy / delayed sensing)
+        sn = c.sensing
+        self.sensed = None
+        if me.kind == "random" or sn.delay or _nonzero(sn.q_std) or _nonzero(sn.zeta_std):
+            self.sensed = SensedController(
+                self.controller, ctl_plant.model, m, self.stack,
+                int(round(c.scenario.duration / c.sim.timestep)), sn.q_std, sn.zeta_std,
+                sn.delay, sn.seed)
+        self.control = self.sensed if self.sensed is not None else self.controller
         # steps per control sample (validated to be whole); 1 in callback mode
         self.hold = 1
         if c.sim.control == "sampled":
@@ -188,14 +217,14 @@ class _ClosedLoop:
         try:
             self.exp.disturbance.apply(d, d.time)
             if self.callback_mode:
-                out = self.exp.controller.evaluate(d)
+                out = self.exp.control.evaluate(d)
                 d.ctrl[:] = out.allocation.u
                 if first:
                     self.last = out
                     self.u_hold[:] = out.allocation.u  # recorded: the stage-1 command
             else:
                 if first and self.sample_due:
-                    out = self.exp.controller.evaluate(d)
+                    out = self.exp.control.evaluate(d)
                     self.u_hold[:] = out.allocation.u
                     self.last = out
                 elif first:
@@ -241,9 +270,13 @@ class _ClosedLoop:
         ee0 = int(offs[ee_i]) if ee_i is not None else 0
         eep0 = int(offs[eep_i]) if eep_i is not None else 0
         max_error = c.sim.max_error
+        # the compiled callback evaluates the controller on the plant's own MjData: not with a
+        # perturbed model or sensing (exp.sensed), which run the Python callback
         cb = (CompiledCallback.build(exp.controller, exp.disturbance, d,
                                      sampled=not self.callback_mode)
-              if c.sim.compiled else None)
+              if c.sim.compiled and exp.sensed is None else None)
+        sensed = exp.sensed
+        dist = exp.disturbance if exp.disturbance.updates_model else None
         self.compiled = cb is not None
         if cb is not None:
             cb.set_summary(ee0 if ee_i is not None else eep0 if eep_i is not None else None,
@@ -257,6 +290,10 @@ class _ClosedLoop:
             for k in range(n_steps):
                 self.stage = 0
                 self.sample_due = (k % exp.hold) == 0
+                if sensed is not None:
+                    sensed.begin_step(k)
+                if dist is not None:
+                    dist.step_update(m, k * dt)
                 if cb is not None:  # CompiledCallback.begin_step, inlined
                     cb_state[ST_STAGE] = 0
                     cb_state[ST_DUE] = self.sample_due

@@ -25,6 +25,7 @@ INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 CONTROL_MODES = ("callback", "sampled")
 BACKENDS = ("numba", "numpy")
 DERIVATIVES = ("analytic", "fd")  # = vmsctl.controller.DERIVATIVES
+MODEL_ERROR_KINDS = ("scale", "random")
 
 
 def _finite_positive(key: str, value, allow_zero: bool = False) -> None:
@@ -75,8 +76,43 @@ def validate(c: ExperimentConf) -> None:
         raise ConfigError("controller.backend", cc.backend, f"one of {list(BACKENDS)}")
     if cc.derivatives not in DERIVATIVES:
         raise ConfigError("controller.derivatives", cc.derivatives, f"one of {list(DERIVATIVES)}")
-    _finite_positive("model_error.inertia_scale", c.model_error.inertia_scale)
-    _finite_positive("model_error.coriolis_scale", c.model_error.coriolis_scale)
+    from .hierarchy import RANK_RULES
+
+    if cc.rank_rule not in RANK_RULES:
+        raise ConfigError("controller.rank_rule", cc.rank_rule, f"one of {list(RANK_RULES)}")
+    if not (isinstance(cc.rank_band, int | float) and 0 < cc.rank_band < 1):
+        raise ConfigError("controller.rank_band", cc.rank_band,
+                          "a relative half-width in (0, 1) of the band around sv_tol")
+    me = c.model_error
+    _finite_positive("model_error.inertia_scale", me.inertia_scale)
+    _finite_positive("model_error.coriolis_scale", me.coriolis_scale)
+    if me.kind not in MODEL_ERROR_KINDS:
+        raise ConfigError("model_error.kind", me.kind, f"one of {list(MODEL_ERROR_KINDS)}")
+    if not (isinstance(me.spread, int | float) and math.isfinite(me.spread)
+            and 0 <= me.spread < 1):
+        raise ConfigError("model_error.spread", me.spread,
+                          "a relative spread in [0, 1) (0.4 = +-40 %; every factor must stay "
+                          "positive)")
+    _finite_positive("model_error.length_scale", me.length_scale, allow_zero=True)
+    if not (isinstance(me.static_spread, int | float) and math.isfinite(me.static_spread)
+            and 0 <= me.static_spread < 1):
+        raise ConfigError("model_error.static_spread", me.static_spread,
+                          "a relative spread in [0, 1) of weight and buoyancy")
+    _whole("model_error.seed", me.seed)
+    sn = c.sensing
+    for key in ("q_std", "zeta_std"):
+        v = getattr(sn, key)
+        what = ("a standard deviation >= 0, or a list of them (one per velocity coordinate: "
+                "base linear 3, base angular 3, then the joints)")
+        try:
+            a = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"sensing.{key}", v, what) from None
+        if isinstance(v, bool) or a.ndim > 1 or not np.all(np.isfinite(a)) or np.any(a < 0):
+            raise ConfigError(f"sensing.{key}", v, what)
+    if isinstance(sn.delay, bool) or not isinstance(sn.delay, int) or sn.delay < 0:
+        raise ConfigError("sensing.delay", sn.delay, "a whole number of control updates >= 0")
+    _whole("sensing.seed", sn.seed)
 
     s = c.sim
     _finite_positive("sim.timestep", s.timestep)
@@ -137,7 +173,14 @@ def validate(c: ExperimentConf) -> None:
     if d.kind == "noise":
         _finite_positive("disturbance.bandwidth", d.bandwidth)
         _whole("disturbance.seed", d.seed)
-    if d.kind == "current":
+    if d.kind == "waves":
+        _finite_positive("disturbance.peak_period", d.peak_period)
+        _whole("disturbance.seed", d.seed)
+    if d.kind == "current_field":
+        _finite_positive("disturbance.current_std", d.current_std, allow_zero=True)
+        _finite_positive("disturbance.current_period", d.current_period)
+        _whole("disturbance.seed", d.seed)
+    if d.kind in ("current", "current_field"):
         cur = np.asarray(d.current, dtype=float) if isinstance(d.current, (list, tuple)) else None
         if cur is None or cur.shape != (3,) or not np.all(np.isfinite(cur)):
             raise ConfigError("disturbance.current", d.current, "a list of 3 finite numbers (m/s)")
