@@ -419,17 +419,36 @@ class AggregateCallback(Callback):
     """Runs :func:`aggregate` on the sweep dir at the end of a multirun (``conf/config.yaml``:
     ``hydra.callbacks.aggregate``). ``figures=false`` skips the figures."""
 
-    def __init__(self, figures: bool = True) -> None:
+    def __init__(self, figures: bool = True, kind: str = "table2",
+                 threshold_cm: float | None = None) -> None:
         self.figures = figures
+        self.kind = kind  # table2 | robustness | montecarlo (benchmarks.robustness)
+        self.threshold_cm = threshold_cm
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
+        if self.kind != "table2":
+            self._study(sweep_dir)
+            return
         try:
             aggregate(sweep_dir, figures=self.figures)
         except Exception as exc:
             print(f"vmsctl: aggregation of {sweep_dir} failed ({type(exc).__name__}: {exc}); "
                   f"the job dirs are intact, rerun: python -m benchmarks.aggregate {sweep_dir}",
                   file=sys.stderr, flush=True)
+            raise
+
+    def _study(self, sweep_dir: Path) -> None:
+        """``experiment=robustness`` / ``montecarlo``: see :mod:`benchmarks.robustness`."""
+        from benchmarks.robustness import DEFAULT_THRESHOLD_CM, aggregate_study
+
+        thr = DEFAULT_THRESHOLD_CM if self.threshold_cm is None else self.threshold_cm
+        try:
+            aggregate_study(sweep_dir, self.kind, thr, figures=self.figures)
+        except Exception as exc:
+            print(f"vmsctl: aggregation of {sweep_dir} failed ({type(exc).__name__}: {exc}); "
+                  f"the job dirs are intact, rerun: python -m benchmarks.robustness "
+                  f"{sweep_dir} --kind {self.kind}", file=sys.stderr, flush=True)
             raise
 
 
