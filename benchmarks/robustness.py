@@ -82,8 +82,8 @@ def grid_frame(jobs: list[Job]) -> tuple[pd.DataFrame, list[str]]:
     rows = []
     for j in jobs:
         m = j.metrics
-        row = {"controller": j.controller, "model_error": _model_error(j),
-               "disturbance": _disturbance(j)}
+        row = {"controller": j.controller, "model_error": round(_model_error(j), 9),
+               "disturbance": round(_disturbance(j), 9)}
         for k in extra:
             row[k] = j.overrides.get(k, "")
         row.update(seed=_get(j.config, "seed"), status=m.get("status", "?"),
@@ -196,6 +196,9 @@ def sliding_limits(cfg) -> dict[str, float]:
         with np.errstate(divide="ignore"):
             lim = np.where(a > 0, k / np.where(a > 0, a, 1.0), np.inf)
         out[task.name] = float(lim.min())
+        if task.dim == 6:  # a pose task: its position and orientation rows apart
+            out[f"{task.name}.pos"], out[f"{task.name}.ori"] = float(lim[:3].min()), \
+                float(lim[3:].min())
     return out
 
 
@@ -215,9 +218,10 @@ def _sliding_columns(jobs: list[Job], mg: pd.DataFrame) -> pd.DataFrame:
         seen[law] = lim
     mg = mg.copy()
     for law, lim in seen.items():
-        for task in ("ee_pose", "base_pose"):
+        for task in ("ee_pose.pos", "ee_pose.ori", "base_pose"):
             if task in lim:
-                mg.loc[mg["controller"] == law, f"sliding_f_{task}"] = lim[task]
+                col = "sliding_f_" + task.replace("_pose.", "_")
+                mg.loc[mg["controller"] == law, col] = lim[task]
     return mg
 
 
@@ -282,7 +286,8 @@ def write_heatmap(cells: pd.DataFrame, extra: list[str], out: Path, threshold: f
         ax.set_xticks(range(len(fs)), [f"{v:g}" for v in fs])
         ax.set_yticks(range(len(es)), [f"{v:g}" for v in es])
         ax.set_xlabel("disturbance |f| (x paper's f)")
-        ax.set_ylabel("model error e (M, C x (1 + e))")
+        if ax in axes[:, 0]:
+            ax.set_ylabel("model error e (M, C x (1 + e))")
         ax.set_title(", ".join(str(k) for k in key), fontsize=9)
     for ax in axes.flat[len(panels):]:
         ax.set_visible(False)
@@ -395,7 +400,8 @@ def aggregate_study(directory: str | Path, kind: str = "robustness",
         mhead = (f"Robustness margins: the largest grid value up to which every cell is ok "
                  f"with mean ee position error < {threshold_cm:g} cm (nan: the smallest "
                  f"fails). sliding_f_<task>: |f| at which K'_s >= |Jbar^+T f| first fails on "
-                 f"that task (initial state).\n\n")
+                 f"that task's rows (initial state; ee_pos / ee_ori: the ee pose task's "
+                 f"position / orientation rows).\n\n")
         _write_text(root / "margins.md", mhead + _md(mg) + "\n")
         if figures:
             write_heatmap(cells, extra, root, threshold_cm)

@@ -291,9 +291,10 @@ def test_robustness_sweep_shape_physics_and_resume_after_kill(tmp_path):
         assert o[-1] > 2 * o[0]  # the disturbance shows in the orientation
     mg = pd.read_csv(tmp_path / "margins.csv")
     assert list(mg.controller) == ["standard", "csma"]
-    assert {"f_margin_at_e=0", "e_margin_at_f=1", "sliding_f_ee_pose"} <= set(mg.columns)
-    assert math.isnan(mg.set_index("controller").loc["standard", "sliding_f_ee_pose"])
-    assert 0 < mg.set_index("controller").loc["csma", "sliding_f_ee_pose"] < 10
+    assert {"f_margin_at_e=0", "e_margin_at_f=1", "sliding_f_ee_ori"} <= set(mg.columns)
+    assert math.isnan(mg.set_index("controller").loc["standard", "sliding_f_ee_ori"])
+    # the paper's f = 1 already violates K'_s >= |Jbar^+T f| on the ee orientation rows
+    assert 0.5 < mg.set_index("controller").loc["csma", "sliding_f_ee_ori"] < 1
     for f in ("robustness.md", "robustness.tex", "margins.md", "heatmap.png", "heatmap.pdf"):
         assert (tmp_path / f).stat().st_size > 100, f
 
