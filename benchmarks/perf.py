@@ -5,7 +5,7 @@ Measures, in one run on this machine (one process, one core unless stated):
 - ``plant_step_us``: a bare RK4 plant step with zero control (no callback);
 - ``controller_eval_us``: one full CSMA evaluation (model terms, hierarchy, derivatives along
   the flow, law, allocation) at the paper's initial state, default backend (numba: the fused
-  kernel :func:`vmsctl._kernels.fused_evaluate`);
+  kernel :func:`vmsctl.kernels.fused_evaluate`);
 - ``controller_eval_us_numpy``: the same with the numpy reference backend;
 - ``compiled_stage_us``: one RK4 stage of the compiled control callback (disturbance, M,
   fused evaluation, ctrl; no Python), from closed-loop steps minus bare steps;
@@ -147,7 +147,7 @@ _COMPILE_CODE = """
 import json, time, numpy as np
 from benchmarks.perf import _conf
 from vmsctl.simulate import Experiment
-from vmsctl._kernels import decompose_kernel
+from vmsctl.kernels import decompose_kernel
 e = Experiment(_conf())
 t0 = time.perf_counter()
 e.controller.evaluate(e.data)  # compiles the fused evaluation (and its helpers)

@@ -101,7 +101,7 @@ def test_compiled_equals_python_for_each_disturbance(kind, params):
 def test_compiled_disturbance_form_maps_like_paper_to_qfrc(aiauv, random_state, kind):
     """The kernel's f(t) -> qfrc_applied ([R f_lin, f_ang, f_joints], R of a random base
     orientation) equals Disturbance.apply at several times (the step's gate included)."""
-    from vmsctl import _kernels as K
+    from vmsctl import kernels as K
     from vmsctl.disturbances import make_disturbance
 
     dist = make_disturbance(aiauv, kind, value=np.linspace(-2, 3, aiauv.nv), t_start=0.3,
@@ -119,7 +119,7 @@ def test_compiled_disturbance_form_maps_like_paper_to_qfrc(aiauv, random_state, 
 
 
 def test_full_m_from_the_sparse_inertia_is_mj_fullM(aiauv, random_state):
-    from vmsctl import _kernels as K
+    from vmsctl import kernels as K
 
     m = aiauv.model
     d = random_state(aiauv, 5)
@@ -245,7 +245,7 @@ def test_allocation_fallback_in_the_stage_matches_the_allocator(aiauv):
     """At the straight configuration B(q) has rank 13 (no roll authority): B B^T is singular,
     the fused kernel returns ALLOC_FALLBACK and the compiled stage allocates by lstsq, as the
     Allocator does (minimum-norm least squares, clipped, achieved / residual / saturated)."""
-    from vmsctl import _kernels as K
+    from vmsctl import kernels as K
     from vmsctl.allocation import Allocator
 
     m = aiauv.model

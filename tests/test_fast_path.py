@@ -1,6 +1,6 @@
 """The fused evaluation (controller backend ``numba``) against the numpy reference path.
 
-The fused kernel (:func:`vmsctl._kernels.fused_evaluate`) re-implements, in one compiled call,
+The fused kernel (:func:`vmsctl.kernels.fused_evaluate`) re-implements, in one compiled call,
 what :meth:`HierarchicalController.law_inputs` does with ``backend="numpy"`` (MuJoCo's Jacobian
 formulas on cdof/cdof_dot/cvel, the hierarchy with a Jacobi SVD, v_r, the derivatives along
 the flow, the law, the allocation). Only the order of floating-point operations differs.
@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 from conftest import random_state
 
-from vmsctl import _kernels as K
+from vmsctl import kernels as K
 from vmsctl.allocation import Allocator
 from vmsctl.controller import Gains, HierarchicalController, ModelError
 from vmsctl.dynamics import coriolis_matrix, gravity_vector, linear_damping_matrix
@@ -139,18 +139,18 @@ def test_fused_along_the_closed_loop(aiauv):
     assert worst < RTOL
 
 
-def test_user_law_takes_the_reference_path(aiauv):
+def test_user_law_runs_in_python_on_the_compiled_hierarchy(aiauv):
     class MyLaw(CSMALaw):
         pass
 
     data = aiauv.make_data()
     stack = build_stack(aiauv, data, ScenarioSpec())
     ctl = HierarchicalController(aiauv, stack, MyLaw(), Gains(kp=3, kd=3, ks=5))
-    assert ctl._fast_path() is None
-    ctl.evaluate(data)  # runs (reference path, compiled decomposition)
+    assert ctl._fast_path().py_law  # (tests/test_user_law_fast.py: equal to the reference)
+    ctl.evaluate(data)
     # a law swapped in at run time is picked up
     ctl.law = make_law("csma")
-    assert ctl._fast_path() is not None
+    assert not ctl._fast_path().py_law
 
 
 def test_changed_deriv_step_and_gains_are_used(aiauv):

@@ -3,16 +3,16 @@
 With ``sim.compiled=true`` (default) and a configuration the fused kernel covers (built-in
 tasks, references and laws, ``lsq_clip`` allocation, analytic derivatives, a disturbance with
 a :meth:`~vmsctl.disturbances.Disturbance.compiled_form`), MuJoCo's ``mjcb_control`` is a C
-function pointer: a numba ``cfunc`` that calls :func:`vmsctl._kernels._cb_stage`. Per stage
+function pointer: a numba ``cfunc`` that calls :func:`vmsctl.kernels.callback.cb_stage`. Per stage
 it applies the disturbance, rebuilds M from MuJoCo's sparse inertia (``mj_fullM``'s result,
-bit for bit), runs :func:`vmsctl._kernels.fused_evaluate` and writes ``ctrl``; at the first
+bit for bit), runs :func:`vmsctl.kernels.fused_evaluate` and writes ``ctrl``; at the first
 stage of a step it copies the output to the buffer the recorder reads. This is the same
 computation as the Python callback of :class:`vmsctl.simulate._ClosedLoop` (held equal by
 ``tests/test_fast_path.py``) without the per-stage Python calls.
 
 How the C callback finds its arrays: :data:`_SLOT` (one per process, its address compiled
 into the cfunc) holds the address and length of the active *context*, an int64 array
-``[mjData*, offsetof(mjData, time), (address, n0, n1) per array of CB_ARRAYS]``. Every array
+``[mjData*, offsetof(mjData, time), (address, n0, n1) per array of kernels.CONTEXT]``. Every array
 it points to is kept alive by :class:`CompiledCallback`. The callback checks the ``mjData*``
 MuJoCo passes against the context's and does nothing to any other MjData (status
 ``CB_ERR_WRONG_DATA``). It cannot raise: errors are status codes that the loop checks after
@@ -27,7 +27,7 @@ from contextlib import contextmanager
 import mujoco
 import numpy as np
 
-from . import _kernels as K
+from . import kernels as K
 
 __all__ = ["CompiledCallback", "time_offset"]
 
@@ -38,7 +38,7 @@ _TIME_OFFSET: int | None = None
 
 
 def _stage_cfunc():
-    """:func:`vmsctl._kernels.cb_stage` as a C function, cached on disk like the kernels."""
+    """:func:`vmsctl.kernels.callback.cb_stage` as a C function, cached on disk like the kernels."""
     global _STAGE
     if _STAGE is None:
         import numba
@@ -152,7 +152,8 @@ class CompiledCallback:
             return None
         fp = controller._fast_path()
         form = disturbance.compiled_form()
-        if fp is None or not fp.fast_alloc or form is None or not supported(data):
+        if fp is None or not fp.fast_alloc or fp.py_law or form is None \
+                or not supported(data):
             return None
         self = cls()
         self.fp, self.data, self.model = fp, data, fp.model
@@ -162,16 +163,10 @@ class CompiledCallback:
         st = np.zeros(K.CB_NSTATE, dtype=np.int64)
         st[K.CB_MODE] = 1 if sampled else 0
         m, d = self.model, data
-        arrays = dict(zip(("ip", "fsc", "dims", "offs", "tasks", "tfp", "Kp", "Kd", "Ks",
-                           "bodies", "bfp", "dof_parent", "dof_quat", "dof_body", "geoms",
-                           "gfp", "boxes", "bxfp", "actfp"), fp.static, strict=True))
+        arrays = {**fp.par._asdict(), **fp.tab._asdict(), **fp.state._asdict()}
         arrays.update(
-            qpos=d.qpos, qvel=d.qvel, M0=fp.M0, xipos=d.xipos, ximat=d.ximat, cdof=d.cdof,
-            cdof_dot=d.cdof_dot, cvel=d.cvel, subtree_com=d.subtree_com, site_xpos=d.site_xpos,
-            site_xmat=d.site_xmat, geom_xpos=d.geom_xpos, actuator_moment=d.actuator_moment,
-            moment_rownnz=d.moment_rownnz, moment_rowadr=d.moment_rowadr,
-            moment_colind=d.moment_colind, out=np.zeros(fp.size),
-            ranks=np.zeros(len(fp.dims), dtype=np.int64), ws=fp.ws, M=d.M,
+            out=np.zeros(fp.size), ranks=np.zeros(len(fp.dims), dtype=np.int64), ws=fp.ws,
+            olay=fp.olay, wlay=fp.wlay, M=d.M,
             M_rownnz=m.M_rownnz, M_rowadr=m.M_rowadr, M_colind=m.M_colind, ctrl=d.ctrl,
             qfrc_applied=d.qfrc_applied, xmat=d.xmat, state=st,
             last_out=np.full(fp.size, np.nan), last_ranks=np.zeros(len(fp.dims), np.int64),
@@ -179,20 +174,7 @@ class CompiledCallback:
             dist=np.ascontiguousarray(dist, dtype=float), dsc=np.asarray(dsc, dtype=float),
             summary=np.full(3, np.nan),
         )
-        ints = {"ip", "dims", "offs", "tasks", "bodies", "dof_parent", "dof_quat", "dof_body",
-                "geoms", "boxes", "ranks", "state", "last_ranks"}
-        int32s = {"moment_rownnz", "moment_rowadr", "moment_colind", "M_rownnz", "M_rowadr",
-                  "M_colind"}
-        ctx = [int(d._address), time_offset(d)]
-        for name in K.CB_ARRAYS:
-            a = arrays[name]
-            want = np.int64 if name in ints else np.int32 if name in int32s else np.float64
-            if a.dtype != want or not a.flags.c_contiguous or a.ndim > 2:
-                raise TypeError(f"compiled callback: {name} is {a.dtype} {a.shape}, "
-                                f"expected C-contiguous {np.dtype(want).name}")
-            n0 = a.shape[0] if a.ndim else 1
-            n1 = a.shape[1] if a.ndim == 2 else 0
-            ctx += [int(a.ctypes.data), n0, n1]
+        ctx = K.context(arrays, head=(int(d._address), time_offset(d)))
         self.arrays = arrays
         self.ctx = np.array(ctx, dtype=np.int64)
         from .controller import _FastOutput

@@ -18,7 +18,7 @@ taken *along the current flow*, with the current state's ranks frozen (see
 
 Backends: ``numpy`` is the reference implementation (:meth:`HierarchicalController.law_inputs`
 step by step). ``numba`` (default) runs the same mathematics fused into one compiled call,
-:func:`vmsctl._kernels.fused_evaluate`, after MuJoCo's own ``mj_fullM``, for the built-in
+:func:`vmsctl.kernels.fused_evaluate`, after MuJoCo's own ``mj_fullM``, for the built-in
 tasks, references, laws and ``lsq_clip`` allocation with analytic derivatives; anything else
 (user tasks or laws, ``derivatives=fd``) runs the reference path with the compiled
 decomposition. ``tests/test_fast_path.py`` holds the two backends equal to 1e-10.
@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from . import _kernels as K
+from . import kernels as K
 from .allocation import Allocation, Allocator
 from .dynamics import ModelView
 from .hierarchy import (
@@ -42,7 +42,7 @@ from .hierarchy import (
     decompose,
     decomposition_rate,
 )
-from .laws import CSMALaw, HierarchicalLaw, HydrodynamicLaw, LawInputs, SlidingModeLaw, StandardLaw
+from .laws import HierarchicalLaw, LawInputs
 from .plant import Plant
 from .references import Constant, Sinusoid
 from .tasks import (
@@ -244,12 +244,7 @@ class HierarchicalController:
 
 
 # ----------------------------------------------------------------------------- fast path
-_LAW_CODES = {
-    StandardLaw: (0, K.SLIDE_NONE),
-    HydrodynamicLaw: (1, K.SLIDE_NONE),
-    SlidingModeLaw: (1, K.SLIDE_SGN),
-    CSMALaw: (1, K.SLIDE_SAT),
-}
+_LAW_CODES = K.COMPILED_LAWS  # law class -> (hydrodynamic, switching function)
 
 _MAIN_FIELDS = ("qpos", "qvel", "xipos", "ximat", "cdof", "cdof_dot", "cvel", "subtree_com",
                 "site_xpos", "site_xmat", "geom_xpos", "actuator_moment", "moment_rownnz",
@@ -263,14 +258,19 @@ def assemble_law_inputs(dec: Decomposition, Jp, Jp_dot, M, C, D, g, v, v_r, vr_d
     derivative): Gamma = Jbar^+T (C Jbar^+ +
     M Jbar^+_dot) and Delta = Jbar^+T D Jbar^+ of (11), split into block-diagonal and
     off-diagonal parts, and the projected gains K = Jbar Jbar^+ K' Jbar Jbar^+ (Section 3.3)."""
-    dims = dec.dims
+    return _law_inputs(dec.dims, dec.Jbar, dec.Lambda, dec.proj, Jp, Jp_dot, M, C, D, g, v, v_r,
+                       vr_dot, s, Kd, Ks)
+
+
+def _law_inputs(dims, Jbar, Lambda, P, Jp, Jp_dot, M, C, D, g, v, v_r, vr_dot, s, Kd,
+                Ks) -> LawInputs:
+    """:func:`assemble_law_inputs` from the hierarchy's arrays (P = Jbar Jbar^+)."""
     Gamma = Jp.T @ (C @ Jp + M @ Jp_dot)
     Gamma_d = block_diagonal(Gamma, dims)
     Delta = Jp.T @ D @ Jp
     Delta_d = block_diagonal(Delta, dims)
-    P = dec.proj
     return LawInputs(
-        g=g, Jbar=dec.Jbar, Lambda=dec.Lambda,
+        g=g, Jbar=Jbar, Lambda=Lambda,
         Gamma_d=Gamma_d, Gamma_s=Gamma - Gamma_d,
         Delta_d=Delta_d, Delta_nd=Delta - Delta_d,
         v=v, v_r=v_r, vr_dot=vr_dot, s=s,
@@ -301,7 +301,7 @@ class _FastPath:
     @classmethod
     def build(cls, ctl: HierarchicalController):
         law, alloc, stack = ctl.law, ctl.allocator, ctl.stack
-        if type(law) not in _LAW_CODES or not K.HAVE_NUMBA:
+        if not K.HAVE_NUMBA:
             return None
         model = ctl.model
         tasks, tfp = [], []
@@ -344,10 +344,12 @@ class _FastPath:
         self.tfp = np.zeros((len(tfp), width))
         for i, f in enumerate(tfp):
             self.tfp[i, : len(f)] = f
-        hydro, slide = _LAW_CODES[type(law)]
+        # a law the kernels do not have runs in Python on the compiled hierarchy
+        self.py_law = type(law) not in _LAW_CODES
+        hydro, slide = _LAW_CODES.get(type(law), (0, K.SLIDE_NONE))
         self.fast_alloc = type(alloc) is Allocator and alloc.method == "lsq_clip"
-        self.ip = np.array([hydro, slide, int(law.use_vr), 1, int(self.fast_alloc)],
-                           dtype=np.int64)
+        self.ip = np.array([hydro, slide, int(law.use_vr), 1, int(self.fast_alloc),
+                            int(self.py_law)], dtype=np.int64)  # kernels.fused.IP_*
         me = ctl.model_error
         self.fsc = np.array([me.inertia_scale, me.coriolis_scale, ctl.h, ctl.gains.sv_tol,
                              law.eps, 0.0, 0.0, 0.0], dtype=float)
@@ -379,22 +381,27 @@ class _FastPath:
         self.layout = K.fused_layout(self.nv, self.m, self.nu)
         self.size = self.layout["size"][0]
         self.bound = None
-        nb = len(self.bodies)
-        ns = len(self.geoms) + len(self.boxes)
-        self.ws = np.zeros(K.fused_ws_size(self.nv, self.m, self.nu, len(self.dims),
-                                           int(max(self.dims.max(initial=1), 1)), nb, ns))
-        self.static = (self.ip, self.fsc, self.dims, self.offs, self.tasks, self.tfp, self.Kp,
-                       self.Kd, self.Ks, self.bodies, self.bfp, self.dof_parent,
-                       self.dof_quat, self.dof_body, self.geoms, self.gfp, self.boxes,
-                       self.bxfp, self.actfp)
+        dims = dict(nv=self.nv, m=self.m, nu=self.nu, r=len(self.dims),
+                    nmax=int(max(self.dims.max(initial=1), 1)), nb=len(self.bodies),
+                    ns=len(self.geoms) + len(self.boxes))
+        self.olay, _ = K.layout(K.OUT, **dims)
+        self.wlay, wsize = K.layout(K.WORK, **dims)
+        self.ws = np.zeros(wsize)  # zeroed: no SVD warm start yet (kernels.decompose)
+        self.par = K.Params(self.ip, self.fsc, self.dims, self.offs, self.tasks, self.tfp,
+                            self.Kp, self.Kd, self.Ks)
+        self.tab = K.Tables(self.bodies, self.bfp, self.dof_parent, self.dof_quat,
+                            self.dof_body, self.geoms, self.gfp, self.boxes, self.bxfp,
+                            self.actfp)
         return self
 
     def _bind(self, data: mujoco.MjData) -> None:
         self.bound = data
         self.M0 = np.zeros((self.nv, self.nv))
-        self.views = v = tuple(getattr(data, f) for f in _MAIN_FIELDS)
-        # the kernel's arguments after t (all fixed arrays once bound)
-        self._post = (v[0], v[1], self.M0, *v[2:])
+        v = tuple(getattr(data, f) for f in _MAIN_FIELDS)
+        self.state = K.State(v[0], v[1], self.M0, *v[2:])  # fixed arrays once bound
+        self._out = np.zeros(self.size)
+        self._ranks = np.zeros(len(self.dims), dtype=np.int64)
+        self._ctx_par = None
         self._gravity = self.model.opt.gravity  # a live view of the model's option
 
     def prepare(self, data: mujoco.MjData) -> None:
@@ -415,20 +422,23 @@ class _FastPath:
         ip[2] = law.use_vr
         fsc[5:8] = self._gravity
         ip[3] = 0 if opt.disableflags & _DSBL_GRAVITY else 1
-        st = self.static
-        if st[6] is not ctl.Kp or st[7] is not ctl.Kd or st[8] is not ctl.Ks:
-            self.static = st = st[:6] + tuple(
-                np.ascontiguousarray(x, dtype=float) for x in (ctl.Kp, ctl.Kd, ctl.Ks)
-            ) + st[9:]
+        par = self.par
+        if par.Kp is not ctl.Kp or par.Kd is not ctl.Kd or par.Ks is not ctl.Ks:
+            self.par = par._replace(**{k: np.ascontiguousarray(x, dtype=float) for k, x in (
+                ("Kp", ctl.Kp), ("Kd", ctl.Kd), ("Ks", ctl.Ks))})
 
     def run(self, data: mujoco.MjData, t: float):
         """The fused kernel at the state in ``data``; (out buffer, ranks, status)."""
         self.prepare(data)
-        st = self.static
+        if self._ctx_par is not self.par:  # (re)built when bound or the gains were replaced
+            self._ctx_par = self.par
+            self._ctx = K.context({**self.par._asdict(), **self.tab._asdict(),
+                                   **self.state._asdict(), "out": self._out,
+                                   "ranks": self._ranks, "ws": self.ws, "olay": self.olay,
+                                   "wlay": self.wlay}, upto="wlay")
         mujoco.mj_fullM(self.model, data, self.M0)
-        out = np.empty(self.size)
-        ranks = np.empty(len(self.dims), dtype=np.int64)
-        status = K.fused_evaluate(*st, t, *self._post, out, ranks, self.ws)
+        status = K.evaluate_context(self._ctx, t)
+        out, ranks = self._out.copy(), self._ranks.copy()  # the caller keeps them
         if status == K.ERR_M_NOT_PD:
             raise ValueError("the inertia matrix M is not symmetric positive definite")
         return out, ranks, status
@@ -440,10 +450,42 @@ class _FastPath:
 
     def evaluate(self, data: mujoco.MjData, t: float) -> ControlOutput:
         out, ranks, status = self.run(data, t)
+        if self.py_law:
+            return self._evaluate_py_law(out, ranks)
         alloc = None
         if status != K.OK or not self.fast_alloc:
             alloc = self.ctl.allocator(self.view(out, "B", (self.nv, self.nu)),
                                        self.view(out, "tau"))
+        return _FastOutput(self, out, ranks, alloc)
+
+    def buffer_law_inputs(self, out: np.ndarray) -> LawInputs:
+        """:class:`LawInputs` from a fused evaluation's output and this path's workspace (valid
+        until the next evaluation): equal to the reference path's (tests/test_fast_path.py)."""
+        nv, m, ws, wl = self.nv, self.m, self.ws, self.wlay
+
+        def work(k):
+            o, n0, n1 = wl[k]
+            return ws[o:o + n0 * n1].reshape(n0, n1)
+
+        ctl = self.ctl
+        Jbar = work(K.W.Jtr) @ work(K.W.L).T  # Jbar = Jtr L^T (kernels.decompose)
+        return _law_inputs(ctl.stack.dims, Jbar, work(K.W.Lam).copy(), work(K.W.proj).copy(),
+                           self.view(out, "Jbar_pinv", (nv, m)),
+                           self.view(out, "Jp_dot", (nv, m)), self.view(out, "M", (nv, nv)),
+                           self.view(out, "C", (nv, nv)), self.view(out, "D", (nv, nv)),
+                           self.view(out, "g"), self.view(out, "v"), self.view(out, "v_r"),
+                           self.view(out, "vr_dot"), self.view(out, "s"), ctl.Kd, ctl.Ks)
+
+    def _evaluate_py_law(self, out: np.ndarray, ranks: np.ndarray) -> ControlOutput:
+        """A law the kernels do not have: its Python ``torque`` on the compiled hierarchy's
+        :class:`LawInputs`, then the compiled allocation (the allocator for other methods)."""
+        tau = self.view(out, "tau")
+        tau[:] = self.ctl.law.torque(self.buffer_law_inputs(out))
+        alloc = None
+        if not self.fast_alloc:
+            alloc = self.ctl.allocator(self.view(out, "B", (self.nv, self.nu)), tau)
+        elif not K.lsq_clip(self.actfp, out, self.olay, self.ws, self.wlay):
+            K.lstsq_clip(self.actfp, out, self.olay)
         return _FastOutput(self, out, ranks, alloc)
 
     def decomposition(self, out: np.ndarray, ranks: np.ndarray) -> Decomposition:

@@ -168,7 +168,7 @@ def decompose(
 
     ``ranks``: if given, retain exactly that many singular values per task (see module doc).
     ``backend``: ``numpy`` (this function, the reference) or ``numba`` (the same mathematics
-    compiled, :func:`vmsctl._kernels.decompose_kernel`; equal to 1e-10).
+    compiled, :func:`vmsctl.kernels.decompose_kernel`; equal to 1e-10).
     """
     J = np.asarray(J, dtype=float)
     dims = [int(n) for n in dims]
@@ -339,7 +339,7 @@ def decomposition_rate(J, Jdot, dims, M, Mdot, tol=0.01, ranks=None) -> Decompos
 
 
 def _decompose_compiled(J, dims, M, tol, ranks) -> Decomposition:
-    from ._kernels import decompose_kernel
+    from .kernels import decompose_kernel
 
     dims_a = np.asarray(dims, dtype=np.int64)
     use = ranks is not None

@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 
-from . import _kernels as K
+from . import kernels as K
 from ._callback import CompiledCallback
 from .allocation import Allocator
 from .config import ExperimentConf

@@ -1,0 +1,242 @@
+"""The compiled control callback's stage (vmsctl._callback): one RK4 stage of the closed loop
+— disturbance, M from MuJoCo's sparse inertia, the fused evaluation, the allocation fallback,
+ctrl, stage-1 bookkeeping — with no Python in between.
+
+MuJoCo calls a C function pointer (a small numba cfunc built by vmsctl._callback) that
+forwards to :func:`cb_stage`, compiled as a cached cfunc, with the address of a *context*: an
+int64 array ``[mjData*, offsetof(mjData, time), then (address, n0, n1) per array of
+layout.CONTEXT]``; :data:`~.layout.CB` names each array's index.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .allocation import lstsq_clip
+from .fused import ALLOC_FALLBACK, ERR_M_NOT_PD, fused_evaluate
+from .jit import HAVE_NUMBA, jit, numba
+from .layout import CB, Buffers, O, Params, State, Tables, view1
+from .tasks import _stack
+
+__all__ = ["CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE",
+           "CB_EE_ROW", "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS",
+           "CB_ERR_M_NOT_PD", "CB_ERR_WRONG_DATA", "cb_stage", "evaluate_context"]
+
+# the callback's int64 state array
+CB_STAGE, CB_STATUS, CB_NEVAL, CB_CALLS, CB_SAMPLE_DUE, CB_MODE, CB_EE_ROW, CB_EE_KIND = range(8)
+CB_NSTATE = 8
+# CB_EE_KIND: which end-effector norms the summary holds (none, pose: position and
+# orientation, position only); summary = [|x~_ee,pos|, |x~_ee,ori|, max_i |x~_i|] at stage 1
+CB_EE_NONE, CB_EE_POSE, CB_EE_POS = 0, 1, 2
+# CB_STATUS codes (0 = OK)
+CB_ERR_M_NOT_PD, CB_ERR_WRONG_DATA = 1, 2
+
+if HAVE_NUMBA:
+    from llvmlite import ir as _ir
+    from numba.core import cgutils as _cgutils
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def _i2p(typingctx, src):
+        """int64 -> void* (an address as a pointer)."""
+        def codegen(context, builder, sig, args):
+            return builder.inttoptr(args[0], _cgutils.voidptr_t)
+        return numba.types.voidptr(src), codegen
+
+    @_intrinsic
+    def _p2i(typingctx, src):
+        """void* -> int64."""
+        def codegen(context, builder, sig, args):
+            return builder.ptrtoint(args[0], _ir.IntType(64))
+        return numba.types.int64(src), codegen
+
+    # context array i as a float64 / int64 / int32 vector or matrix
+    @jit
+    def _cf1(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), c[o + 1], np.float64)
+
+    @jit
+    def _cf2(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), (c[o + 1], c[o + 2]), np.float64)
+
+    @jit
+    def _ci1(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), c[o + 1], np.int64)
+
+    @jit
+    def _ci2(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), (c[o + 1], c[o + 2]), np.int64)
+
+    @jit
+    def _cj1(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), c[o + 1], np.int32)
+
+    @jit
+    def _params(c):
+        return Params(_ci1(c, CB.ip), _cf1(c, CB.fsc), _ci1(c, CB.dims), _ci1(c, CB.offs),
+                      _ci2(c, CB.tasks), _cf2(c, CB.tfp), _cf2(c, CB.Kp), _cf2(c, CB.Kd),
+                      _cf2(c, CB.Ks))
+
+    @jit
+    def _tables(c):
+        return Tables(_ci2(c, CB.bodies), _cf2(c, CB.bfp), _ci1(c, CB.dof_parent),
+                      _ci1(c, CB.dof_quat), _ci1(c, CB.dof_body), _ci2(c, CB.geoms),
+                      _cf2(c, CB.gfp), _ci2(c, CB.boxes), _cf2(c, CB.bxfp), _cf2(c, CB.actfp))
+
+    @jit
+    def _state(c):
+        return State(_cf1(c, CB.qpos), _cf1(c, CB.qvel), _cf2(c, CB.M0), _cf2(c, CB.xipos),
+                     _cf2(c, CB.ximat), _cf2(c, CB.cdof), _cf2(c, CB.cdof_dot),
+                     _cf2(c, CB.cvel), _cf2(c, CB.subtree_com), _cf2(c, CB.site_xpos),
+                     _cf2(c, CB.site_xmat), _cf2(c, CB.geom_xpos), _cf1(c, CB.actuator_moment),
+                     _cj1(c, CB.moment_rownnz), _cj1(c, CB.moment_rowadr),
+                     _cj1(c, CB.moment_colind))
+
+    @jit
+    def evaluate_context(c, t):
+        """:func:`~.fused.fused_evaluate` on the records of a context (its arrays up to
+        ``wlay``): how Python calls the fused evaluation, one int64 array to type at dispatch
+        instead of some forty arrays in records (about 1 us against 10-20 us)."""
+        buf = Buffers(_cf1(c, CB.out), _ci1(c, CB.ranks), _cf1(c, CB.ws), _ci2(c, CB.olay),
+                      _ci2(c, CB.wlay))
+        return fused_evaluate(_params(c), _tables(c), _state(c), t, buf)
+
+    def cb_stage(ctx_addr, ctx_len, d_addr):
+        """One callback call (one RK4 stage); see the module docstring and vmsctl._callback,
+        which compiles this as a cached C function (``void(int64, int64, int64)``)."""
+        c = numba.carray(_i2p(ctx_addr), ctx_len, np.int64)
+        st = _ci1(c, CB.state)
+        if d_addr != c[0]:  # MuJoCo is stepping another MjData: leave it alone
+            st[CB_STATUS] = CB_ERR_WRONG_DATA
+            return
+        t = numba.carray(_i2p(d_addr + c[1]), 1, np.float64)[0]
+        st[CB_CALLS] += 1
+        first = st[CB_STAGE] == 0
+        st[CB_STAGE] += 1
+        ctrl = _cf1(c, CB.ctrl)
+        if st[CB_STATUS] != 0:
+            for a in range(ctrl.shape[0]):
+                ctrl[a] = 0.0
+            return
+        # the disturbance f of (3b), body-fixed base part: qfrc = [R f_lin, f_ang, f_joints]
+        _cb_disturbance(t, _cf2(c, CB.dist), _cf1(c, CB.dsc), _cf2(c, CB.xmat),
+                        _cf1(c, CB.qfrc_applied))
+        u_hold = _cf1(c, CB.u_hold)
+        out = _cf1(c, CB.out)
+        ol = _ci2(c, CB.olay)
+        ranks = _ci1(c, CB.ranks)
+        evaluate = st[CB_MODE] == 0 or (first and st[CB_SAMPLE_DUE] != 0)
+        if evaluate:
+            M0 = _cf2(c, CB.M0)
+            _cb_full_m(_cf1(c, CB.M), _cj1(c, CB.M_rownnz), _cj1(c, CB.M_rowadr),
+                       _cj1(c, CB.M_colind), M0)
+            tab = _tables(c)
+            buf = Buffers(out, ranks, _cf1(c, CB.ws), ol, _ci2(c, CB.wlay))
+            status = fused_evaluate(_params(c), tab, _state(c), t, buf)
+            st[CB_NEVAL] += 1
+            if status == ERR_M_NOT_PD:
+                st[CB_STATUS] = CB_ERR_M_NOT_PD
+                for a in range(ctrl.shape[0]):
+                    ctrl[a] = 0.0
+                return
+            if status == ALLOC_FALLBACK:
+                lstsq_clip(tab.actfp, out, ol)
+            u = view1(out, ol, O.u)
+            nu = ctrl.shape[0]
+            for a in range(nu):
+                ctrl[a] = u[a]
+            if first:
+                last = _cf1(c, CB.last_out)
+                for a in range(out.shape[0]):
+                    last[a] = out[a]
+                lr = _ci1(c, CB.last_ranks)
+                for a in range(ranks.shape[0]):
+                    lr[a] = ranks[a]
+                for a in range(nu):
+                    u_hold[a] = u[a]
+                _cb_summary(st, view1(out, ol, O.error), _cf1(c, CB.summary))
+        else:
+            if first:  # sampled mode between samples: the task error for the recorder
+                _cb_task_error(c, t)
+                _cb_summary(st, _cf1(c, CB.err_buf), _cf1(c, CB.summary))
+            for a in range(ctrl.shape[0]):
+                ctrl[a] = u_hold[a]
+
+    @jit
+    def _cb_task_error(c, t):
+        """x~ at the current state into err_buf (J and the rest go to scratch)."""
+        par, tab, st = _params(c), _tables(c), _state(c)
+        m = par.Kp.shape[0]
+        nv = st.qvel.shape[0]
+        _stack(par.tasks, par.tfp, m, nv, t, st.qpos, st.qvel, st.site_xpos, st.site_xmat,
+               tab.dof_parent, tab.dof_quat, tab.dof_body, st.cdof, st.cdof_dot, st.cvel,
+               st.subtree_com, np.empty((m, nv)), np.empty((m, nv)), _cf1(c, CB.err_buf),
+               np.empty(m), np.empty(m), np.empty((6, nv)), np.empty((6, nv)), np.empty(48))
+
+    @jit
+    def _cb_summary(st, err, summary):
+        """The recorder's per-step scalars from the stage-1 task error (see CB_EE_KIND)."""
+        e = 0.0
+        for a in range(err.shape[0]):
+            x = abs(err[a])
+            if x != x:  # NaN: the maximum is NaN (as numpy's)
+                e = x
+                break
+            if x > e:
+                e = x
+        summary[2] = e
+        kind = st[CB_EE_KIND]
+        o = st[CB_EE_ROW]
+        if kind == CB_EE_NONE:
+            summary[0] = np.nan
+            summary[1] = np.nan
+            return
+        summary[0] = np.sqrt(err[o] ** 2 + err[o + 1] ** 2 + err[o + 2] ** 2)
+        if kind == CB_EE_POSE:
+            summary[1] = np.sqrt(err[o + 3] ** 2 + err[o + 4] ** 2 + err[o + 5] ** 2)
+        else:
+            summary[1] = np.nan
+
+    @jit
+    def _cb_disturbance(t, dist, dsc, xmat, qfrc):
+        """qfrc_applied from f(t) = [t >= t_start] (c + sum_k a_k sin(w_k t + p_k)) per
+        component; dist = [c | a (K) | w (K) | p (K)] (nv x (1 + 3 K)); dsc = [enabled,
+        t_start, base body]; the base part is body-fixed (Plant.paper_to_qfrc)."""
+        nv = qfrc.shape[0]
+        if dsc[0] == 0.0 or t < dsc[1]:
+            for a in range(nv):
+                qfrc[a] = 0.0
+            return
+        nk = (dist.shape[1] - 1) // 3
+        f = np.empty(nv)
+        for a in range(nv):
+            s = dist[a, 0]
+            for k in range(nk):
+                s += dist[a, 1 + k] * np.sin(dist[a, 1 + nk + k] * t + dist[a, 1 + 2 * nk + k])
+            f[a] = s
+        b = int(dsc[2])
+        for a in range(3):
+            qfrc[a] = xmat[b, 3 * a] * f[0] + xmat[b, 3 * a + 1] * f[1] + xmat[b, 3 * a + 2] * f[2]
+        for a in range(3, nv):
+            qfrc[a] = f[a]
+
+    @jit
+    def _cb_full_m(Ms, rownnz, rowadr, colind, M0):
+        """mj_fullM: the dense inertia from MuJoCo's sparse lower triangle (d.M, CSR)."""
+        nv = M0.shape[0]
+        for i in range(nv):
+            for j in range(nv):
+                M0[i, j] = 0.0
+        for i in range(nv):
+            adr = rowadr[i]
+            for k in range(rownnz[i]):
+                j = colind[adr + k]
+                v = Ms[adr + k]
+                M0[i, j] = v
+                M0[j, i] = v
+

@@ -1,0 +1,209 @@
+"""Jacobians and model terms: MuJoCo's ``mj_jac`` / ``mj_jacDot`` (engine_core_util.c) on
+``cdof``, ``cdof_dot``, ``cvel``, ``subtree_com`` over a body's dof chain (held equal to MuJoCo
+to 1e-12), and from them the body sums C (Coriolis), g (gravity minus buoyancy) and D_lin of
+:mod:`vmsctl.dynamics` (Section 2, (3)-(4))."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .jit import jit
+from .layout import W, view2
+
+__all__ = ["jac_rows", "jacdot_rows", "jac_point", "jacdot_point", "model_terms"]
+
+
+@jit
+def jac_rows(pts, pi, lastdof, root, dof_parent, cdof, subtree_com, out, ro):
+    """mj_jac of the world point pts[pi] attached to a body (its last chain dof): jp into
+    out[ro:ro+3], jr into out[ro+3:ro+6] (3 x nv each). Arrays and row offsets, no views
+    (a view per call costs two atomic reference-count updates)."""
+    nv = out.shape[1]
+    for a in range(6):
+        for c in range(nv):
+            out[ro + a, c] = 0.0
+    o0 = pts[pi, 0] - subtree_com[root, 0]
+    o1 = pts[pi, 1] - subtree_com[root, 1]
+    o2 = pts[pi, 2] - subtree_com[root, 2]
+    i = lastdof
+    while i >= 0:
+        c0, c1, c2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
+        out[ro + 3, i] = c0
+        out[ro + 4, i] = c1
+        out[ro + 5, i] = c2
+        out[ro, i] = cdof[i, 3] + (c1 * o2 - c2 * o1)
+        out[ro + 1, i] = cdof[i, 4] + (c2 * o0 - c0 * o2)
+        out[ro + 2, i] = cdof[i, 5] + (c0 * o1 - c1 * o0)
+        i = dof_parent[i]
+
+
+@jit
+def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, dof_quat, dof_body, cdof,
+                 cdof_dot, cvel, subtree_com, out, ro):
+    """mj_jacDot of the world point pts[pi] attached to ``body``: djp into out[ro:ro+3], djr
+    into out[ro+3:ro+6]."""
+    nv = out.shape[1]
+    for a in range(6):
+        for c in range(nv):
+            out[ro + a, c] = 0.0
+    o0 = pts[pi, 0] - subtree_com[root, 0]
+    o1 = pts[pi, 1] - subtree_com[root, 1]
+    o2 = pts[pi, 2] - subtree_com[root, 2]
+    # pvel = transformSpatial(cvel[body], motion, point, com): lin -= offset x ang
+    w0, w1, w2 = cvel[body, 0], cvel[body, 1], cvel[body, 2]
+    p3 = cvel[body, 3] - (o1 * w2 - o2 * w1)
+    p4 = cvel[body, 4] - (o2 * w0 - o0 * w2)
+    p5 = cvel[body, 5] - (o0 * w1 - o1 * w0)
+    i = lastdof
+    while i >= 0:
+        if dof_quat[i]:
+            # crossMotion(cvel[dof_body], cdof)
+            vb = dof_body[i]
+            v0, v1, v2 = cvel[vb, 0], cvel[vb, 1], cvel[vb, 2]
+            v3, v4, v5 = cvel[vb, 3], cvel[vb, 4], cvel[vb, 5]
+            x0, x1, x2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
+            x3, x4, x5 = cdof[i, 3], cdof[i, 4], cdof[i, 5]
+            cd0 = -v2 * x1 + v1 * x2
+            cd1 = v2 * x0 - v0 * x2
+            cd2 = -v1 * x0 + v0 * x1
+            cd3 = -v2 * x4 + v1 * x5 + (-v5 * x1 + v4 * x2)
+            cd4 = v2 * x3 - v0 * x5 + (v5 * x0 - v3 * x2)
+            cd5 = -v1 * x3 + v0 * x4 + (-v4 * x0 + v3 * x1)
+        else:
+            cd0, cd1, cd2 = cdof_dot[i, 0], cdof_dot[i, 1], cdof_dot[i, 2]
+            cd3, cd4, cd5 = cdof_dot[i, 3], cdof_dot[i, 4], cdof_dot[i, 5]
+        out[ro + 3, i] += cd0
+        out[ro + 4, i] += cd1
+        out[ro + 5, i] += cd2
+        c0, c1, c2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
+        t10 = cd1 * o2 - cd2 * o1
+        t11 = cd2 * o0 - cd0 * o2
+        t12 = cd0 * o1 - cd1 * o0
+        t20 = c1 * p5 - c2 * p4
+        t21 = c2 * p3 - c0 * p5
+        t22 = c0 * p4 - c1 * p3
+        out[ro, i] += cd3 + t10 + t20
+        out[ro + 1, i] += cd4 + t11 + t21
+        out[ro + 2, i] += cd5 + t12 + t22
+        i = dof_parent[i]
+
+
+@jit
+def jac_point(point, lastdof, root, dof_parent, cdof, subtree_com, jp, jr):
+    """mj_jac: jp, jr (3 x nv) of a world point attached to a body (its last chain dof)."""
+    out = np.empty((6, jp.shape[1]))
+    jac_rows(point.reshape((1, 3)), 0, lastdof, root, dof_parent, cdof, subtree_com, out, 0)
+    jp[:, :] = out[:3]
+    jr[:, :] = out[3:]
+
+
+@jit
+def jacdot_point(point, body, lastdof, root, dof_parent, dof_quat, dof_body, cdof,
+                  cdof_dot, cvel, subtree_com, djp, djr):
+    """mj_jacDot: djp, djr (3 x nv) of a world point attached to ``body``."""
+    out = np.empty((6, djp.shape[1]))
+    jacdot_rows(point.reshape((1, 3)), 0, body, lastdof, root, dof_parent, dof_quat,
+                 dof_body, cdof, cdof_dot, cvel, subtree_com, out, 0)
+    djp[:, :] = out[:3]
+    djr[:, :] = out[3:]
+
+
+
+@jit
+def _model_terms(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
+                 grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
+                 geom_xpos, C, g, D):
+    """C, g, D (see :func:`model_terms_ws`) from plain arrays, allocating the workspaces."""
+    nv = qvel.shape[0]
+    nb = bodies.shape[0]
+    ns = geoms.shape[0] + boxes.shape[0]
+    model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
+                   grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
+                   geom_xpos, C, g, D, np.empty((6 * nb, nv)), np.empty((6 * nb, nv)),
+                   np.empty((6 * ns, nv)), np.empty((3, 3)), np.empty((3, 3)))
+
+
+@jit
+def model_terms(tab, grav_on, gvec, st, C, g, D, ws, wl):
+    """C, g, D at the state ``st`` (a :class:`~.layout.State`) for the model tables ``tab``
+    (a :class:`~.layout.Tables`), the workspaces from ``ws`` (layout ``wl``)."""
+    model_terms_ws(tab.bodies, tab.bfp, tab.dof_parent, tab.dof_quat, tab.dof_body, tab.geoms,
+                   tab.gfp, tab.boxes, tab.bxfp, grav_on, gvec, st.qvel, st.xipos, st.ximat,
+                   st.cdof, st.cdof_dot, st.cvel, st.subtree_com, st.geom_xpos, C, g, D,
+                   view2(ws, wl, W.P), view2(ws, wl, W.Q), view2(ws, wl, W.S),
+                   view2(ws, wl, W.Iw), view2(ws, wl, W.WI))
+
+
+@jit
+def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
+                    grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
+                    geom_xpos, C, g, D, P, Q, S, Iw, WI):
+    """C (body sum, see vmsctl.dynamics), g (gravity minus buoyancy) and D_lin.
+
+    As the numpy reference does, C = P^T Q with the per-body rows P_b = [m Jp; Jr],
+    Q_b = [dJp; I_w dJr + [w]x I_w Jr] stacked, and D = S^T S with S_g = [sqrt(b_lin) Jp;
+    sqrt(b_ang) Jr] (one matrix product each). Workspaces P, Q (6 nb x nv), S (6 (ngeom +
+    nbox) x nv), Iw, WI (3 x 3); every row of P, Q, S is written."""
+    nv = qvel.shape[0]
+    nb = bodies.shape[0]
+    for a in range(nv):
+        g[a] = 0.0
+    for bi in range(nb):
+        b, last, root = bodies[bi, 0], bodies[bi, 1], bodies[bi, 2]
+        mass = bfp[bi, 0]
+        o = 6 * bi
+        jac_rows(xipos, b, last, root, dof_parent, cdof, subtree_com, P, o)
+        jacdot_rows(xipos, b, b, last, root, dof_parent, dof_quat, dof_body, cdof, cdof_dot,
+                      cvel, subtree_com, Q, o)
+        # world inertia R diag(I) R^T and [w]x Iw
+        for a in range(3):
+            for c in range(3):
+                Iw[a, c] = (ximat[b, 3 * a] * bfp[bi, 1] * ximat[b, 3 * c] +
+                            ximat[b, 3 * a + 1] * bfp[bi, 2] * ximat[b, 3 * c + 1] +
+                            ximat[b, 3 * a + 2] * bfp[bi, 3] * ximat[b, 3 * c + 2])
+        w0 = 0.0
+        w1 = 0.0
+        w2 = 0.0
+        for c in range(last + 1):
+            w0 += P[o + 3, c] * qvel[c]
+            w1 += P[o + 4, c] * qvel[c]
+            w2 += P[o + 5, c] * qvel[c]
+        for c in range(3):
+            WI[0, c] = -w2 * Iw[1, c] + w1 * Iw[2, c]
+            WI[1, c] = w2 * Iw[0, c] - w0 * Iw[2, c]
+            WI[2, c] = -w1 * Iw[0, c] + w0 * Iw[1, c]
+        wg = bfp[bi, 4]
+        for c in range(last + 1):
+            d0, d1, d2 = Q[o + 3, c], Q[o + 4, c], Q[o + 5, c]
+            r0, r1, r2 = P[o + 3, c], P[o + 4, c], P[o + 5, c]
+            for a in range(3):
+                Q[o + 3 + a, c] = (Iw[a, 0] * d0 + Iw[a, 1] * d1 + Iw[a, 2] * d2
+                                   + WI[a, 0] * r0 + WI[a, 1] * r1 + WI[a, 2] * r2)
+            if grav_on:
+                g[c] -= wg * (P[o, c] * gvec[0] + P[o + 1, c] * gvec[1] + P[o + 2, c] * gvec[2])
+            P[o, c] *= mass
+            P[o + 1, c] *= mass
+            P[o + 2, c] *= mass
+    np.dot(P.T, Q, C)
+    # linear damping: geoms (ellipsoid model) at their centres, boxes at the body COM
+    ng = geoms.shape[0]
+    nx = boxes.shape[0]
+    for gi in range(ng + nx):
+        o = 6 * gi
+        if gi < ng:
+            last, root = geoms[gi, 2], geoms[gi, 3]
+            bl, ba = gfp[gi, 0], gfp[gi, 1]
+            jac_rows(geom_xpos, geoms[gi, 0], last, root, dof_parent, cdof, subtree_com,
+                     S, o)
+        else:
+            last, root = boxes[gi - ng, 2], boxes[gi - ng, 3]
+            bl, ba = bxfp[gi - ng, 0], bxfp[gi - ng, 1]
+            jac_rows(xipos, boxes[gi - ng, 0], last, root, dof_parent, cdof, subtree_com,
+                       S, o)
+        sl, sa = np.sqrt(bl), np.sqrt(ba)
+        for c in range(last + 1):
+            for a in range(3):
+                S[o + a, c] *= sl
+                S[o + 3 + a, c] *= sa
+    np.dot(S.T, S, D)
+

@@ -1,0 +1,189 @@
+"""Small dense linear algebra of the kernels: Cholesky, L^{-T}, the Gram-matrix Jacobi SVD of a
+task block, the singular-value cut-off, y = A x. Loops where they beat BLAS at these sizes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .jit import jit
+
+__all__ = ["retained", "retained_scalar", "chol", "inv_lower_T", "gram_svd", "matvec"]
+
+
+@jit
+def retained(S, ns, tol, use_ranks, rank_in):
+    """How many of the ns singular values S[:ns] a task keeps: the frozen rank if given,
+    else those >= tol (the cut-off rule of vmsctl.hierarchy)."""
+    if use_ranks:
+        return rank_in
+    k = 0
+    for j in range(ns):
+        if S[j] >= tol:
+            k += 1
+    return k
+
+
+@jit
+def retained_scalar(sig, tol, use_ranks, rank_in):
+    """The same rule for a scalar task of singular value sig (a frozen rank 1 needs sig > 0)."""
+    if use_ranks:
+        return 1 if (rank_in > 0 and sig > 0) else 0
+    return 1 if sig >= tol else 0
+
+
+@jit
+def chol(A, L):
+    """Lower Cholesky factor of A into L; False if A is not (numerically) positive definite."""
+    n = A.shape[0]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:  # also catches NaN
+            return False
+        ljj = np.sqrt(s)
+        L[j, j] = ljj
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / ljj
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@jit
+def inv_lower_T(L, W):
+    """W = L^{-T} (upper triangular) for lower-triangular L."""
+    n = L.shape[0]
+    # X = L^{-1} column by column (forward substitution), W = X^T
+    for j in range(n):
+        for i in range(n):
+            W[j, i] = 0.0
+        W[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, n):
+            s = 0.0
+            for k in range(j, i):
+                s -= L[i, k] * W[j, k]
+            W[j, i] = s / L[i, i]
+
+
+@jit
+def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
+    """A (n x d, n <= d) = U diag(S) Vt from the eigen-decomposition of the Gram matrix
+    G = A A^T = U diag(S^2) U^T (cyclic Jacobi, n x n), then Vt = diag(1/S) U^T A; S
+    descending. About a quarter faster than a one-sided Jacobi SVD on the rows for the task
+    blocks here (n <= 6, d = 14; 3.0 vs 4.1 us measured). Singular values follow from
+    eigenvalues, so a
+    small one carries an absolute error of about eps S_max^2 / S (1e-14 relative at
+    S_max / S = 100, far below what the cut-off or the 1e-10 backend agreement can see).
+    Workspaces: G (>= n x n), nrm (>= n), Ucp (>= n x n), order (>= n, int64).
+
+    With ``warm``, U holds an orthogonal starting basis (this block's left singular vectors
+    at the previous evaluation, a nearby state in a closed loop): the rotations start from
+    U^T G U, which is nearly diagonal, and converge in fewer sweeps to the same
+    decomposition (equal to round-off; T (>= n x n) is then a workspace)."""
+    for a in range(n):
+        for b in range(a + 1):
+            sacc = 0.0
+            for c in range(d):
+                sacc += A[a, c] * A[b, c]
+            G[a, b] = sacc
+            G[b, a] = sacc
+    if warm:
+        for a in range(n):  # T = G U
+            for b in range(n):
+                sacc = 0.0
+                for k in range(n):
+                    sacc += G[a, k] * U[k, b]
+                T[a, b] = sacc
+        for a in range(n):  # G = U^T T (symmetric)
+            for b in range(a + 1):
+                sacc = 0.0
+                for k in range(n):
+                    sacc += U[k, a] * T[k, b]
+                G[a, b] = sacc
+                G[b, a] = sacc
+    else:
+        for a in range(n):
+            for b in range(n):
+                U[a, b] = 0.0
+            U[a, a] = 1.0
+    for _sweep in range(60):
+        rotated = False
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                gpq = G[p, q]
+                if gpq == 0.0 or abs(gpq) <= 1e-15 * np.sqrt(abs(G[p, p] * G[q, q])):
+                    continue
+                rotated = True
+                theta = (G[q, q] - G[p, p]) / (2.0 * gpq)
+                if theta >= 0.0:
+                    t = 1.0 / (theta + np.sqrt(1.0 + theta * theta))
+                else:
+                    t = -1.0 / (-theta + np.sqrt(1.0 + theta * theta))
+                cs = 1.0 / np.sqrt(1.0 + t * t)
+                sn = cs * t
+                # G <- R^T G R with R the (p, q) rotation [[c, s], [-s, c]]
+                for k in range(n):
+                    gkp = G[k, p]
+                    gkq = G[k, q]
+                    G[k, p] = cs * gkp - sn * gkq
+                    G[k, q] = sn * gkp + cs * gkq
+                for k in range(n):
+                    gpk = G[p, k]
+                    gqk = G[q, k]
+                    G[p, k] = cs * gpk - sn * gqk
+                    G[q, k] = sn * gpk + cs * gqk
+                G[p, q] = 0.0
+                G[q, p] = 0.0
+                for k in range(n):
+                    ukp = U[k, p]
+                    ukq = U[k, q]
+                    U[k, p] = cs * ukp - sn * ukq
+                    U[k, q] = sn * ukp + cs * ukq
+        if not rotated:
+            break
+    for i in range(n):
+        nrm[i] = np.sqrt(G[i, i]) if G[i, i] > 0.0 else 0.0
+    # stable descending order (as argsort(-nrm, kind="mergesort")): insertion sort
+    for i in range(n):
+        key = i
+        j = i - 1
+        while j >= 0 and nrm[order[j]] < nrm[key]:
+            order[j + 1] = order[j]
+            j -= 1
+        order[j + 1] = key
+    for i in range(n):
+        for j in range(n):
+            Ucp[i, j] = U[i, j]
+    for jj in range(n):
+        j = order[jj]
+        sj = nrm[j]
+        S[jj] = sj
+        for i in range(n):
+            U[i, jj] = Ucp[i, j]
+        if sj > 0.0:
+            inv = 1.0 / sj
+            for c in range(d):
+                sacc = 0.0
+                for i in range(n):
+                    sacc += Ucp[i, j] * A[i, c]
+                Vt[jj, c] = sacc * inv
+        else:
+            for c in range(d):
+                Vt[jj, c] = 0.0
+
+
+
+
+@jit
+def matvec(A, x, y):
+    """y = A x (row-major A, sums in column order)."""
+    for a in range(A.shape[0]):
+        sacc = 0.0
+        for c in range(A.shape[1]):
+            sacc += A[a, c] * x[c]
+        y[a] = sacc
+
