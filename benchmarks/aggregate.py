@@ -332,6 +332,18 @@ def _transient(jobs: list[Job]) -> float | None:
     return float(ts.pop()) if len(ts) == 1 else None
 
 
+#: Fig. 1's panels: (time-series column, y label, log scale); a position-only task
+#: (``ee_position``, ``base_position``) fills only its position panel
+FIG1_PANELS = (
+    ("ee_pos_err", "end-effector position\nerror, 2-norm (m)", True),
+    ("ee_ori_err", "end-effector orientation\nerror, 2-norm", True),
+    ("base_pos_err", "base position\nerror, 2-norm (m)", True),
+    ("base_ori_err", "base orientation\nerror, 2-norm", True),
+    ("joint_active_err_l1", "active joint errors,\n1-norm (rad)", True),
+    ("joint_inactive_err_l1", "inactive joint errors,\n1-norm (rad)", True),
+)
+
+
 def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
     """fig1.png/.pdf, fig2.png/.pdf and energy.png in ``out_dir``; returns the paths."""
     import matplotlib
@@ -343,14 +355,8 @@ def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
     jobs_ts = _timeseries(jobs)
     transient = _transient(jobs)
     written: list[Path] = []
-    fig1 = _plot_panels(jobs_ts, labels, [
-        ("ee_pos_err", "end-effector position\nerror, 2-norm (m)", True),
-        ("ee_ori_err", "end-effector orientation\nerror, 2-norm", True),
-        ("base_pos_err", "base position\nerror, 2-norm (m)", True),
-        ("base_ori_err", "base orientation\nerror, 2-norm", True),
-        ("joint_active_err_l1", "active joint errors,\n1-norm (rad)", True),
-        ("joint_inactive_err_l1", "inactive joint errors,\n1-norm (rad)", True),
-    ], 2, "Task errors (cf. Dyrhaug et al. 2023, Fig. 1)", transient)
+    fig1 = _plot_panels(jobs_ts, labels, list(FIG1_PANELS), 2,
+                        "Task errors (cf. Dyrhaug et al. 2023, Fig. 1)", transient)
     fig2 = _plot_panels(jobs_ts, labels, [
         ("thrust_l1", "thruster forces,\n1-norm (N)", False),
         ("torque_l1", "joint torques,\n1-norm (N m)", False),

@@ -220,7 +220,7 @@ class _ClosedLoop:
         ee_i = names.index("ee_pose") if "ee_pose" in names else None
         # a position-only end-effector task gives the position metrics (orientation NaN)
         eep_i = names.index("ee_position") if ee_i is None and "ee_position" in names else None
-        base_i = names.index("base_pose") if "base_pose" in names else None
+        rec_tasks = _recorded_site_tasks(names)
         joint_idx = [i for i, t in enumerate(exp.stack.tasks) if isinstance(t, JointTask)]
         # full-rate arrays (metrics) and decimated rows (time series)
         t_arr = np.full(n_steps, np.nan)
@@ -302,7 +302,7 @@ class _ClosedLoop:
                 prev_ranks = rk
                 k_done = k + 1
                 if k % rec_every == 0:
-                    rows.append(self._row(t, err, out, ranks, offs, ee_i, base_i, joint_idx,
+                    rows.append(self._row(t, err, out, ranks, offs, rec_tasks, joint_idx,
                                           thr, mot, u_arr[k]))
                 # divergence checks at the step end (a sum is non-finite iff an entry is)
                 if not math.isfinite(float(qpos_v.sum()) + float(qvel_v.sum())):
@@ -370,14 +370,13 @@ class _ClosedLoop:
             self._cols = {"s": s_cols, "tau": tau_cols, "sat": sat_cols}
         return self._cols
 
-    def _row(self, t, err, out, ranks, offs, ee_i, base_i, joint_idx, thr, mot, u) -> dict:
+    def _row(self, t, err, out, ranks, offs, rec_tasks, joint_idx, thr, mot, u) -> dict:
         row = {"t": t}
-        for key, i in (("ee", ee_i), ("base", base_i)):
-            if i is None:
-                continue
-            e = err[offs[i]:offs[i] + 6].tolist()
+        for key, i, pose in rec_tasks:
+            e = err[offs[i]:offs[i] + (6 if pose else 3)].tolist()
             row[f"{key}_pos_err"] = math.hypot(e[0], e[1], e[2])
-            row[f"{key}_ori_err"] = math.hypot(e[3], e[4], e[5])
+            if pose:
+                row[f"{key}_ori_err"] = math.hypot(e[3], e[4], e[5])
         el, rl = err.tolist(), ranks.tolist()
         act = [abs(el[offs[i]]) for i in joint_idx if rl[i] > 0]
         ina = [abs(el[offs[i]]) for i in joint_idx if rl[i] == 0]
@@ -408,6 +407,19 @@ class _ClosedLoop:
         for i, r in enumerate(rl):
             row[f"rank_{i}"] = int(r)
         return row
+
+
+def _recorded_site_tasks(names: list[str]) -> list[tuple[str, int, bool]]:
+    """``(prefix, task index, is_pose)`` of the end-effector and base tasks the recorder writes
+    as ``<prefix>_pos_err`` (and ``<prefix>_ori_err`` for a pose task): ``ee_pose`` or
+    ``ee_position``, ``base_pose`` or ``base_position`` (the first of each in the stack)."""
+    out = []
+    for prefix in ("ee", "base"):
+        for kind, pose in ((f"{prefix}_pose", True), (f"{prefix}_position", False)):
+            if kind in names:
+                out.append((prefix, names.index(kind), pose))
+                break
+    return out
 
 
 def compute_metrics(t, ee_pos, ee_ori, u, thr, mot, limits, dt, transient, status) -> dict:
