@@ -63,8 +63,14 @@ def test_each_law_is_ugas_without_disturbance(law):
     factor = _reduction(r)
     print(f"{law}: pose error reduction {factor:.3g}x")
     assert factor >= 100.0
-    # the saturation-free variant really ran unsaturated: no command hit a limit
-    assert r.metrics["saturated_fraction_thrusters"] == 0.0
+    # the saturation-free variant really ran unsaturated: the commands went beyond the real
+    # actuators' limits (40 N, 10 N m; measured peaks: (16) 102 N / 17.6 N m, the lowest, up
+    # to (12)'s 2.1e5 N), so the limits were off, and the allocation achieved every tau
+    # (B u = tau; measured max |tau - B u| 2.6e-13 (16) ... 4.6e-10 (12) against max |tau|
+    # 5e2 ... 4.7e5). With plant.actuator_limits=true the residual is 1.2e3 for (14): fails.
+    assert r.metrics["peak_thrusters"] > 40.0 and r.metrics["peak_joints"] > 10.0
+    ts = r.timeseries
+    assert ts.residual_norm.max() <= 1e-13 * ts.tau_norm.max() + 1e-9
 
 
 @pytest.mark.slow
