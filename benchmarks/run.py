@@ -35,6 +35,11 @@ Resume (multirun only): a job whose dir already holds a ``metrics.json`` with st
 experiment config, without ``hydra``, ``quiet`` and ``resume``) is not run again: it prints
 ``[law] skip (result exists, config hash <12 hex>, status ok) -> DIR`` and re-uses the file. A
 job without a result, with another hash, with status ``failed`` or with an unreadable file runs.
+So does a job whose result came from other code: its provenance's ``code_sha256`` (the sources
+of ``vmsctl/`` and of this harness, :func:`vmsctl.provenance.code_hash`) or ``mjcf_sha256``
+(the plant file) differs from the running code's, or is absent (an older result); it prints
+``vmsctl: re-running DIR: the result came from other code (code hash <12 hex> != <12 hex>)``
+on stderr (also with ``quiet=true``).
 Re-running the same command into the same ``hydra.sweep.dir`` therefore completes a killed
 sweep. Switch it off with the override ``+resume=false`` or the environment variable
 ``VMSCTL_NO_RESUME=1`` (either one re-runs every job). A single run always runs.
@@ -73,7 +78,7 @@ from vmsctl.errors import ConfigError, VmsctlError
 
 __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRIC_KEYS",
            "RESUME_STATUSES", "NO_RESUME_ENV", "existing_result", "describe_hydra_error",
-           "build_experiment", "error_message", "summary_line"]
+           "build_experiment", "error_message", "summary_line", "code_identity"]
 
 #: The keys SPEC §6 guarantees in every metrics.json (``provenance`` is added on top).
 METRIC_KEYS = ("controller", "status", "pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean",
@@ -296,9 +301,20 @@ def _resume_enabled(container: dict) -> bool:
     return flag and env not in ("1", "true", "yes", "on")
 
 
-def existing_result(out_dir: Path, config_sha256: str) -> tuple[dict | None, str]:
+def code_identity(container: dict) -> dict[str, str | None]:
+    """The code a job of ``container`` runs: ``code_sha256`` and ``mjcf_sha256`` as in its
+    provenance (:func:`vmsctl.provenance.code_hash`, :func:`vmsctl.provenance.mjcf_hash`)."""
+    return {"code_sha256": provenance.code_hash(), "mjcf_sha256": provenance.mjcf_hash(container)}
+
+
+_CODE_WHAT = {"code_sha256": "code", "mjcf_sha256": "plant MJCF"}
+
+
+def existing_result(out_dir: Path, config_sha256: str,
+                    code: dict[str, str | None] | None = None) -> tuple[dict | None, str]:
     """``(metrics, "")`` if ``out_dir/metrics.json`` is a result resume may re-use (readable,
-    status in :data:`RESUME_STATUSES`, the same config hash), else ``(None, why not)``."""
+    status in :data:`RESUME_STATUSES`, the same config hash and, where ``code`` is given
+    (:func:`code_identity`), the same code and MJCF hashes), else ``(None, why not)``."""
     f = Path(out_dir) / "metrics.json"
     if not f.is_file():
         return None, "no metrics.json"
@@ -311,6 +327,14 @@ def existing_result(out_dir: Path, config_sha256: str) -> tuple[dict | None, str
     old = (m.get("provenance") or {}).get("config_sha256")
     if old != config_sha256:
         return None, f"config hash {str(old)[:12]} != {config_sha256[:12]}"
+    for key, new in (code or {}).items():
+        was = (m.get("provenance") or {}).get(key)
+        if was != new:
+            what = _CODE_WHAT.get(key, key)
+            if was is None:
+                return None, f"the result records no {what} hash (written by older code)"
+            return None, (f"the result came from other {what} ({what} hash {str(was)[:12]} != "
+                          f"{str(new)[:12]})")
     if m.get("status") not in RESUME_STATUSES:
         return None, f"status {m.get('status')!r}"
     return m, ""
@@ -393,12 +417,14 @@ def run_job(cfg: DictConfig) -> dict:
         resume = _resume_enabled(container) and multirun
         if resume:
             chash = provenance.config_hash(container)
-            old, why = existing_result(out_dir, chash)
+            old, why = existing_result(out_dir, chash, code_identity(container))
             if old is not None:
                 print(f"[{old.get('controller')}] skip (result exists, config hash "
                       f"{chash[:12]}, status {old.get('status')}) -> {out_dir}", flush=True)
                 return old
-            if why != "no metrics.json" and not container.get("quiet"):
+            # a result of other code is dropped: say so even with quiet=true
+            if why != "no metrics.json" and (not container.get("quiet") or "code" in why
+                                              or "MJCF" in why):
                 print(f"vmsctl: re-running {out_dir}: {why}", file=sys.stderr, flush=True)
         _remove_stale_temporaries(out_dir)
         result = build_experiment(container).run()

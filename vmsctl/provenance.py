@@ -10,11 +10,18 @@ The hash covers the experiment only: the top-level keys in :data:`HASH_EXCLUDED_
 (``hydra``: Hydra's runtime settings, ``quiet``: console output, ``resume``: the harness's
 resume switch) are left out, so ``quiet=true`` or another output dir gives the same hash; the
 recorded ``config`` keeps them. ``benchmarks.run`` uses the hash to resume a sweep.
+
+The code is identified by :func:`code_hash` (``code_sha256``: the sources a job runs, the
+files of :data:`CODE_FILES` under the project root, by relative path and content) and
+:func:`mjcf_hash` (``mjcf_sha256``: the bytes of the plant's MJCF file). Unlike the git commit
+they also see uncommitted edits, and they ignore edits elsewhere (docs, tests, other
+benchmarks). Resume re-uses a result only where both equal the running code's.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import hashlib
 import json
 import math
@@ -25,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["collect", "config_hash", "experiment_config", "canonical_json", "git_info", "versions",
-           "HASH_EXCLUDED_KEYS"]
+           "HASH_EXCLUDED_KEYS", "CODE_FILES", "code_hash", "mjcf_hash"]
 
 #: top-level keys that do not change the experiment and are left out of :func:`config_hash`
 HASH_EXCLUDED_KEYS = ("hydra", "quiet", "resume")
@@ -65,6 +72,44 @@ def config_hash(cfg_container: dict) -> str:
     config: equal experiments give equal hashes whatever their output settings."""
     return hashlib.sha256(canonical_json(experiment_config(cfg_container)).encode("utf-8")
                           ).hexdigest()
+
+
+#: glob patterns (relative to the project root) of the sources :func:`code_hash` covers: the
+#: package and the harness module a job runs (configs are covered by the config hash)
+CODE_FILES = ("vmsctl/**/*.py", "benchmarks/__init__.py", "benchmarks/run.py")
+
+
+@functools.lru_cache(maxsize=8)
+def code_hash(root: str | Path = PROJECT_ROOT, patterns: tuple[str, ...] = CODE_FILES) -> str:
+    """sha256 (hex) of the files matching ``patterns`` under ``root``: each file's relative
+    path and content, in sorted order (``__pycache__`` left out). Cached per process: the
+    code a process imported does not change while it runs."""
+    root = Path(root)
+    files = sorted({f for pat in patterns for f in root.glob(pat)
+                    if f.is_file() and "__pycache__" not in f.parts})
+    h = hashlib.sha256()
+    for f in files:
+        rel = f.relative_to(root).as_posix().encode("utf-8")
+        data = f.read_bytes()
+        h.update(b"%d:%s%d:" % (len(rel), rel, len(data)))
+        h.update(data)
+    return h.hexdigest()
+
+
+def mjcf_hash(cfg_container: dict) -> str | None:
+    """sha256 (hex) of the plant's MJCF file (``plant.mjcf``, resolved as
+    :func:`vmsctl.simulate.resolve_mjcf` does), or None where it names no readable file."""
+    path = (cfg_container.get("plant") or {}).get("mjcf") if isinstance(cfg_container, dict) \
+        else None
+    if not isinstance(path, str):
+        return None
+    p = Path(path).expanduser()
+    if not p.is_file() and not p.is_absolute():
+        p = PROJECT_ROOT / path
+    try:
+        return hashlib.sha256(p.read_bytes()).hexdigest()
+    except OSError:
+        return None
 
 
 def _git(*args: str) -> str | None:
@@ -141,6 +186,8 @@ def collect(cfg_container: dict, seed: int | None, wall_time: float | None) -> d
         "config": cfg,
         "config_sha256": config_hash(cfg),
         "config_hash_excludes": list(HASH_EXCLUDED_KEYS),
+        "code_sha256": code_hash(),
+        "mjcf_sha256": mjcf_hash(cfg),
         "versions": versions(),
         "git": git_info(),
         "platform": {

@@ -1,0 +1,108 @@
+"""Resume and the code's identity (issue 18, item 12).
+
+A result is re-used only where it came from the same code: its provenance's ``code_sha256``
+(:func:`vmsctl.provenance.code_hash`, the sources of ``vmsctl/`` and the harness) and
+``mjcf_sha256`` (the plant file) must equal the running code's. End to end: a sweep's result
+whose recorded code hash differs (as after an edit of a law) is re-run with one line saying
+why; the same result with the running code's hash is skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from benchmarks import run as run_mod
+from vmsctl import provenance
+
+ROOT = Path(__file__).resolve().parent.parent
+SWEEP = ["-m", "controller=csma", "controller.kp=3", "scenario.duration=0.2",
+         "scenario.transient=0.1", "quiet=true", "+hydra.callbacks.aggregate.figures=false"]
+
+
+def _cli(args) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("HYDRA_FULL_ERROR", run_mod.NO_RESUME_ENV, run_mod._IMPLIED_FULL_ERROR)}
+    env.update(PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, "-m", "benchmarks.run", *args], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_code_hash_sees_a_source_edit_and_ignores_caches(tmp_path):
+    src = tmp_path / "proj"
+    shutil.copytree(ROOT / "vmsctl", src / "vmsctl",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (src / "benchmarks").mkdir()
+    for f in ("__init__.py", "run.py"):
+        shutil.copy(ROOT / "benchmarks" / f, src / "benchmarks" / f)
+    h0 = provenance.code_hash.__wrapped__(src)
+    assert h0 == provenance.code_hash()  # the copy is the running code
+    (src / "vmsctl" / "__pycache__").mkdir(exist_ok=True)
+    (src / "vmsctl" / "__pycache__" / "laws.cpython.pyc").write_bytes(b"\0junk")
+    (src / "README.md").write_text("docs are not code\n")
+    assert provenance.code_hash.__wrapped__(src) == h0
+    laws = src / "vmsctl" / "laws.py"
+    laws.write_text(laws.read_text() + "\n# an edited law\n")
+    assert provenance.code_hash.__wrapped__(src) != h0
+    # a file moved to another name is another code, even with the same bytes
+    laws.write_text(laws.read_text().replace("\n# an edited law\n", ""))
+    assert provenance.code_hash.__wrapped__(src) == h0
+    laws.rename(src / "vmsctl" / "laws2.py")
+    assert provenance.code_hash.__wrapped__(src) != h0
+
+
+def test_mjcf_hash_is_the_plant_file(tmp_path):
+    xml = (ROOT / "mjcf" / "aiauv.xml").read_bytes()
+    h = provenance.mjcf_hash({"plant": {"mjcf": "mjcf/aiauv.xml"}})
+    f = tmp_path / "p.xml"
+    f.write_bytes(xml)
+    assert provenance.mjcf_hash({"plant": {"mjcf": str(f)}}) == h
+    f.write_bytes(xml + b"\n")
+    assert provenance.mjcf_hash({"plant": {"mjcf": str(f)}}) != h
+    assert provenance.mjcf_hash({"plant": {"mjcf": str(tmp_path / "none.xml")}}) is None
+
+
+def test_existing_result_checks_the_code(tmp_path):
+    code = {"code_sha256": "c" * 64, "mjcf_sha256": "d" * 64}
+    m = {"status": "ok", "provenance": {"config_sha256": "a" * 64, **code}}
+    (tmp_path / "metrics.json").write_text(json.dumps(m))
+    assert run_mod.existing_result(tmp_path, "a" * 64, code) == (m, "")
+    got, why = run_mod.existing_result(tmp_path, "a" * 64, {**code, "code_sha256": "e" * 64})
+    assert got is None and why == ("the result came from other code (code hash cccccccccccc "
+                                   "!= eeeeeeeeeeee)")
+    got, why = run_mod.existing_result(tmp_path, "a" * 64, {**code, "mjcf_sha256": "e" * 64})
+    assert got is None and "other plant MJCF" in why
+    del m["provenance"]["code_sha256"]
+    (tmp_path / "metrics.json").write_text(json.dumps(m))
+    got, why = run_mod.existing_result(tmp_path, "a" * 64, code)
+    assert got is None and "records no code hash" in why
+
+
+def test_sweep_reruns_a_result_of_other_code(tmp_path):
+    args = [*SWEEP, f"hydra.sweep.dir={tmp_path}"]
+    r1 = _cli(args)
+    assert r1.returncode == 0, r1.stderr
+    f = tmp_path / "0" / "metrics.json"
+    m = json.loads(f.read_text())
+    assert m["provenance"]["code_sha256"] == provenance.code_hash()
+    assert m["provenance"]["mjcf_sha256"] == provenance.mjcf_hash(m["provenance"]["config"])
+    # the same code: skipped
+    r2 = _cli(args)
+    assert "skip (result exists" in r2.stdout, r2.stdout + r2.stderr
+    # a result written by other code (what an edit of a law leaves behind): re-run, one line
+    m["provenance"]["code_sha256"] = "0" * 64
+    m["pos_mean_cm"] = 123.0
+    f.write_text(json.dumps(m))
+    r3 = _cli(args)
+    assert r3.returncode == 0, r3.stderr
+    assert "skip (result exists" not in r3.stdout
+    why = [ln for ln in r3.stderr.splitlines() if ln.startswith("vmsctl: re-running")]
+    assert why == [f"vmsctl: re-running {tmp_path / '0'}: the result came from other code "
+                   f"(code hash 000000000000 != {provenance.code_hash()[:12]})"], r3.stderr
+    m3 = json.loads(f.read_text())
+    assert m3["provenance"]["code_sha256"] == provenance.code_hash()
+    assert m3["pos_mean_cm"] != 123.0
