@@ -6,8 +6,14 @@ and ``metrics.json``, and ``timeseries.csv.gz`` for the figures) and writes into
 - ``table2.csv``, ``table2.md``, ``table2.tex``: one row per job, grouped by the swept keys,
   with the paper's Table 2 row (``source=paper``, SPEC §4) after ours for each law; rows in the
   order standard, hydrodynamic, smc, csma (then any other law). Columns: ``source, controller,
-  equation, model_error, disturbance``, any other swept key, ``status``, the six Table 2
-  metrics, ``energy_thrusters, energy_joints`` (the CSV adds ``job`` and ``message``). A
+  equation, model_error, disturbance``, every other override that changes the experiment
+  (:func:`experiment_keys`: swept or the same in every job, e.g. ``scenario=short`` or
+  ``scenario.tasks``, lists shown as ``a, b, c``), ``status``, the six Table 2
+  metrics, ``energy_thrusters, energy_joints``, ``pos_rate`` (the steady-state decay rate of the
+  ee position error, 1/s, :func:`vmsctl.simulate.compute_metrics`; the gate's statistic of
+  SMC), ``warnings`` (the kinds of the run's warnings,
+  :func:`vmsctl.diagnostics.warning_tags`; the lines themselves are listed under table2.md and
+  printed after the table) (the CSV adds ``job`` and ``message``). A
   diverged/failed job keeps its row, with its status and NaN metrics it could not compute; a job
   dir without ``metrics.json`` (killed) has status ``missing``.
 - ``fig1.png``/``.pdf`` (the paper's Fig. 1): two-norms of the end-effector and base position
@@ -16,8 +22,9 @@ and ``metrics.json``, and ``timeseries.csv.gz`` for the figures) and writes into
 - ``energy.png``: the energy proxy sum_k u[k]^2 dt per law, thrusters and joints.
 
 One line per job; the line's label is the law (plus the other swept values where a law has
-several jobs). The table is printed to the console. A Hydra callback
-(:class:`AggregateCallback`, set in ``conf/config.yaml``) runs this at the end of a multirun.
+several jobs); overrides every job shares are the figures' subtitle. The table is printed to
+the console. A Hydra callback (:class:`AggregateCallback`, set in ``conf/config.yaml``) runs
+this at the end of a multirun.
 """
 
 from __future__ import annotations
@@ -36,13 +43,16 @@ import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+from vmsctl.diagnostics import warning_tags
+
 __all__ = ["aggregate", "load_jobs", "build_table", "AggregateCallback", "PAPER_TABLE2",
+           "experiment_keys", "display_value", "FIG1_PANELS", "warning_notes",
            "TABLE_COLUMNS", "METRIC_COLUMNS", "LAW_ORDER", "main"]
 
 LAW_ORDER = ("standard", "hydrodynamic", "smc", "csma")
 EQUATIONS = {"standard": "(12)", "hydrodynamic": "(13)", "smc": "(14)", "csma": "(16)"}
 METRIC_COLUMNS = ("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max", "ori_std",
-                  "energy_thrusters", "energy_joints")
+                  "energy_thrusters", "energy_joints", "pos_rate")
 #: fixed columns; swept keys other than controller/model_error/disturbance go after ``disturbance``
 TABLE_COLUMNS = ("source", "controller", "equation", "model_error", "disturbance", "status",
                  *METRIC_COLUMNS)
@@ -148,6 +158,30 @@ def swept_keys(jobs: list[Job]) -> list[str]:
     return [k for k in keys if len({j.overrides.get(k) for j in jobs}) > 1]
 
 
+#: override keys that do not change the experiment (output, resume) or that only select a
+#: preset whose keys show on their own (``experiment``)
+_NOT_EXPERIMENT = ("quiet", "resume", "experiment")
+
+
+def experiment_keys(jobs: list[Job]) -> list[str]:
+    """Override keys of any job that change the experiment, in first-seen order: every key on
+    the command line or in the sweep except ``hydra.*`` and :data:`_NOT_EXPERIMENT`, whether
+    its value differs between jobs or not (a row run with ``scenario.tasks=[...]`` must not sit
+    beside the paper's row as if it were the paper's experiment)."""
+    keys: list[str] = []
+    for j in jobs:
+        keys += [k for k in j.overrides if k not in keys and k not in _NOT_EXPERIMENT]
+    return keys
+
+
+def display_value(value: str) -> str:
+    """An override's value as a table cell: a list ``[a,b,c]`` as ``a, b, c``; else as is."""
+    v = str(value).strip()
+    if len(v) >= 2 and v[0] == "[" and v[-1] == "]":
+        return ", ".join(p.strip().strip("'\"") for p in v[1:-1].split(",") if p.strip())
+    return v
+
+
 def _law_rank(name: str) -> tuple[int, str]:
     return (LAW_ORDER.index(name), "") if name in LAW_ORDER else (len(LAW_ORDER), name)
 
@@ -168,8 +202,8 @@ def build_table(jobs: list[Job], with_paper: bool = True,
                 root: str | Path | None = None) -> pd.DataFrame:
     """Table 2: our rows (one per job) with the paper's row after each law's rows; ``job`` is
     the job dir, relative to ``root`` if given."""
-    extra = [k for k in swept_keys(jobs) if k not in _COVERED]
-    columns = [*TABLE_COLUMNS[:5], *extra, *TABLE_COLUMNS[5:], "job", "message"]
+    extra = [k for k in experiment_keys(jobs) if k not in _COVERED]
+    columns = [*TABLE_COLUMNS[:5], *extra, *TABLE_COLUMNS[5:], "warnings", "job", "message"]
     ours = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
     rows: list[dict] = []
     laws = []
@@ -185,9 +219,10 @@ def build_table(jobs: list[Job], with_paper: bool = True,
                 "status": j.metrics.get("status", "?"),
                 "job": os.path.relpath(j.dir, root) if root is not None else str(j.dir),
                 "message": j.metrics.get("message", "") or "",
+                "warnings": warning_tags(j.metrics.get("warnings")),
             }
             for k in extra:
-                row[k] = j.overrides.get(k, "")
+                row[k] = display_value(j.overrides.get(k, ""))
             for k in METRIC_COLUMNS:
                 v = j.metrics.get(k)
                 row[k] = float(v) if isinstance(v, int | float) else math.nan
@@ -195,17 +230,27 @@ def build_table(jobs: list[Job], with_paper: bool = True,
         if with_paper and law in PAPER_TABLE2:
             row = {"source": "paper", "controller": law, "equation": _equation(law),
                    "model_error": "paper", "disturbance": "paper", "status": "reported",
-                   "job": "", "message": "Dyrhaug et al. (2023), Table 2"}
+                   "job": "", "message": "Dyrhaug et al. (2023), Table 2", "warnings": ""}
             row.update({k: "" for k in extra})
             row.update(zip(METRIC_COLUMNS[:6], PAPER_TABLE2[law], strict=True))
-            row.update(energy_thrusters=math.nan, energy_joints=math.nan)
+            row.update(energy_thrusters=math.nan, energy_joints=math.nan, pos_rate=math.nan)
             rows.append(row)
     return pd.DataFrame(rows, columns=columns)
 
 
+def warning_notes(jobs: list[Job], root: Path | None = None) -> list[str]:
+    """``- law (job): warning: ...`` per warning of each job (the notes under table2.md)."""
+    out = []
+    for j in sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num)):
+        where = os.path.relpath(j.dir, root) if root is not None else str(j.dir)
+        for w in j.metrics.get("warnings") or ():
+            out.append(f"- {j.controller} ({where}): warning: {w}")
+    return out
+
+
 _FORMATS = {"pos_mean_cm": ".3f", "pos_max_cm": ".3f", "pos_std_mm": ".3f", "ori_mean": ".3e",
             "ori_max": ".3e", "ori_std": ".3e", "energy_thrusters": ".4g",
-            "energy_joints": ".4g"}
+            "energy_joints": ".4g", "pos_rate": ".3f"}
 
 
 def display_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -249,8 +294,22 @@ def _save_fig(fig, path: Path) -> None:
     write_atomic(path, buf.getvalue())
 
 
+def _common_overrides(jobs: list[Job]) -> str:
+    """``key=value, ...`` of the experiment keys every job shares (the figures' subtitle)."""
+    varying = set(swept_keys(jobs))
+    parts = []
+    for k in experiment_keys(jobs):
+        if k in varying or k in ("controller", "controller.name"):
+            continue
+        vals = {j.overrides.get(k) for j in jobs}
+        if len(vals) == 1 and None not in vals:
+            parts.append(f"{k}={display_value(vals.pop())}")
+    return ", ".join(parts)
+
+
 def _labels(jobs: list[Job]) -> dict[Path, str]:
-    keys = [k for k in swept_keys(jobs) if k not in ("controller", "controller.name")]
+    keys = [k for k in swept_keys(jobs) if k not in ("controller", "controller.name")
+            and k not in _NOT_EXPERIMENT]
     per_law: dict[str, int] = {}
     for j in jobs:
         per_law[j.controller] = per_law.get(j.controller, 0) + 1
@@ -258,7 +317,8 @@ def _labels(jobs: list[Job]) -> dict[Path, str]:
     for j in jobs:
         label = j.controller
         if per_law[j.controller] > 1 and keys:
-            label += " (" + ", ".join(f"{k}={j.overrides.get(k, '')}" for k in keys) + ")"
+            label += " (" + ", ".join(f"{k}={display_value(j.overrides.get(k, ''))}"
+                                      for k in keys) + ")"
         out[j.dir] = label
     return out
 
@@ -354,13 +414,15 @@ def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
     labels = _labels(jobs)
     jobs_ts = _timeseries(jobs)
     transient = _transient(jobs)
+    common = _common_overrides(jobs)
+    sub = f"\n{common}" if common else ""
     written: list[Path] = []
     fig1 = _plot_panels(jobs_ts, labels, list(FIG1_PANELS), 2,
-                        "Task errors (cf. Dyrhaug et al. 2023, Fig. 1)", transient)
+                        "Task errors (cf. Dyrhaug et al. 2023, Fig. 1)" + sub, transient)
     fig2 = _plot_panels(jobs_ts, labels, [
         ("thrust_l1", "thruster forces,\n1-norm (N)", False),
         ("torque_l1", "joint torques,\n1-norm (N m)", False),
-    ], 2, "Control inputs (cf. Dyrhaug et al. 2023, Fig. 2)", transient, row_height=3.6)
+    ], 2, "Control inputs (cf. Dyrhaug et al. 2023, Fig. 2)" + sub, transient, row_height=3.6)
     for fig, stem in ((fig1, "fig1"), (fig2, "fig2")):
         for ext in ("png", "pdf"):
             _save_fig(fig, out_dir / f"{stem}.{ext}")
@@ -380,7 +442,7 @@ def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
         ax.set_xticks(range(len(vals)), names, rotation=30, ha="right")
         ax.set_ylabel(f"{key.replace('_', ' ')} ({unit})")
         ax.grid(True, axis="y", alpha=0.3)
-    fig.suptitle("Energy proxy sum_k u[k]^2 dt")
+    fig.suptitle("Energy proxy sum_k u[k]^2 dt" + sub)
     fig.tight_layout()
     _save_fig(fig, out_dir / "energy.png")
     written.append(out_dir / "energy.png")
@@ -402,6 +464,7 @@ def aggregate(directory: str | Path, figures: bool = True, quiet: bool = False) 
     md = _markdown(df)
     notes = [f"- {r.controller} ({r.job}): {r.status}: {r.message}"
              for r in df.itertuples() if r.source == "vmsctl" and r.status != "ok"]
+    notes += warning_notes(jobs, root)
     header = ("Steady-state end-effector pose error two-norms (position in cm, std in mm; "
               "orientation: vector part of the error quaternion) and energy proxies; "
               "`paper` rows: Dyrhaug et al. (2023), Table 2.\n\n")

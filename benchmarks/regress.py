@@ -7,7 +7,7 @@ every row when a file has no ``source`` column) are compared; the paper's rows a
 
 Matching. Rows are matched on the key columns: ``--keys a,b,...`` or, by default,
 ``controller`` plus every other column present in both files that is not a metric and not one
-of :data:`NON_KEY_COLUMNS` (``source, equation, status, job, message``), i.e.
+of :data:`NON_KEY_COLUMNS` (``source, equation, status, job, message, warnings``), i.e.
 ``model_error, disturbance`` and any further swept key. Key values are compared as text
 (numbers canonicalised, so ``1`` matches ``1.0``). Two rows of one file with the same key are
 unusable input (pass ``--keys`` with the column that tells them apart).
@@ -29,11 +29,16 @@ pos_mean_cm, pos_max_cm            0.02   0.005 (cm)
 pos_std_mm                         0.02   0.005 (mm)
 ori_mean, ori_max, ori_std         0.02   5e-5
 energy_thrusters, energy_joints    0.02   1.0
+pos_rate                           0.02   0.005 (1/s)
 =================================  =====  ============
+
+``pos_rate`` is compared only where the baseline has the column (:data:`OPTIONAL_METRICS`).
 
 SMC (14) rows use :data:`CONTROLLER_TOLERANCES` instead (its chattering makes the error
 metrics round-off sensitive; see the measurement in the comment above the constants):
-rtol 1.0 for pos_*, 0.3 for ori_*, 0.1 for energy_* (same atol floors).
+rtol 1.0 for pos_*, 0.3 for ori_*, 0.1 for energy_* (same atol floors): those cannot see a
+regression of SMC. What can is ``pos_rate``, the decay rate of its steady-state error, stable
+under round-off to a few per cent: rtol :data:`RTOL_RATE_SMC` (0.1).
 
 ``--rtol X`` sets rtol of every metric (every controller), ``--atol-pos-cm X`` the atol of
 ``pos_mean_cm`` and ``pos_max_cm``, ``--metric-tol [CONTROLLER/]NAME=RTOL[:ATOL]``
@@ -69,8 +74,10 @@ import pandas as pd
 from tabulate import tabulate
 
 __all__ = [
-    "METRICS", "ERROR_METRICS", "ENERGY_METRICS", "NON_KEY_COLUMNS", "RTOL_ERROR", "RTOL_ENERGY",
-    "ATOL_POS_CM", "ATOL_POS_STD_MM", "ATOL_ORI", "ATOL_ENERGY", "DEFAULT_TOLERANCES",
+    "METRICS", "ERROR_METRICS", "ENERGY_METRICS", "RATE_METRICS", "OPTIONAL_METRICS",
+    "NON_KEY_COLUMNS", "RTOL_ERROR", "RTOL_ENERGY",
+    "ATOL_POS_CM", "ATOL_POS_STD_MM", "ATOL_ORI", "ATOL_ENERGY", "RTOL_RATE_SMC", "ATOL_RATE",
+    "DEFAULT_TOLERANCES",
     "CONTROLLER_TOLERANCES",
     "Tolerance", "Check", "Report", "RegressInputError", "compare", "read_table",
     "resolve_tolerances", "main",
@@ -79,10 +86,15 @@ __all__ = [
 # ---------------------------------------------------------------------------- constants
 ERROR_METRICS = ("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max", "ori_std")
 ENERGY_METRICS = ("energy_thrusters", "energy_joints")
-#: the metrics compared by default (the columns of ``benchmarks.aggregate.METRIC_COLUMNS``)
-METRICS = (*ERROR_METRICS, *ENERGY_METRICS)
+#: the steady-state decay rate of the ee position error (1/s; SMC's round-off-stable statistic)
+RATE_METRICS = ("pos_rate",)
+#: the metrics compared by default (the columns of ``benchmarks.aggregate.METRIC_COLUMNS``);
+#: those of :data:`OPTIONAL_METRICS` only where the baseline has the column (a baseline from
+#: before they existed still gates the others)
+METRICS = (*ERROR_METRICS, *ENERGY_METRICS, *RATE_METRICS)
+OPTIONAL_METRICS = RATE_METRICS
 #: columns never used as match keys by default (``job`` and ``message`` are per-run text)
-NON_KEY_COLUMNS = ("source", "equation", "status", "job", "message")
+NON_KEY_COLUMNS = ("source", "equation", "status", "job", "message", "warnings")
 #: the value of ``source`` that marks our rows
 OURS = "vmsctl"
 
@@ -107,6 +119,20 @@ ATOL_POS_STD_MM = 0.005
 ATOL_ORI = 5e-5
 #: absolute floor of the energy proxies (sum_k u[k]^2 dt, in N^2 s resp. (N m)^2 s)
 ATOL_ENERGY = 1.0
+# SMC's gate statistic (issue 18): every statistic of the *level* of SMC's steady-state error
+# is round-off sensitive on this plant, because the short run's window (5-7 s) starts inside
+# the decay of an excursion (t = 2-3 s, the active-set switch) whose size the chattering sets.
+# Measured over 8 runs (compiled path, numpy backend, six starts with qpos perturbed by 1e-9):
+# relative std of pos_mean 17 % (range 52 %), of the window's median 19 %, of the RMS 16 %,
+# ori_mean 10 %, energy 0.5 % / 2 %. The decay itself is not: on the sliding surface s = 0 the
+# error obeys x~_dot = -K_p x~, and pos_rate (minus the slope of ln |e_pos| over the window,
+# vmsctl.simulate.compute_metrics) is 2.84-2.99 1/s over the same runs (K'_p = 3), see
+# benchmarks/baselines/README.md. SMC is gated on it at RTOL_RATE_SMC, which catches a 50 %
+# longer time constant (rate -33 %) and a 20 % one (-17 %).
+#: relative tolerance of pos_rate for SMC (14) rows (measured range 5 %)
+RTOL_RATE_SMC = 0.1
+#: absolute floor of pos_rate, 1/s
+ATOL_RATE = 0.005
 
 _NA_TEXT = frozenset({"", "nan", "-nan", "na", "n/a", "<na>", "null", "none"})
 
@@ -135,6 +161,7 @@ DEFAULT_TOLERANCES: dict[str, Tolerance] = {
     "ori_std": Tolerance(RTOL_ERROR, ATOL_ORI),
     "energy_thrusters": Tolerance(RTOL_ENERGY, ATOL_ENERGY),
     "energy_joints": Tolerance(RTOL_ENERGY, ATOL_ENERGY),
+    "pos_rate": Tolerance(RTOL_ERROR, ATOL_RATE),
 }
 
 
@@ -150,6 +177,7 @@ CONTROLLER_TOLERANCES: dict[str, dict[str, Tolerance]] = {
         "ori_std": Tolerance(0.3, ATOL_ORI),
         "energy_thrusters": Tolerance(0.1, ATOL_ENERGY),
         "energy_joints": Tolerance(0.1, ATOL_ENERGY),
+        "pos_rate": Tolerance(RTOL_RATE_SMC, ATOL_RATE),
     },
 }
 
@@ -453,7 +481,8 @@ def compare(baseline_df: pd.DataFrame, table_df: pd.DataFrame, *,
     ``metrics``: the metric columns (default :data:`METRICS`); ``keys``: the match columns
     (default :func:`default_keys`); tolerances as :func:`resolve_tolerances`. ``*_name`` name
     the inputs in error messages. Raises :class:`RegressInputError` on unusable input."""
-    metrics = tuple(metrics) if metrics else METRICS
+    metrics = tuple(metrics) if metrics else tuple(
+        m for m in METRICS if m not in OPTIONAL_METRICS or m in baseline_df.columns)
     if len(set(metrics)) != len(metrics):
         raise RegressInputError(f"--metrics lists a metric twice: {', '.join(metrics)}")
     bname, tname = f"baseline '{baseline_name}'", f"table '{table_name}'"

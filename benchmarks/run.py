@@ -10,7 +10,9 @@ Composes ``conf/config.yaml`` (schema :class:`vmsctl.config.ExperimentConf`), ru
 
 Both are written atomically (a temporary file in the same dir, then ``os.replace``), so a
 reader never sees half a file; ``metrics.json`` is written last, so its presence means the job
-finished. A one-line summary goes to stdout; progress lines go to stderr unless ``quiet=true``.
+finished. A one-line summary goes to stdout, followed by one ``[law] warning: ...`` line per
+entry of the run's ``warnings`` (:mod:`vmsctl.diagnostics`); progress lines go to stderr unless
+``quiet=true``.
 
 Errors: invalid input is reported as ONE line on stderr, ``vmsctl: error: <Type>: <key>=<value>
 is invalid: expected <what is accepted>``, before any simulation, and no traceback (set
@@ -78,7 +80,8 @@ from vmsctl.errors import ConfigError, VmsctlError
 
 __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRIC_KEYS",
            "RESUME_STATUSES", "NO_RESUME_ENV", "existing_result", "describe_hydra_error",
-           "build_experiment", "error_message", "summary_line", "code_identity"]
+           "build_experiment", "error_message", "summary_line", "code_identity",
+           "warning_lines"]
 
 #: The keys SPEC §6 guarantees in every metrics.json (``provenance`` is added on top).
 METRIC_KEYS = ("controller", "status", "pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean",
@@ -391,6 +394,13 @@ def summary_line(metrics: dict, out_dir: Path) -> str:
             f" (rtf {f('rtf', '.3f')}) -> {out_dir}")
 
 
+def warning_lines(metrics: dict) -> list[str]:
+    """``[law] warning: ...`` per entry of ``metrics["warnings"]``
+    (:func:`vmsctl.diagnostics.run_warnings`), printed after the summary line."""
+    return [f"[{metrics.get('controller')}] warning: {w}"
+            for w in metrics.get("warnings") or ()]
+
+
 # ---------------------------------------------------------------------------- the job
 def run_job(cfg: DictConfig) -> dict:
     """Run the experiment of ``cfg`` (a composed Hydra config) and write its files.
@@ -460,6 +470,8 @@ def run_job(cfg: DictConfig) -> dict:
     write_json_atomic(out_dir / "metrics.json", metrics)
     if exit_code != 2:
         print(summary_line(metrics, out_dir), flush=True)
+        for line in warning_lines(metrics):
+            print(line, flush=True)
     elif multirun:
         print(f"[{metrics.get('controller')}] failed (invalid input) -> {out_dir}", flush=True)
     if exit_code and not multirun:

@@ -230,7 +230,9 @@ def test_multirun_writes_one_metrics_json_per_job(sweep):
 
 def _check_outputs(out: Path):
     df = pd.read_csv(out / "table2.csv")
-    assert list(df.columns[:len(TABLE_COLUMNS)]) == list(TABLE_COLUMNS)
+    # the fixed columns in order; the shared overrides (TINY's scenario.duration, ...) between
+    assert [c for c in df.columns if c in TABLE_COLUMNS] == list(TABLE_COLUMNS)
+    assert {"scenario.duration", "scenario.transient"} <= set(df.columns)
     assert list(zip(df.source, df.controller, strict=True)) == [
         ("vmsctl", "standard"), ("paper", "standard"), ("vmsctl", "csma"), ("paper", "csma")]
     ours = df[df.source == "vmsctl"]

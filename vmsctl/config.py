@@ -23,6 +23,7 @@ __all__ = [
     "ScenarioConf",
     "SimConf",
     "PlantConf",
+    "WarningsConf",
     "ExperimentConf",
 ]
 
@@ -100,6 +101,19 @@ class PlantConf:
 
 
 @dataclass
+class WarningsConf:
+    """Thresholds of a run's ``warnings`` (:func:`vmsctl.diagnostics.run_warnings`); a warning
+    never changes the status."""
+
+    enabled: bool = True  # false: no diagnostics, an empty warnings list
+    saturation: float = 0.25  # fraction of commands at a limit (thrusters or joints)
+    sliding_margin: float = 0.0  # min over the run of K'_s - |Jbar_i^+T f| per task
+    bandwidth_dt: float = 1.0  # (K'_d + K'_s/eps)/lambda_min(Lambda_i) x control period
+    switch_rate: float = 5.0  # active-set switches per simulated second
+    error_growth: float = 1.0  # steady-state mean ee position error / initial error
+
+
+@dataclass
 class ExperimentConf:
     controller: ControllerConf = field(default_factory=ControllerConf)
     model_error: ModelErrorConf = field(default_factory=ModelErrorConf)
@@ -107,5 +121,6 @@ class ExperimentConf:
     scenario: ScenarioConf = field(default_factory=ScenarioConf)
     sim: SimConf = field(default_factory=SimConf)
     plant: PlantConf = field(default_factory=PlantConf)
+    warnings: WarningsConf = field(default_factory=WarningsConf)
     seed: int = 0
     quiet: bool = False

@@ -39,9 +39,10 @@ from ._callback import CompiledCallback
 from .allocation import Allocator
 from .config import ExperimentConf
 from .controller import ControlOutput, Gains, HierarchicalController, ModelError
+from .diagnostics import boundary_layer_bandwidth, run_warnings, sliding_margin
 from .disturbances import make_disturbance
 from .errors import ConfigError
-from .laws import make_law
+from .laws import CSMALaw, make_law
 from .plant import Plant
 from .scenario import ScenarioSpec, build_stack
 from .tasks import JointTask
@@ -221,6 +222,7 @@ class _ClosedLoop:
         # a position-only end-effector task gives the position metrics (orientation NaN)
         eep_i = names.index("ee_position") if ee_i is None and "ee_position" in names else None
         rec_tasks = _recorded_site_tasks(names)
+        diag = _Diagnostics(exp) if c.warnings.enabled else None
         joint_idx = [i for i, t in enumerate(exp.stack.tasks) if isinstance(t, JointTask)]
         # full-rate arrays (metrics) and decimated rows (time series)
         t_arr = np.full(n_steps, np.nan)
@@ -304,6 +306,8 @@ class _ClosedLoop:
                 if k % rec_every == 0:
                     rows.append(self._row(t, err, out, ranks, offs, rec_tasks, joint_idx,
                                           thr, mot, u_arr[k]))
+                    if diag is not None:
+                        diag.sample(t, d, out)
                 # divergence checks at the step end (a sum is non-finite iff an entry is)
                 if not math.isfinite(float(qpos_v.sum()) + float(qvel_v.sum())):
                     status, message = "diverged", f"non-finite state at t={t + dt:.4f} s"
@@ -349,6 +353,13 @@ class _ClosedLoop:
             active_set_switch_rate=float(switches / max(k_done * dt, dt)),
             final_ranks=[int(r) for r in ranks],
         )
+        if k_done:
+            metrics["initial_pos_cm"] = float(ee_pos[0] * 100)
+        if diag is not None:
+            metrics.update(diag.metrics())
+        ctrl_period = dt * exp.hold
+        metrics["warnings"] = (run_warnings(metrics, c.warnings, ctrl_period)
+                               if c.warnings.enabled else [])
         return RunResult(status, message, metrics, ts)
 
     def _vector_columns(self) -> dict[str, list[str]]:
@@ -409,6 +420,49 @@ class _ClosedLoop:
         return row
 
 
+class _Diagnostics:
+    """The sliding-condition margin (at the recorder's sample points) and the boundary-layer
+    bandwidth (at the first sample) of :mod:`vmsctl.diagnostics`, for laws with a sliding
+    term (K'_s != 0); nothing for the others, so their per-step cost is unchanged."""
+
+    def __init__(self, exp: Experiment):
+        self.exp = exp
+        ctl = exp.controller
+        self.active = bool(np.any(ctl.Ks))
+        self.names = exp.stack.names
+        self.margin = np.full(len(self.names), np.inf)
+        self.margin_t = np.full(len(self.names), np.nan)
+        self.bandwidth = None
+
+    def sample(self, t: float, d: mujoco.MjData, out: ControlOutput | None) -> None:
+        if not self.active or out is None:
+            return
+        exp, ctl = self.exp, self.exp.controller
+        dec = out.decomposition
+        if self.bandwidth is None and isinstance(exp.controller.law, CSMALaw):
+            self.bandwidth = boundary_layer_bandwidth(dec, ctl.Kd, ctl.Ks, ctl.law.eps)
+        f = exp.disturbance.paper_force(t)
+        qfrc = (np.zeros(exp.model.nv) if f is None else exp.plant.paper_to_qfrc(d, f))
+        mg = sliding_margin(dec, ctl.Ks, qfrc)
+        lower = mg < self.margin
+        self.margin[lower] = mg[lower]
+        self.margin_t[lower] = t
+
+    def metrics(self) -> dict:
+        """``sliding_margin_<task>`` (min over the samples) and ``sliding_margin_<task>_t``
+        (when), ``bandwidth_<task>`` (CSMA, at the start)."""
+        out: dict = {}
+        if not self.active or not np.all(np.isfinite(self.margin)):
+            return out
+        for i, n in enumerate(self.names):
+            out[f"sliding_margin_{n}"] = float(self.margin[i])
+            out[f"sliding_margin_{n}_t"] = float(self.margin_t[i])
+        if self.bandwidth is not None:
+            for n, b in zip(self.names, self.bandwidth, strict=True):
+                out[f"bandwidth_{n}"] = float(b)
+        return out
+
+
 def _recorded_site_tasks(names: list[str]) -> list[tuple[str, int, bool]]:
     """``(prefix, task index, is_pose)`` of the end-effector and base tasks the recorder writes
     as ``<prefix>_pos_err`` (and ``<prefix>_ori_err`` for a pose task): ``ee_pose`` or
@@ -422,6 +476,18 @@ def _recorded_site_tasks(names: list[str]) -> list[tuple[str, int, bool]]:
     return out
 
 
+def _decay_rate(t: np.ndarray, e: np.ndarray) -> float:
+    """Minus the least-squares slope of ln e over (t, e) (positive samples only), 1/s; NaN
+    with fewer than two such samples or any non-finite one."""
+    ok = e > 0
+    if np.sum(ok) < 2 or not np.all(np.isfinite(e)):
+        return float("nan")
+    tt, y = t[ok], np.log(e[ok])
+    tc = tt - tt.mean()
+    den = float(tc @ tc)
+    return float(-(tc @ (y - y.mean())) / den) if den > 0 else float("nan")
+
+
 def compute_metrics(t, ee_pos, ee_ori, u, thr, mot, limits, dt, transient, status) -> dict:
     """Table 2's metrics after the transient and the input figures of Section 6.
 
@@ -429,6 +495,12 @@ def compute_metrics(t, ee_pos, ee_ori, u, thr, mot, limits, dt, transient, statu
     orientation: two-norm of the error quaternion's vector part, mean / max / std.
     Energy proxy sum_k u[k]^2 dt over the whole run, thrusters and joints separately.
     Chattering index: mean |u[k+1] - u[k]| / dt (N/s, N m/s) per actuator group.
+    ``pos_rate`` (1/s): minus the least-squares slope of ln |e_pos(t)| over the steady state,
+    the rate at which the ee position error decays there (negative: it grows). On the sliding
+    surface s = 0 of (14) the task error obeys x~_dot = -K_p x~, so SMC's rate is about K'_p;
+    unlike the error's level (mean, median) it does not depend on the size of an earlier
+    round-off-sensitive excursion (benchmarks/baselines/README.md), so the gate can hold SMC
+    to it.
     """
     ss = t >= transient - 1e-12
     nan = float("nan")
@@ -441,6 +513,7 @@ def compute_metrics(t, ee_pos, ee_ori, u, thr, mot, limits, dt, transient, statu
     else:
         out.update(pos_mean_cm=nan, pos_max_cm=nan, pos_std_mm=nan, ori_mean=nan,
                    ori_max=nan, ori_std=nan)
+    out["pos_rate"] = _decay_rate(t[ss], ee_pos[ss])
     out["steady_state_samples"] = int(np.sum(ss))
     ok = np.all(np.isfinite(u), axis=1)
     uu = u[ok]

@@ -1,0 +1,115 @@
+"""What a user must know about a finished run: the sliding condition and the run's warnings.
+
+Status (``ok | diverged | failed``) is about numerical health only. A run can end ``ok`` and
+still mean little: the thrusters saturated most of the time, the disturbance beat the sliding
+gain, the boundary layer is stiffer than the time step resolves. :func:`run_warnings` turns
+the metrics into a list of one-line warnings (``metrics.json["warnings"]``), each against a
+threshold of :class:`vmsctl.config.WarningsConf` (config keys ``warnings.*``). Each line starts
+with its kind (``saturation``, ``sliding condition``, ``boundary layer``, ``active-set
+switching``, ``steady-state error``) and a colon; :func:`warning_tags` lists the kinds (the
+warnings column of the aggregated table).
+
+The sliding condition of the paper's proof of Theorem 10 (Section 5, the line after (26)):
+diag(K'_s_i) - |Jbar_i^+T f| >= kappa 1 for some kappa > 0, element-wise, for every task i.
+:func:`sliding_margin` gives min_k (K'_s_i,kk - |(Jbar_i^+T f)_k|) per task from the
+controller's decomposition and the disturbance f (MuJoCo coordinates, ``qfrc``); negative means
+the condition fails for that task at that state.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .hierarchy import Decomposition, block_slices
+
+__all__ = ["sliding_margin", "boundary_layer_bandwidth", "run_warnings", "warning_tags"]
+
+
+def sliding_margin(dec: Decomposition, Ks: np.ndarray, qfrc: np.ndarray) -> np.ndarray:
+    """Per task i: min_k (K'_s_i,kk - |(Jbar_i^+T f)_k|), the paper's sliding-condition margin.
+
+    ``dec``: the controller's decomposition at the state (Jbar^+ = [Jbar_1^+ ... Jbar_r^+],
+    d x m); ``Ks``: K'_s (m x m, block diagonal, unprojected: ``controller.Ks``); ``qfrc``: the
+    disturbance f as a generalised force in the decomposition's coordinates (nv). A task whose
+    Jbar_i is cut to zero has Jbar_i^+ = 0 and margin min diag(K'_s_i)."""
+    tf = np.abs(dec.Jbar_pinv.T @ np.asarray(qfrc, dtype=float))
+    ks = np.diag(Ks)
+    return np.array([float(np.min(ks[sl] - tf[sl])) for sl in block_slices(dec.dims)])
+
+
+def boundary_layer_bandwidth(dec: Decomposition, Kd: np.ndarray, Ks: np.ndarray,
+                             eps: float) -> np.ndarray:
+    """Per task i: (max diag K'_d_i + max diag K'_s_i / eps) / lambda_min(Lambda_i) (1/s), the
+    fastest rate of the s-dynamics Lambda_i s_dot = -(K'_d + K'_s/eps) s inside the boundary
+    layer of (15) (PLANTS.md §C); NaN for a task cut to zero (no Lambda_i)."""
+    kd, ks = np.diag(Kd), np.diag(Ks)
+    out = []
+    for i, sl in enumerate(block_slices(dec.dims)):
+        if dec.ranks[i] == 0:
+            out.append(math.nan)
+            continue
+        lam = np.linalg.eigvalsh(dec.Lambda[sl, sl])
+        lam = lam[lam > 1e-12 * max(1.0, float(lam.max()))]
+        out.append((float(kd[sl].max()) + float(ks[sl].max()) / eps) / float(lam.min())
+                   if len(lam) else math.nan)
+    return np.array(out)
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def run_warnings(metrics: dict, thresholds, control_period: float) -> list[str]:
+    """One line per thing a user must know about the run in ``metrics`` (see the module doc).
+
+    ``thresholds``: a :class:`vmsctl.config.WarningsConf`; ``control_period``: the time step
+    (callback mode) or the sampling period (sampled mode), s. Reads the keys
+    ``saturated_fraction_*``, ``sliding_margin_<task>`` (+ ``_t``), ``bandwidth_<task>``,
+    ``active_set_switch_rate``, ``pos_mean_cm`` and ``initial_pos_cm`` where present."""
+    w: list[str] = []
+    th = thresholds
+    for key in ("thrusters", "joints"):
+        frac = metrics.get(f"saturated_fraction_{key}")
+        if isinstance(frac, float) and frac > th.saturation:
+            w.append(f"saturation: {key} at a limit {100 * frac:.0f} % of the run "
+                     f"(> warnings.saturation={th.saturation:g})")
+    for k, v in metrics.items():
+        if k.startswith("sliding_margin_") and not k.endswith("_t") and isinstance(v, float) \
+                and v < th.sliding_margin:
+            task = k[len("sliding_margin_"):]
+            t = metrics.get(f"{k}_t")
+            at = f" at t={t:.3f} s" if isinstance(t, float) else ""
+            w.append(f"sliding condition: K'_s >= |Jbar_i^+T f| violated for task {task}, "
+                     f"margin {_fmt(v)}{at} (< warnings.sliding_margin={th.sliding_margin:g})")
+    for k, v in metrics.items():
+        if k.startswith("bandwidth_") and isinstance(v, float) and math.isfinite(v) \
+                and v * control_period > th.bandwidth_dt:
+            task = k[len("bandwidth_"):]
+            w.append(f"boundary layer: task {task}, (K'_d + K'_s/eps)/Lambda = {_fmt(v)} 1/s, "
+                     f"{_fmt(v * control_period)} per control period {control_period:g} s "
+                     f"(> warnings.bandwidth_dt={th.bandwidth_dt:g}: not resolved)")
+    rate = metrics.get("active_set_switch_rate")
+    if isinstance(rate, float) and rate > th.switch_rate:
+        w.append(f"active-set switching: {_fmt(rate)} switches per s "
+                 f"(> warnings.switch_rate={th.switch_rate:g})")
+    ss, p0 = metrics.get("pos_mean_cm"), metrics.get("initial_pos_cm")
+    if isinstance(ss, float) and isinstance(p0, float) and p0 > 0 and math.isfinite(ss) \
+            and ss > th.error_growth * p0:
+        w.append(f"steady-state error: ee position {_fmt(ss)} cm above the initial {_fmt(p0)} cm "
+                 f"(> warnings.error_growth={th.error_growth:g} x initial)")
+    return w
+
+
+def warning_tags(warnings) -> str:
+    """The kinds of ``warnings`` (the text before each line's first colon), each once, in
+    order, joined by ``", "``; ``""`` for none (or for anything that is not a list)."""
+    if not isinstance(warnings, list | tuple):
+        return ""
+    tags: list[str] = []
+    for w in warnings:
+        tag = str(w).split(":", 1)[0].strip()
+        if tag and tag not in tags:
+            tags.append(tag)
+    return ", ".join(tags)
