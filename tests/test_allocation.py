@@ -7,8 +7,9 @@ B is 14 x 15 of full row rank there (7 thrusters +-40 N, 8 joint motors +-10 N m
   methods) with no command at a limit.
 - Saturated: tau = B u0 with |u0| up to 3x the limits; every |u| within its limit, and the
   bounded least-squares residual is never larger than that of clip-after-least-squares
-  (measured: 4 % to 65 % smaller on these seeds). Known library bug (xfail, strict): bvls
-  overshoots a bound by 1-2 ulp, test_bounded_allocation_exactly_within_limits.
+  (measured: 4 % to 65 % smaller on these seeds). scipy's bvls can overshoot a bound by 1-2
+  ulp; the allocator clips its result, and test_bounded_allocation_exactly_within_limits
+  (once an xfail of that bug) holds it exactly within the limits on 100 saturated seeds.
 """
 
 from __future__ import annotations
@@ -58,11 +59,10 @@ def test_saturated_allocation_within_limits_and_bounded_is_better(B_and_limits, 
     tau = B @ (rng.uniform(-3.0, 3.0, size=B.shape[1]) * hi)
     clip = Allocator(lo, hi, "lsq_clip")(B, tau)
     bnd = Allocator(lo, hi, "bounded")(B, tau)
-    # lsq_clip clips, so it is exactly within; bvls may overshoot a bound by 1-2 ulp (see
-    # the xfail test below), hence the 1e-12 relative slack for "bounded"
+    # both clip their result (bvls alone may overshoot a bound by 1-2 ulp), so both are
+    # exactly within the limits
     assert np.all(clip.u >= lo) and np.all(clip.u <= hi)
-    slack = 1e-12 * np.maximum(np.abs(lo), np.abs(hi))
-    assert np.all(bnd.u >= lo - slack) and np.all(bnd.u <= hi + slack)
+    assert np.all(bnd.u >= lo) and np.all(bnd.u <= hi)
     for a in (clip, bnd):
         assert a.saturated.any()
         # the saturated flags mark exactly the commands at a limit

@@ -362,10 +362,16 @@ def test_mujoco_autoreset_divergence_reports_the_true_time(tmp_path, monkeypatch
     c.controller.kp = 1e3
     r = Experiment(c).run()
     assert r.status == "diverged"
-    assert r.metrics["n_steps"] == 7
+    assert r.metrics["n_steps"] == 7  # a pin of the step that diverges, checked just below
     t = r.timeseries["t"].to_numpy()
     assert np.all(np.diff(t) > 0), f"time series goes back in time: {t}"
     assert "t=1.2000" in r.message or "t=1.4000" in r.message, r.message
+    # independently: the same run stopped after 6 steps (1.2 s) is healthy, so the divergence
+    # is in the 7th step (from t = 1.2 s), which is what n_steps and the message report
+    c.scenario.duration = 6 * 0.2
+    first6 = Experiment(c).run()
+    assert first6.status == "ok" and first6.metrics["n_steps"] == 6, first6.message
+    assert r.metrics["sim_time"] == pytest.approx(7 * 0.2)
 
 
 def test_callback_mode_records_the_stage1_command():

@@ -6,7 +6,7 @@ angles inside their limits, velocities ~ N(0, 1)), against MuJoCo's own quantiti
 | identity                                                | tolerance   | worst measured |
 |---------------------------------------------------------|-------------|----------------|
 | C qvel = qfrc_bias(q, qvel) - qfrc_bias(q, 0)           | 1e-9 rel    | 2.5e-14        |
-| C + C^T = dM/dt (central FD along the flow, h = 1e-6)   | 1e-5 rel    | 1.1e-9         |
+| C + C^T = dM/dt (central FD along the flow, h = 1e-6)   | 1e-8 rel    | 1.1e-9         |
 | g = qfrc_bias(q, 0) - qfrc_gravcomp                     | 1e-10 abs   | 4.0e-13        |
 | M = M^T, M > 0, M = [mj_mulM(e_k)]_k, M = body sum      | 1e-12 rel   | 0, 0, 2.5e-16  |
 | D = D^T >= 0; density 0: -D qvel = qfrc_fluid           | 1e-9 rel    | 1.2e-15        |
@@ -22,7 +22,8 @@ velocity Jacobian is not skew-consistent. A check of C qvel alone therefore cann
 from a valid C; the test asserts both facts, and that the failure sits in the free joint's
 rows (the hinge-hinge block of C_n + C_n^T is consistent with dM/dt).
 
-Known library bug (xfail, strict): test_damping_skips_massless_bodies_like_mujoco.
+test_damping_skips_massless_bodies_like_mujoco (once an xfail of a library bug, fixed) holds
+the linear damping D to MuJoCo's rule that mj_fluid skips massless bodies.
 """
 
 from __future__ import annotations
@@ -97,7 +98,7 @@ def test_mdot_equals_c_plus_ct(state):
     plant, d = state
     Mdot = _mdot_fd(plant.model, d)
     C = coriolis_matrix(plant.model, d)
-    assert rel(C + C.T, Mdot) < 1e-5  # measured <= 1.1e-9 (FD truncation/round-off)
+    assert rel(C + C.T, Mdot) < 1e-8  # measured <= 1.1e-9 (FD truncation/round-off)
     # C itself is not symmetric (a symmetric C = Mdot / 2 would fail C qvel = Coriolis)
     assert np.linalg.norm(C - C.T) > 1e-2 * np.linalg.norm(C)
 
@@ -235,7 +236,8 @@ def test_damping_skips_massless_bodies_like_mujoco():
     d.qvel[:] = np.random.default_rng(0).normal(size=m.nv)
     mujoco.mj_forward(m, d)
     D = linear_damping_matrix(m, d)
-    # measured: rel error 1.32 (MuJoCo applies only the hull's Stokes drag)
+    # MuJoCo applies only the hull's Stokes drag; before the fix D also counted the massless
+    # fin's (rel error 1.32)
     assert rel(-D @ d.qvel, d.qfrc_fluid) < 1e-9
 
 

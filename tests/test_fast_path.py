@@ -10,14 +10,19 @@ the flow, the law, the allocation). Only the order of floating-point operations 
 | body/site/geom Jacobians vs mj_jac/jacDot  | 1e-12 abs   | 0 (same formulas)           |
 | C, g, D vs vmsctl.dynamics                 | 1e-12 rel   | <= 3e-16                    |
 | Jacobi SVD vs LAPACK (U S V^T, S)          | 1e-12 rel   | ~1e-15                      |
-| Jbar^+, Lambda, v_r (no derivative)        | 1e-10 rel   | <= 8e-14                    |
-| tau, Gamma, vr_dot                         | 1e-10 rel   | <= 6e-11                    |
-| u (B^+ tau, clipped)                       | 1e-9 rel    | <= 1.1e-10 (cond B ~ 10)    |
+| Jbar^+, Lambda, v_r (no derivative)        | 5e-11 rel   | <= 8.1e-14                  |
+| tau, Gamma, vr_dot (and the variants)      | 5e-11 rel   | <= 3.8e-12                  |
+| u (B^+ tau, clipped)                       | 5e-11 rel   | <= 6.3e-13 (cond B ~ 16)    |
+| tau along 50 closed-loop RK4 steps (CSMA)  | 5e-11 rel   | 1.8e-13                     |
 
-Gamma and vr_dot contain the central difference (X(+h) - X(-h)) / 2h with h = 1e-4, which
-multiplies any round-off difference of Jbar^+ and v_r (~1e-14) by 1 / 2h = 5e3; the previous
-numba backend (compiled decomposition only) differs from numpy by the same ~1e-11 for the
-same reason, so 1e-10 is the round-off floor of the derivative, not slack for an error.
+Each tolerance is about 10x the worst measured value (mujoco 4.1.0, numpy 2.4.6),
+so a real error shows while other LAPACK builds' round-off still passes.
+
+Both paths take the derivatives analytically (``derivatives=analytic``: Jbar^+_dot and
+v_r_dot from dJ/dt and Mdot = C + C^T, :func:`vmsctl.hierarchy.decomposition_rate`); no finite
+difference is involved, and ``deriv_step`` is unused by either (checked below). Gamma and
+vr_dot differ more than Jbar^+ because the rates chain several products and solves of
+round-off-different factors (the Jacobi SVD vs LAPACK's).
 """
 
 from __future__ import annotations
@@ -36,8 +41,8 @@ from vmsctl.plant import Plant
 from vmsctl.scenario import ScenarioSpec, build_stack
 
 SEEDS = range(6)
-RTOL = 1e-10
-TOL = {"u": 1e-9}  # u = B^+ tau: tau's difference times cond(B)
+RTOL = 5e-11  # measured worst 3.8e-12 (tau of the variants), see the table above
+TOL: dict[str, float] = {}  # per-quantity exceptions (none needed: u measured 6.3e-13)
 
 
 def rel(a, b) -> float:
@@ -141,26 +146,58 @@ def test_fused_along_the_closed_loop(aiauv):
 
 def test_user_law_takes_the_reference_path(aiauv):
     class MyLaw(CSMALaw):
-        pass
+        """CSMA with twice its sliding term: a law the fused kernel does not know."""
 
-    data = aiauv.make_data()
-    stack = build_stack(aiauv, data, ScenarioSpec())
+        def sliding_term(self, s):
+            return 2.0 * super().sliding_term(s)
+
+    data = random_state(aiauv, 11)
+    stack = build_stack(aiauv, aiauv.make_data(), ScenarioSpec())
     ctl = HierarchicalController(aiauv, stack, MyLaw(), Gains(kp=3, kd=3, ks=5))
     assert ctl._fast_path() is None
-    ctl.evaluate(data)  # runs (reference path, compiled decomposition)
-    # a law swapped in at run time is picked up
+    out = ctl.evaluate(data, 0.4)  # the reference path, compiled decomposition
+    # its output is the user law's: MyLaw's torque of the numpy reference's law inputs ...
+    ref = HierarchicalController(aiauv, stack, MyLaw(), Gains(kp=3, kd=3, ks=5),
+                                 backend="numpy")
+    x, _, _ = ref.law_inputs(data, 0.4)
+    assert rel(out.tau, MyLaw().torque(x)) < RTOL
+    # ... and not CSMA's (the doubled sliding term is seen: K_s sat(s) != 0 here)
+    csma = CSMALaw().torque(x)
+    assert rel(out.tau, csma) > 1e-3
+    # a law swapped in at run time is picked up: now the fused path, and CSMA's torque
     ctl.law = make_law("csma")
     assert ctl._fast_path() is not None
+    assert rel(ctl.evaluate(data, 0.4).tau, csma) < RTOL
 
 
-def test_changed_deriv_step_and_gains_are_used(aiauv):
+def test_changed_gains_are_reread_and_deriv_step_is_unused(aiauv):
+    """K_d changed after the fused path has evaluated (bound its tables) is re-read, both when
+    a new array is assigned and when it is changed in place; h (``deriv_step``) is not used
+    by the analytic rates: a fresh controller with another h gives the same first
+    evaluation, bit for bit. (Bit for bit only between first evaluations: a repeated fused
+    evaluation at the same state differs from the first by ~1e-14 relative, measured; the
+    kernel's workspace carries something from one call to the next.)"""
     fast, ref = _pair(aiauv, "smc")
     d = random_state(aiauv, 7)
+    t = 0.5
+    before = fast.evaluate(d, t).tau.copy()
+    assert fast._fast_path() is not None and fast._fast_path().bound is d
+    other_h = _pair(aiauv, "smc")[0]
+    other_h.h = 1e-3
+    np.testing.assert_array_equal(other_h.evaluate(d, t).tau, before)
     for c in (fast, ref):
         c.h = 1e-3
-        c.Kd = 2.0 * c.Kd
-    res = _compare(fast, ref, d, 0.5)
+    for c in (fast, ref):
+        c.Kd = 2.0 * c.Kd  # a new array
+    res = _compare(fast, ref, d, t)
     assert all(v <= TOL.get(k, RTOL) for k, v in res.items()), res
+    doubled = fast.evaluate(d, t).tau.copy()
+    assert rel(doubled, before) > 1e-3  # K_d s != 0: the new gain changed tau
+    for c in (fast, ref):
+        c.Kd *= 1.5  # in place
+    res = _compare(fast, ref, d, t)
+    assert all(v <= TOL.get(k, RTOL) for k, v in res.items()), res
+    assert rel(fast.evaluate(d, t).tau, doubled) > 1e-3
 
 
 # ---------------------------------------------------------------- pieces vs MuJoCo

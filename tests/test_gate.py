@@ -83,6 +83,22 @@ def test_gate_fails_on_a_perturbed_table(short_sweep, tmp_path):
 
 
 @pytest.mark.slow
+def test_gate_fails_on_a_slower_smc(short_sweep, tmp_path):
+    """SMC's negative control: its steady-state error converging 50 % slower (pos_rate / 1.5,
+    the time constant x 1.5) fails the gate (SMC's pos_rate rtol 10 %, measured round-off
+    spread 5 %: benchmarks/baselines/README.md)."""
+    df = pd.read_csv(short_sweep / "table2.csv")
+    sel = (df.source == "vmsctl") & (df.controller == "smc")
+    assert 2.5 < float(df.loc[sel, "pos_rate"].iloc[0]) < 3.5  # about K'_p = 3: sliding
+    df.loc[sel, "pos_rate"] /= 1.5
+    bad = tmp_path / "perturbed.csv"
+    df.to_csv(bad, index=False)
+    r = _regress(BASELINES / "table2_short.csv", bad)
+    assert r.returncode == 1
+    assert "FAIL smc/" in r.stdout and "pos_rate" in r.stdout
+
+
+@pytest.mark.slow
 def test_paper_orderings_hold(short_sweep):
     """SPEC §4's claims that hold on this plant, on the fresh sweep (no baseline involved)."""
     t = _ours(short_sweep)

@@ -10,7 +10,7 @@ trajectory: 0.3 s of the paper scenario, CSMA (16), K'_p = K'_d = 3, K'_s = 5, 4
 error, RK4 at 1 ms, the controller run from MuJoCo's control callback (1200 evaluations).
 
 Worst residuals measured (relative = Frobenius norm of the difference over that of the
-reference; mujoco 4.0.1, numpy 2.4):
+reference; mujoco 4.1.0, numpy 2.4 for the derivative rows, mujoco 4.0.1 for the others):
 
 | identity                                         | tolerance  | worst measured          |
 |--------------------------------------------------|------------|-------------------------|
@@ -22,25 +22,28 @@ reference; mujoco 4.0.1, numpy 2.4):
 | Lambda = Jbar^+T M Jbar^+                        | 1e-10 rel  | 4.0e-14                 |
 | Proposition 3, proj X = X (6 matrices)           | 1e-8 rel   | 7.5e-15                 |
 | Jbar Jbar^+ = proj (no nonzero value cut)        | 1e-10 rel  | 1.4e-13                 |
-| Gamma_s + Gamma_s^T vs Gamma, random states      | 1e-5 rel   | 7.0e-7                  |
-| dLambda/dt = Gamma_d + Gamma_d^T, random states  | 5e-5 rel   | 6.2e-6 (seed 201)       |
-| Gamma_s + Gamma_s^T vs Gamma, trajectory         | 1e-7 rel   | 1.3e-9                  |
-| dLambda/dt = Gamma_d + Gamma_d^T, trajectory     | 1e-7 rel   | 5.6e-9                  |
+| Gamma_s + Gamma_s^T vs Gamma, random states      | 1e-11 rel  | 5.2e-13                 |
+| dLambda/dt = Gamma_d + Gamma_d^T, random states  | 2e-6 rel   | 1.4e-7 (seed 201)       |
+| Gamma_s + Gamma_s^T vs Gamma, trajectory         | 1e-10 rel  | 5.3e-12                 |
+| dLambda/dt = Gamma_d + Gamma_d^T, trajectory     | 5e-8 rel   | 3.4e-9                  |
 | decompose backend numba vs numpy                 | 1e-10 rel  | 2.7e-13                 |
 
-The two dLambda/dt residuals are the controller's own central-difference error in
-d(Jbar^+)/dt (its deriv_step h = 1e-4): they scale as h^2 (at seed 201: 6.2e-6 for h = 1e-4,
-7.3e-8 for h = 1e-5; at seed 200 the ratio h = 1e-3 / 1e-4 is 102) and do not change with the
-step of the test's own difference of Lambda (1e-5), so the identity itself is implemented
-exactly. The worst random state, seed 201, is the one closest to a rank change (its ee task
-has a weighted singular value of 7.6e-3, just below the 0.01 cut). Along the trajectory the
-velocities are ~0.2-0.3 instead of ~4 (norm), hence the smaller residual.
+The controller takes its derivatives analytically (``derivatives=analytic``, the default:
+d(Jbar^+)/dt from dJ/dt and Mdot = C + C^T), so Gamma_s is skew to round-off (5e-13). The
+dLambda/dt residuals are the error of the *test's own* central difference of Lambda (step
+1e-5; measured 1.4e-7 at seed 201, the random state closest to a rank change: its ee task has
+a weighted singular value of 7.6e-3, just below the 0.01 cut). With ``derivatives=fd`` the
+controller's own difference error adds to it and scales as deriv_step^2
+(test_lambda_dot_residual_is_the_controllers_fd_error). Along the trajectory the velocities
+are ~0.2-0.3 instead of ~4 (norm), hence the smaller residuals. Each tolerance is 10-20x the
+worst measured value, so a real regression shows.
 
 The controller runs the numba backend (its default); the test's own decompositions use the
 numpy reference. A fresh numba cache adds ~20 s of compilation to the first run.
 
-Known library bug (xfail, strict): at seed 201 Jbar Jbar^+ != proj, see
-test_jbar_jbar_pinv_is_proj_when_a_nonzero_value_is_cut.
+test_jbar_jbar_pinv_is_proj_when_a_nonzero_value_is_cut (once an xfail of a library bug, fixed:
+at seed 201 Jbar Jbar^+ was not proj) holds Jbar Jbar^+ = proj where a nonzero singular value
+is cut.
 """
 
 from __future__ import annotations
@@ -335,8 +338,8 @@ def test_jbar_jbar_pinv_is_proj_when_a_nonzero_value_is_cut(exact: Setup, random
     x, dec, _ = exact.ctrl.law_inputs(d, STATE_TIME)
     assert dec.ranks.tolist()[:2] == [5, 6] and _cut_nonzero_singular_value(dec)
     PP = dec.Jbar @ dec.Jbar_pinv
-    assert rel(PP @ x.Lambda, x.Lambda) < 1e-8  # measured 0.13
-    assert rel(PP, dec.proj) < 1e-10  # measured 0.042
+    assert rel(PP @ x.Lambda, x.Lambda) < 1e-8  # measured 3.2e-13 (0.13 before the fix)
+    assert rel(PP, dec.proj) < 1e-10  # measured 1.0e-13 (0.042 before the fix)
 
 
 def test_proposition_3(setup: Setup, state):
@@ -381,12 +384,13 @@ def _lambda_dot_residual(s: Setup, d: mujoco.MjData, t: float) -> float:
 
 def test_gamma_s_skew_symmetric(setup: Setup, state):
     x, _, _ = setup.ctrl.law_inputs(state, STATE_TIME)
-    assert _gamma_skew_residual(x) < 1e-5  # measured <= 7.0e-7 (controller FD, h = 1e-4)
+    assert _gamma_skew_residual(x) < 1e-11  # measured <= 5.2e-13 (analytic rates)
 
 
 def test_lambda_dot_equals_gamma_d_plus_transpose(setup: Setup, state):
     """dLambda/dt = Gamma_d + Gamma_d^T (Section 3.2), FD of Lambda along the flow."""
-    assert _lambda_dot_residual(setup, state, STATE_TIME) < 5e-5  # measured <= 6.2e-6
+    # measured <= 1.4e-7 (seed 201): the test's own difference of Lambda, step 1e-5
+    assert _lambda_dot_residual(setup, state, STATE_TIME) < 2e-6
 
 
 def test_lambda_dot_residual_is_the_controllers_fd_error(aiauv: Plant, random_state):
@@ -493,9 +497,9 @@ def test_lambda_dot_identity_along_csma_trajectory(csma_trajectory, k):
     s, snaps = csma_trajectory
     t, qpos, qvel = snaps[k]
     d = _forwarded(s.model, t, qpos, qvel)
-    assert _lambda_dot_residual(s, d, t) < 1e-7  # measured <= 5.6e-9
+    assert _lambda_dot_residual(s, d, t) < 5e-8  # measured <= 3.4e-9 (the test's own FD)
     x, _, _ = s.ctrl.law_inputs(d, t)
-    assert _gamma_skew_residual(x) < 1e-7  # measured <= 1.3e-9
+    assert _gamma_skew_residual(x) < 1e-10  # measured <= 5.3e-12
 
 
 # ---------------------------------------------------------------- compiled backend

@@ -20,8 +20,11 @@ from vmsctl.plant import DEFAULT_MJCF, Plant
 MJCF_DIR = Path(__file__).resolve().parent.parent / "mjcf"
 PARAMS = SnakeParams()
 
-# Documented in mjcf/README.md ("Actuator map B(q)").
-COND_C_SHAPE = 15.631122  # sigma_max / sigma_min of B(q) at keyframe c_shape
+# Documented in mjcf/README.md ("Actuator map B(q)"). A regression pin: the number was copied
+# from the code's own output, nothing derives it independently; what is checked independently
+# is B itself (= MuJoCo's qfrc_actuator per unit command,
+# test_actuator_map_equals_applied_qfrc_actuator), and the pin then guards the geometry.
+COND_C_SHAPE = 15.631122  # sigma_max / sigma_min of B(q) at keyframe c_shape (pin)
 RANK_C_SHAPE = 14
 RANK_STRAIGHT = 13
 NET_BUOYANCY_FRACTION = 0.01  # (buoyancy - weight) / weight
