@@ -49,7 +49,7 @@ def test_sliding_margin_at_the_start_recomputed_by_hand():
     exp.plant.reset(d)
     mujoco.mj_forward(exp.model, d)
     M = np.zeros((exp.model.nv, exp.model.nv))
-    mujoco.mj_fullM(exp.model, M, d.qM)
+    mujoco.mj_fullM(exp.model, d, M)
     J = exp.stack.evaluate(exp.model, d, 0.0).J
     dec = decompose(J, exp.stack.dims, 1.4 * M, 0.01, backend="numpy")
     R = d.xmat[exp.plant.base_body].reshape(3, 3)
@@ -115,11 +115,12 @@ def test_disabled_warnings_give_an_empty_list():
 
 
 def test_a_bad_task_stack_warns_end_to_end(tmp_path):
-    """The issue's example, shortened to 3 s (2 s steady state): status ok, but saturated,
-    the sliding condition fails and the ee error ends far above its initial 17 cm."""
+    """The issue's example on the short scenario (7 s, steady state after 5 s): status ok,
+    but saturated, the sliding condition fails and the ee error ends far above its initial
+    17 cm (measured 62 cm, thrusters saturated 75 %)."""
     cmd = [sys.executable, "-m", "benchmarks.run", "-m",
-           "scenario.tasks=[ee_position,base_pose,joints]", "scenario.duration=3",
-           "scenario.transient=1", "quiet=true", "+hydra.callbacks.aggregate.figures=false",
+           "scenario.tasks=[ee_position,base_pose,joints]", "scenario=short",
+           "quiet=true", "+hydra.callbacks.aggregate.figures=false",
            f"hydra.sweep.dir={tmp_path}"]
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
