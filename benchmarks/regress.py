@@ -88,10 +88,11 @@ ERROR_METRICS = ("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max
 ENERGY_METRICS = ("energy_thrusters", "energy_joints")
 #: the steady-state decay rate of the ee position error (1/s; SMC's round-off-stable statistic)
 RATE_METRICS = ("pos_rate",)
-#: the metrics compared by default (the columns of ``benchmarks.aggregate.METRIC_COLUMNS``);
-#: those of :data:`OPTIONAL_METRICS` only where the baseline has the column (a baseline from
-#: before they existed still gates the others)
-METRICS = (*ERROR_METRICS, *ENERGY_METRICS, *RATE_METRICS)
+#: the metrics always compared by default (Table 2's and the energies)
+METRICS = (*ERROR_METRICS, *ENERGY_METRICS)
+#: compared by default too, where the baseline has the column (a baseline from before they
+#: existed still gates the others); with METRICS the columns of
+#: ``benchmarks.aggregate.METRIC_COLUMNS``
 OPTIONAL_METRICS = RATE_METRICS
 #: columns never used as match keys by default (``job`` and ``message`` are per-run text)
 NON_KEY_COLUMNS = ("source", "equation", "status", "job", "message", "warnings")
@@ -403,7 +404,8 @@ def _prepare(df: pd.DataFrame, role: str, keys: Sequence[str], metrics: Sequence
         if key in out:
             desc = ", ".join(f"{k}={v}" for k, v in zip(keys, key, strict=True))
             others = [c for c in df.columns
-                      if c not in keys and c not in METRICS and c not in NON_KEY_COLUMNS]
+                      if c not in keys and c not in (*METRICS, *OPTIONAL_METRICS)
+                      and c not in NON_KEY_COLUMNS]
             hint = f" (other columns: {', '.join(others)})" if others else ""
             raise RegressInputError(
                 f"{role} has more than one '{OURS}' row for key {desc}; pass --keys with the "
@@ -423,7 +425,7 @@ def default_keys(baseline: pd.DataFrame, table: pd.DataFrame,
                  metrics: Iterable[str] = ()) -> list[str]:
     """``controller`` plus every other column of both frames that is neither a metric (the
     known ones and ``metrics``) nor in :data:`NON_KEY_COLUMNS`; in the baseline's order."""
-    skip = {*METRICS, *metrics, *NON_KEY_COLUMNS, "controller"}
+    skip = {*METRICS, *OPTIONAL_METRICS, *metrics, *NON_KEY_COLUMNS, "controller"}
     return ["controller", *(c for c in baseline.columns if c in table.columns and c not in skip)]
 
 
@@ -481,8 +483,8 @@ def compare(baseline_df: pd.DataFrame, table_df: pd.DataFrame, *,
     ``metrics``: the metric columns (default :data:`METRICS`); ``keys``: the match columns
     (default :func:`default_keys`); tolerances as :func:`resolve_tolerances`. ``*_name`` name
     the inputs in error messages. Raises :class:`RegressInputError` on unusable input."""
-    metrics = tuple(metrics) if metrics else tuple(
-        m for m in METRICS if m not in OPTIONAL_METRICS or m in baseline_df.columns)
+    metrics = tuple(metrics) if metrics else (
+        *METRICS, *(m for m in OPTIONAL_METRICS if m in baseline_df.columns))
     if len(set(metrics)) != len(metrics):
         raise RegressInputError(f"--metrics lists a metric twice: {', '.join(metrics)}")
     bname, tname = f"baseline '{baseline_name}'", f"table '{table_name}'"

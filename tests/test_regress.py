@@ -338,8 +338,9 @@ def test_metrics_subset(files, cli):
 
 
 def test_resolve_tolerances_defaults():
-    tols = regress.resolve_tolerances(METRICS)
+    tols = regress.resolve_tolerances((*METRICS, *regress.OPTIONAL_METRICS))
     assert tols == DEFAULT_TOLERANCES
+    assert tols["pos_rate"] == Tolerance(0.02, 0.005)
     assert tols["pos_mean_cm"] == Tolerance(0.02, 0.005)
     assert tols["pos_std_mm"] == Tolerance(0.02, 0.005)
     assert tols["ori_max"] == Tolerance(0.02, 5e-5)
