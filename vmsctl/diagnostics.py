@@ -24,7 +24,8 @@ import numpy as np
 
 from .hierarchy import Decomposition, block_slices
 
-__all__ = ["sliding_margin", "boundary_layer_bandwidth", "run_warnings", "warning_tags"]
+__all__ = ["sliding_margin", "task_margins", "boundary_layer_bandwidth", "run_warnings",
+           "warning_tags"]
 
 
 def sliding_margin(dec: Decomposition, Ks: np.ndarray, qfrc: np.ndarray) -> np.ndarray:
@@ -34,9 +35,15 @@ def sliding_margin(dec: Decomposition, Ks: np.ndarray, qfrc: np.ndarray) -> np.n
     d x m); ``Ks``: K'_s (m x m, block diagonal, unprojected: ``controller.Ks``); ``qfrc``: the
     disturbance f as a generalised force in the decomposition's coordinates (nv). A task whose
     Jbar_i is cut to zero has Jbar_i^+ = 0 and margin min diag(K'_s_i)."""
-    tf = np.abs(dec.Jbar_pinv.T @ np.asarray(qfrc, dtype=float))
-    ks = np.diag(Ks)
-    return np.array([float(np.min(ks[sl] - tf[sl])) for sl in block_slices(dec.dims)])
+    starts = np.cumsum([0, *dec.dims[:-1]])
+    return task_margins(dec.Jbar_pinv, np.diag(Ks), starts, np.asarray(qfrc, dtype=float))
+
+
+def task_margins(Jbar_pinv: np.ndarray, ks: np.ndarray, starts: np.ndarray,
+                 qfrc: np.ndarray) -> np.ndarray:
+    """:func:`sliding_margin` from its pieces: Jbar^+ (d x m), diag K'_s (m), the first row of
+    each task (``starts``, int) and f (d); vectorised (a few microseconds)."""
+    return np.minimum.reduceat(ks - np.abs(qfrc @ Jbar_pinv), starts)
 
 
 def boundary_layer_bandwidth(dec: Decomposition, Kd: np.ndarray, Ks: np.ndarray,

@@ -39,7 +39,7 @@ from ._callback import CompiledCallback
 from .allocation import Allocator
 from .config import ExperimentConf
 from .controller import ControlOutput, Gains, HierarchicalController, ModelError
-from .diagnostics import boundary_layer_bandwidth, run_warnings, sliding_margin
+from .diagnostics import boundary_layer_bandwidth, run_warnings, task_margins
 from .disturbances import make_disturbance
 from .errors import ConfigError
 from .laws import CSMALaw, make_law
@@ -433,17 +433,32 @@ class _Diagnostics:
         self.margin = np.full(len(self.names), np.inf)
         self.margin_t = np.full(len(self.names), np.nan)
         self.bandwidth = None
+        self.ks = np.diag(ctl.Ks).copy()
+        self.starts = np.cumsum([0, *exp.stack.dims[:-1]]).astype(np.intp)
+        self.qfrc = np.zeros(exp.model.nv)
+        self.nv, self.m = exp.model.nv, exp.stack.m
+
+    def _jbar_pinv(self, out: ControlOutput) -> np.ndarray:
+        """Jbar^+ of the evaluation ``out``: a view of the fused kernel's output where it has
+        one (no new decomposition: ~600 us saved per sample), else its decomposition's."""
+        try:
+            return out._fp.view(out._out, "Jbar_pinv", (self.nv, self.m))
+        except (AttributeError, KeyError):
+            return out.decomposition.Jbar_pinv
 
     def sample(self, t: float, d: mujoco.MjData, out: ControlOutput | None) -> None:
         if not self.active or out is None:
             return
         exp, ctl = self.exp, self.exp.controller
-        dec = out.decomposition
         if self.bandwidth is None and isinstance(exp.controller.law, CSMALaw):
-            self.bandwidth = boundary_layer_bandwidth(dec, ctl.Kd, ctl.Ks, ctl.law.eps)
+            self.bandwidth = boundary_layer_bandwidth(out.decomposition, ctl.Kd, ctl.Ks,
+                                                      ctl.law.eps)
         f = exp.disturbance.paper_force(t)
-        qfrc = (np.zeros(exp.model.nv) if f is None else exp.plant.paper_to_qfrc(d, f))
-        mg = sliding_margin(dec, ctl.Ks, qfrc)
+        if f is None:
+            self.qfrc[:] = 0.0
+        else:
+            exp.plant.paper_to_qfrc(d, f, out=self.qfrc)
+        mg = task_margins(self._jbar_pinv(out), self.ks, self.starts, self.qfrc)
         lower = mg < self.margin
         self.margin[lower] = mg[lower]
         self.margin_t[lower] = t
