@@ -1,6 +1,6 @@
 """The fused evaluation (controller backend ``numba``) against the numpy reference path.
 
-The fused kernel (:func:`vmsctl._kernels.fused_evaluate`) re-implements, in one compiled call,
+The fused kernel (:func:`vmsctl.kernels.fused_evaluate`) re-implements, in one compiled call,
 what :meth:`HierarchicalController.law_inputs` does with ``backend="numpy"`` (MuJoCo's Jacobian
 formulas on cdof/cdof_dot/cvel, the hierarchy with a Jacobi SVD, v_r, the derivatives along
 the flow, the law, the allocation). Only the order of floating-point operations differs.
@@ -32,7 +32,7 @@ import numpy as np
 import pytest
 from conftest import random_state
 
-from vmsctl import _kernels as K
+from vmsctl import kernels as K
 from vmsctl.allocation import Allocator
 from vmsctl.controller import Gains, HierarchicalController, ModelError
 from vmsctl.dynamics import coriolis_matrix, gravity_vector, linear_damping_matrix
@@ -144,7 +144,7 @@ def test_fused_along_the_closed_loop(aiauv):
     assert worst < RTOL
 
 
-def test_user_law_takes_the_reference_path(aiauv):
+def test_user_law_runs_in_python_on_the_compiled_hierarchy(aiauv):
     class MyLaw(CSMALaw):
         """CSMA with twice its sliding term: a law the fused kernel does not know."""
 
@@ -154,8 +154,8 @@ def test_user_law_takes_the_reference_path(aiauv):
     data = random_state(aiauv, 11)
     stack = build_stack(aiauv, aiauv.make_data(), ScenarioSpec())
     ctl = HierarchicalController(aiauv, stack, MyLaw(), Gains(kp=3, kd=3, ks=5))
-    assert ctl._fast_path() is None
-    out = ctl.evaluate(data, 0.4)  # the reference path, compiled decomposition
+    assert ctl._fast_path().py_law  # (tests/test_user_law_fast.py: equal to the reference)
+    out = ctl.evaluate(data, 0.4)
     # its output is the user law's: MyLaw's torque of the numpy reference's law inputs ...
     ref = HierarchicalController(aiauv, stack, MyLaw(), Gains(kp=3, kd=3, ks=5),
                                  backend="numpy")
@@ -164,9 +164,9 @@ def test_user_law_takes_the_reference_path(aiauv):
     # ... and not CSMA's (the doubled sliding term is seen: K_s sat(s) != 0 here)
     csma = CSMALaw().torque(x)
     assert rel(out.tau, csma) > 1e-3
-    # a law swapped in at run time is picked up: now the fused path, and CSMA's torque
+    # a law swapped in at run time is picked up: the fused law, and CSMA's torque
     ctl.law = make_law("csma")
-    assert ctl._fast_path() is not None
+    assert not ctl._fast_path().py_law
     assert rel(ctl.evaluate(data, 0.4).tau, csma) < RTOL
 
 
