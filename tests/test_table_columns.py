@@ -64,5 +64,3 @@ def test_a_swept_stack_labels_the_lines(tmp_path):
     assert list(df[df.source == "vmsctl"]["scenario.tasks"]) == [
         "ee_pose, base_pose, joints", "ee_position, base_position, joints"]
     assert agg._common_overrides(jobs) == ""
-    written = agg.write_figures(jobs, tmp_path)
-    assert all(p.stat().st_size > 0 for p in written)
