@@ -79,7 +79,7 @@ def test_gate_fails_on_a_perturbed_table(short_sweep, tmp_path):
     df.to_csv(bad, index=False)
     r = _regress(BASELINES / "table2_short.csv", bad)
     assert r.returncode == 1
-    assert "FAIL csma/paper/paper pos_mean_cm" in r.stdout
+    assert "FAIL csma/paper/paper/short pos_mean_cm" in r.stdout  # keys: + scenario=short
 
 
 @pytest.mark.slow
