@@ -44,6 +44,7 @@ def register_configs() -> None:
     for group, node in GROUP_SCHEMAS.items():
         cs.store(group=group, name=f"schema_{group}", node=node, provider="vmsctl")
     _joblib_two_jobs(cs)
+    _submitit_slurm_squeue(cs)
 
 
 def _joblib_two_jobs(cs: ConfigStore) -> None:
@@ -60,6 +61,23 @@ def _joblib_two_jobs(cs: ConfigStore) -> None:
     Plugins.instance()  # the scan (once per process)
     cs.store(group="hydra/launcher", name="joblib", node=JobLibLauncherConf(n_jobs=2),
              provider="joblib_launcher")
+
+
+def _submitit_slurm_squeue(cs: ConfigStore) -> None:
+    """``hydra/launcher=submitit_slurm`` is vmsctl's ``vmsctl_slurm``
+    (``hydra_plugins/vmsctl_launcher``): the plugin's keys plus ``poll``, run by
+    ``hydra_plugins.vmsctl_launcher.slurm_launcher.SlurmLauncher`` (polls with squeue where
+    the cluster has no accounting; a job Slurm killed is recorded as failed). Replaces the
+    plugin's entry after the scan, as :func:`_joblib_two_jobs` does."""
+    try:
+        from hydra_plugins.vmsctl_launcher import VmsctlSlurmQueueConf
+    except ImportError:  # hydra-submitit-launcher not installed
+        return
+    from hydra.core.plugins import Plugins
+
+    Plugins.instance()
+    cs.store(group="hydra/launcher", name="submitit_slurm", node=VmsctlSlurmQueueConf(),
+             provider="vmsctl")
 
 
 register_configs()

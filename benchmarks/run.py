@@ -443,6 +443,27 @@ def run_job(cfg: DictConfig) -> dict:
     return metrics
 
 
+def record_failed_job(out_dir: Path, container: dict, message: str,
+                      overrides: list[str]) -> dict:
+    """Write ``out_dir/metrics.json`` for a job that ended without writing one itself (a
+    launcher saw it die: e.g. Slurm killed it, ``hydra_plugins.vmsctl_launcher.slurm_launcher``):
+    status ``failed``, ``message``, NaN metrics, the overrides, the output dir and provenance, as
+    :func:`run_job` records a failed job. A stale ``timeseries.csv.gz`` is removed. Returns the
+    metrics."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    container = dict(container)
+    container.pop("resume", None)
+    metrics = _failed_metrics(container, message)
+    metrics["overrides"] = list(overrides)
+    metrics["output_dir"] = str(out_dir)
+    metrics["provenance"] = provenance.collect(container, container.get("seed"), None)
+    _remove_stale_temporaries(out_dir)
+    (out_dir / "timeseries.csv.gz").unlink(missing_ok=True)
+    write_json_atomic(out_dir / "metrics.json", metrics)
+    return metrics
+
+
 @hydra.main(config_path=str(benchmarks.CONF_DIR), config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     run_job(cfg)
