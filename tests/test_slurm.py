@@ -1,0 +1,197 @@
+"""The Slurm path: ``hydra/launcher=submitit_slurm`` on a real (local, single-node) cluster.
+
+The cluster tests need ``sbatch`` on PATH and a node that ``sinfo`` shows idle or busy, as
+``benchmarks/slurm/local_cluster.sh up`` leaves it (``.ci/run`` brings it up where it can: root,
+apt-get reachable); elsewhere they skip with the reason. One sweep of four short jobs through
+Slurm (1 s simulated each) covers: two jobs that finish (their metrics.json and the aggregated
+table), one with bad input (``controller.kp=-1``: recorded as failed by the harness, the others
+kept) and one that Slurm cancels before it starts (``scancel`` in the job's setup line: recorded
+as failed with Slurm's state, the others kept, the table still written); a second submit into
+the same dir skips the finished jobs. No ``sacct`` warning may appear (the cluster has no
+accounting; the launcher polls with ``squeue``).
+
+The watcher's parsing, the failure message and the script's one-line errors are tested without
+a cluster.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "benchmarks" / "slurm" / "local_cluster.sh"
+
+
+def _cluster_reason() -> str | None:
+    """Why the cluster tests cannot run here, or None."""
+    if shutil.which("sbatch") is None:
+        return ("sbatch is not on PATH (no Slurm here; as root on Debian/Ubuntu: "
+                "benchmarks/slurm/local_cluster.sh up)")
+    try:
+        r = subprocess.run(["sinfo", "-h", "-o", "%T"], capture_output=True, text=True,
+                           timeout=20)
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"sinfo failed ({exc}): the cluster is not up (benchmarks/slurm/local_cluster.sh up)"
+    states = {s.strip().rstrip("*~#") for s in r.stdout.split()}
+    if r.returncode != 0 or not states & {"idle", "mixed", "allocated"}:
+        return (f"the Slurm cluster is not up (sinfo: {(r.stdout + r.stderr).strip()[:120]!r}; "
+                "benchmarks/slurm/local_cluster.sh up)")
+    return None
+
+
+needs_cluster = pytest.mark.skipif(_cluster_reason() is not None,
+                                   reason=str(_cluster_reason()))
+
+# task 3 of the array cancels itself before the job's Python starts (a job Slurm killed)
+_CANCEL_TASK_3 = ('hydra.launcher.setup=[\'if [ "$SLURM_ARRAY_TASK_ID" = 3 ]; then '
+                  'scancel "$SLURM_ARRAY_JOB_ID"_3; sleep 60; fi\']')
+
+
+def _submit(sweep_dir: Path) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "benchmarks.run", "-m", "controller=standard",
+           "controller.kp=1.2,3,-1,2", "scenario=short", "scenario.duration=1.0",
+           "scenario.transient=0.5", "hydra/launcher=submitit_slurm",
+           "hydra.launcher.partition=cpu", "hydra.launcher.timeout_min=10",
+           "hydra.launcher.cpus_per_task=1", _CANCEL_TASK_3, "quiet=true",
+           f"hydra.sweep.dir={sweep_dir}", "+hydra.callbacks.aggregate.figures=false"]
+    env = {k: v for k, v in os.environ.items() if k != "VMSCTL_NO_RESUME"}
+    return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def slurm_sweep(tmp_path_factory):
+    """The four-job sweep, submitted twice into one dir: (dir, first, second, mtimes after the
+    first submit)."""
+    d = tmp_path_factory.mktemp("slurm_sweep")
+    first = _submit(d)
+    assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
+    mtimes = {p.parent.name: p.stat().st_mtime_ns for p in d.glob("*/metrics.json")}
+    second = _submit(d)
+    assert second.returncode == 0, second.stdout[-3000:] + second.stderr[-3000:]
+    return d, first, second, mtimes
+
+
+def _metrics(d: Path, job: int) -> dict:
+    return json.loads((d / str(job) / "metrics.json").read_text())
+
+
+@needs_cluster
+def test_jobs_ran_under_slurm_and_wrote_their_metrics(slurm_sweep):
+    d, first, _, _ = slurm_sweep
+    for job, kp in ((0, 1.2), (1, 3.0)):
+        m = _metrics(d, job)
+        assert m["status"] == "ok", m.get("message")
+        assert m["provenance"]["config"]["controller"]["kp"] == kp
+        assert 0 < m["pos_mean_cm"] < 50 and m["energy_thrusters"] > 0
+    # one array job, its tasks' logs in .submitit (a job really went through sbatch/srun)
+    logs = sorted((d / ".submitit").glob("*_0/*_0_0_log.out"))
+    assert logs and "Starting with JobEnvironment" in logs[0].read_text()
+    assert "sacct" not in first.stdout + first.stderr
+
+
+@needs_cluster
+def test_table_lists_every_job_with_its_status(slurm_sweep):
+    d, _, _, _ = slurm_sweep
+    df = pd.read_csv(d / "table2.csv", dtype={"job": str})
+    ours = df[df.source == "vmsctl"].set_index("job").sort_index()
+    assert list(ours.index) == ["0", "1", "2", "3"]
+    assert list(ours.status) == ["ok", "ok", "failed", "failed"]
+    assert ours.loc["0", "pos_mean_cm"] == pytest.approx(_metrics(d, 0)["pos_mean_cm"],
+                                                         rel=1e-12)
+    assert "controller.kp=-1 is invalid" in ours.loc["2", "message"]
+
+
+@needs_cluster
+def test_job_killed_by_slurm_is_failed_with_slurms_state(slurm_sweep):
+    d, first, _, _ = slurm_sweep
+    m = _metrics(d, 3)
+    assert m["status"] == "failed"
+    assert m["message"].startswith("Slurm job ") and " CANCELLED" in m["message"]
+    assert m["provenance"]["config"]["controller"]["kp"] == 2.0  # the killed job's own config
+    assert (d / "3" / ".hydra" / "overrides.yaml").is_file()  # it never started
+    assert "vmsctl: job 3: Slurm job" in first.stderr
+
+
+@needs_cluster
+def test_second_submit_skips_finished_jobs(slurm_sweep):
+    d, _, second, mtimes = slurm_sweep
+    out = second.stdout + "".join(p.read_text() for p in (d / ".submitit").glob("*/*_log.out"))
+    assert out.count("skip (result exists") >= 2
+    for job in ("0", "1"):  # finished: not run again
+        assert (d / job / "metrics.json").stat().st_mtime_ns == mtimes[job]
+    assert (d / "2" / "metrics.json").stat().st_mtime_ns > mtimes["2"]  # failed: re-run
+    assert _metrics(d, 3)["status"] == "failed"
+
+
+# ---------------------------------------------------------------------- without a cluster
+def test_squeue_watcher_reads_states_reasons_and_left_jobs():
+    pytest.importorskip("submitit")
+    from hydra_plugins.vmsctl_launcher.slurm_launcher import squeue_watcher
+
+    w = squeue_watcher(delay_s=60)
+    for jid in ("7_0", "7_1", "7_2", "7_3", "8"):
+        w.register_job(jid)
+    w._asked = set(w._registered)
+    info = w.read_info(b"7_0|COMPLETED|vm|None\n7_1|TIMEOUT|vm|TimeLimit\n"
+                       b"7_[2-3%2]|PENDING||JobArrayTaskLimit\n")
+    assert info["7_1"]["State"] == "TIMEOUT" and info["7_1"]["Reason"] == "TimeLimit"
+    assert info["7_2"]["State"] == info["7_3"]["State"] == "PENDING"
+    assert info["8"]["State"] == "LEFT_QUEUE"
+    w._info_dict.update(info)
+    assert w.is_done("7_1", mode="cache") and w.is_done("8", mode="cache")
+    assert not w.is_done("7_2", mode="cache")
+    cmd = w._make_command()
+    assert cmd[0] == "squeue" and "--states=all" in cmd
+
+
+def test_failure_message_names_slurms_state_and_reason():
+    pytest.importorskip("submitit")
+    from hydra_plugins.vmsctl_launcher.slurm_launcher import slurm_reason, squeue_watcher
+
+    class FakeJob:
+        job_id = "12_1"
+        watcher = squeue_watcher()
+
+    FakeJob.watcher._info_dict["12_1"] = {"State": "TIMEOUT", "Reason": "TimeLimit"}
+    assert slurm_reason(FakeJob()) == "Slurm job 12_1 TIMEOUT (reason TimeLimit)"
+    FakeJob.watcher._info_dict["12_1"] = {"State": "CANCELLED", "Reason": "None"}
+    assert slurm_reason(FakeJob()) == "Slurm job 12_1 CANCELLED"
+
+
+def test_poll_mode_is_checked():
+    from hydra_plugins.vmsctl_launcher.slurm_launcher import SlurmLauncher
+
+    with pytest.raises(ValueError, match="hydra.launcher.poll=sqeue is invalid"):
+        SlurmLauncher(poll="sqeue", submitit_folder="x")
+
+
+def test_submitit_slurm_selects_vmsctls_launcher():
+    r = subprocess.run([sys.executable, "-m", "benchmarks.run", "hydra/launcher=submitit_slurm",
+                        "--cfg", "hydra", "--package", "hydra.launcher"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "_target_: hydra_plugins.vmsctl_launcher.slurm_launcher.SlurmLauncher" in r.stdout
+    assert "poll: auto" in r.stdout and "partition: null" in r.stdout
+
+
+def test_cluster_script_needs_root():
+    if os.geteuid() == 0:
+        if shutil.which("runuser") is None:
+            pytest.skip("runuser not available to run the script as a non-root user")
+        cmd = ["runuser", "-u", "nobody", "--", "bash", str(SCRIPT), "up"]
+    else:
+        cmd = ["bash", str(SCRIPT), "up"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=30)
+    assert r.returncode == 1
+    assert r.stderr.startswith("local_cluster.sh: error: must run as root")
+    assert len(r.stderr.strip().splitlines()) == 1
+    r = subprocess.run(["bash", str(SCRIPT), "sideways"], capture_output=True, text=True)
+    assert r.returncode == 2 and "usage:" in r.stderr
