@@ -161,9 +161,11 @@ down() {
   stop_pidfile "$RUN/slurmd.pid" slurmd
   stop_pidfile "$RUN/slurmctld.pid" slurmctld
   stop_pidfile "$MUNGE_RUN/munged.pid" munged
-  local left
-  left=$(pgrep -x 'slurmctld|slurmd|slurmstepd|munged' || true)
-  [ -z "$left" ] || die "daemons still running after down: pids $(echo $left)"
+  local left="" n
+  for n in slurmctld slurmd slurmstepd munged; do
+    left+=$(pgrep -x "$n" | sed "s/^/$n:/" | tr '\n' ' ' || true)
+  done
+  [ -z "$left" ] || die "daemons still running after down: $left"
   say "down: no slurmctld, slurmd, slurmstepd or munged left"
 }
 
