@@ -195,3 +195,35 @@ def test_cluster_script_needs_root():
     assert len(r.stderr.strip().splitlines()) == 1
     r = subprocess.run(["bash", str(SCRIPT), "sideways"], capture_output=True, text=True)
     assert r.returncode == 2 and "usage:" in r.stderr
+
+
+def test_time_limit_stop_is_named_in_metrics(tmp_path):
+    """submitit stops a job at Slurm's time-limit signal by raising inside it; the harness
+    records that as failed with submitit's words, and the launcher says it was the limit."""
+    from hydra.core.utils import JobReturn, JobStatus
+    from omegaconf import OmegaConf
+
+    from hydra_plugins.vmsctl_launcher.slurm_launcher import SlurmLauncher
+
+    def job_dir(name, message):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "metrics.json").write_text(json.dumps({"status": "failed", "message": message}))
+        return JobReturn(hydra_cfg=OmegaConf.create({"hydra": {"runtime": {"output_dir": str(d)}}}),
+                         status=JobStatus.COMPLETED)
+
+    class FakeJob:
+        job_id = "40_1"
+
+    launcher = SlurmLauncher(submitit_folder="x", timeout_min=5, signal_delay_s=120)
+    timed_out = job_dir("t", "UncompletedJobError: Job not requeued because: timed-out too many "
+                             "times.")
+    other = job_dir("o", "ConfigError: controller.kp=-1 is invalid")
+    for ret in (timed_out, other):
+        launcher._name_time_limit(ret, FakeJob())
+    m = json.loads((tmp_path / "t" / "metrics.json").read_text())
+    assert m["status"] == "failed"
+    assert m["message"].startswith("Slurm job 40_1: time limit (hydra.launcher.timeout_min=5)")
+    assert "timed-out too many times" in m["message"]
+    assert json.loads((tmp_path / "o" / "metrics.json").read_text())["message"].startswith(
+        "ConfigError")

@@ -191,10 +191,39 @@ class SlurmLauncher(_UpstreamSlurmLauncher):
         returns = []
         for (overrides, _, idx, _, _), job in zip(job_params, jobs, strict=True):
             try:
-                returns.append(job.results()[0])
+                ret = job.results()[0]
             except Exception as exc:  # UncompletedJobError / FailedJobError: no result
-                returns.append(self._record_failed(job, idx, overrides, exc, started))
+                ret = self._record_failed(job, idx, overrides, exc, started)
+            self._name_time_limit(ret, job)
+            returns.append(ret)
         return returns
+
+    def _name_time_limit(self, ret: JobReturn, job) -> None:
+        """A job stopped by submitit at Slurm's time-limit signal (``signal_delay_s`` before
+        ``timeout_min``) raised submitit's ``UncompletedJobError: Job not requeued because:
+        timed-out ...`` inside the harness, which recorded it as failed with that message; say
+        in its metrics.json that this was the Slurm time limit."""
+        import json
+
+        from benchmarks.run import write_json_atomic
+
+        try:
+            mfile = Path(str(ret.hydra_cfg.hydra.runtime.output_dir)) / "metrics.json"
+            metrics = json.loads(mfile.read_text())
+        except Exception:  # no output dir or no readable metrics.json: nothing to name
+            return
+        message = str(metrics.get("message") or "")
+        if not (metrics.get("status") == "failed" and message.startswith("UncompletedJobError")
+                and "timed-out" in message):
+            return
+
+        metrics["message"] = (
+            f"Slurm job {job.job_id}: time limit (hydra.launcher.timeout_min="
+            f"{self.params.get('timeout_min')}): submitit stopped it at Slurm's signal "
+            f"hydra.launcher.signal_delay_s={self.params.get('signal_delay_s')} s before the "
+            f"limit ({message})")
+        write_json_atomic(mfile, metrics)
+        print(f"vmsctl: {metrics['message']} -> {mfile.parent}", file=sys.stderr, flush=True)
 
     # ------------------------------------------------------------------ a job without result
     def _job_config(self, idx: int, overrides: list[str], slurm_id: str) -> DictConfig:
