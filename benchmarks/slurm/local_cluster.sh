@@ -117,8 +117,8 @@ node_state() { sinfo -h -N -n "$(node_name)" -o %T 2>/dev/null | head -n 1; }
 
 up() {
   need_root up
+  local t0=$SECONDS  # the time to an idle node includes any install
   install_packages
-  local t0=$SECONDS
   if pid_alive "$RUN/slurmctld.pid" && pid_alive "$RUN/slurmd.pid" && [ "$(node_state)" = idle ]; then
     say "already up: node $(node_name) idle, partition cpu"
     return 0
