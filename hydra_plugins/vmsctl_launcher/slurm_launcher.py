@@ -10,7 +10,7 @@ before Hydra's multirun-end callback aggregates the table.
 
 :class:`SlurmLauncher` keeps everything of the upstream launcher (the same config keys, one
 array job per sweep, submitit's pickles and logs in ``hydra.launcher.submitit_folder``) and
-changes two things:
+changes three things:
 
 1. **Polling** (``hydra.launcher.poll``): ``auto`` (default) asks ``scontrol show config``
    once per sweep and polls with ``squeue`` where accounting is off, with ``sacct`` (submitit's
@@ -24,6 +24,10 @@ changes two things:
    (e.g. ``Slurm job 12_1 TIMEOUT (reason TimeLimit)``), plus ``.hydra/`` where the job never
    started, so the aggregated table lists it. The sweep's other jobs are kept, the table is
    written, and resume re-runs the failed job on the next submit.
+3. **The time limit named**: submitit stops a job itself at Slurm's signal ``signal_delay_s``
+   before ``timeout_min``, by raising inside it; the harness records that as failed with
+   submitit's words (``UncompletedJobError: Job not requeued because: timed-out ...``), and the
+   launcher rewrites the message to say it was the Slurm time limit.
 """
 
 from __future__ import annotations
