@@ -47,8 +47,8 @@ def _cluster_reason() -> str | None:
     return None
 
 
-needs_cluster = pytest.mark.skipif(_cluster_reason() is not None,
-                                   reason=str(_cluster_reason()))
+_NO_CLUSTER = _cluster_reason()
+needs_cluster = pytest.mark.skipif(_NO_CLUSTER is not None, reason=str(_NO_CLUSTER))
 
 # task 3 of the array cancels itself before the job's Python starts (a job Slurm killed)
 _CANCEL_TASK_3 = ('hydra.launcher.setup=[\'if [ "$SLURM_ARRAY_TASK_ID" = 3 ]; then '
