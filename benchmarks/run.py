@@ -10,7 +10,9 @@ Composes ``conf/config.yaml`` (schema :class:`vmsctl.config.ExperimentConf`), ru
 
 Both are written atomically (a temporary file in the same dir, then ``os.replace``), so a
 reader never sees half a file; ``metrics.json`` is written last, so its presence means the job
-finished. A one-line summary goes to stdout; progress lines go to stderr unless ``quiet=true``.
+finished. A one-line summary goes to stdout, followed by one ``[law] warning: ...`` line per
+entry of the run's ``warnings`` (:mod:`vmsctl.diagnostics`); progress lines go to stderr unless
+``quiet=true``.
 
 Errors: invalid input is reported as ONE line on stderr, ``vmsctl: error: <Type>: <key>=<value>
 is invalid: expected <what is accepted>``, before any simulation, and no traceback (set
@@ -35,6 +37,11 @@ Resume (multirun only): a job whose dir already holds a ``metrics.json`` with st
 experiment config, without ``hydra``, ``quiet`` and ``resume``) is not run again: it prints
 ``[law] skip (result exists, config hash <12 hex>, status ok) -> DIR`` and re-uses the file. A
 job without a result, with another hash, with status ``failed`` or with an unreadable file runs.
+So does a job whose result came from other code: its provenance's ``code_sha256`` (the sources
+of ``vmsctl/`` and of this harness, :func:`vmsctl.provenance.code_hash`) or ``mjcf_sha256``
+(the plant file) differs from the running code's, or is absent (an older result); it prints
+``vmsctl: re-running DIR: the result came from other code (code hash <12 hex> != <12 hex>)``
+on stderr (also with ``quiet=true``).
 Re-running the same command into the same ``hydra.sweep.dir`` therefore completes a killed
 sweep. Switch it off with the override ``+resume=false`` or the environment variable
 ``VMSCTL_NO_RESUME=1`` (either one re-runs every job). A single run always runs.
@@ -73,7 +80,8 @@ from vmsctl.errors import ConfigError, VmsctlError
 
 __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRIC_KEYS",
            "RESUME_STATUSES", "NO_RESUME_ENV", "existing_result", "describe_hydra_error",
-           "build_experiment", "error_message", "summary_line"]
+           "build_experiment", "error_message", "summary_line", "code_identity",
+           "warning_lines"]
 
 #: The keys SPEC §6 guarantees in every metrics.json (``provenance`` is added on top).
 METRIC_KEYS = ("controller", "status", "pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean",
@@ -296,9 +304,20 @@ def _resume_enabled(container: dict) -> bool:
     return flag and env not in ("1", "true", "yes", "on")
 
 
-def existing_result(out_dir: Path, config_sha256: str) -> tuple[dict | None, str]:
+def code_identity(container: dict) -> dict[str, str | None]:
+    """The code a job of ``container`` runs: ``code_sha256`` and ``mjcf_sha256`` as in its
+    provenance (:func:`vmsctl.provenance.code_hash`, :func:`vmsctl.provenance.mjcf_hash`)."""
+    return {"code_sha256": provenance.code_hash(), "mjcf_sha256": provenance.mjcf_hash(container)}
+
+
+_CODE_WHAT = {"code_sha256": "code", "mjcf_sha256": "plant MJCF"}
+
+
+def existing_result(out_dir: Path, config_sha256: str,
+                    code: dict[str, str | None] | None = None) -> tuple[dict | None, str]:
     """``(metrics, "")`` if ``out_dir/metrics.json`` is a result resume may re-use (readable,
-    status in :data:`RESUME_STATUSES`, the same config hash), else ``(None, why not)``."""
+    status in :data:`RESUME_STATUSES`, the same config hash and, where ``code`` is given
+    (:func:`code_identity`), the same code and MJCF hashes), else ``(None, why not)``."""
     f = Path(out_dir) / "metrics.json"
     if not f.is_file():
         return None, "no metrics.json"
@@ -311,6 +330,14 @@ def existing_result(out_dir: Path, config_sha256: str) -> tuple[dict | None, str
     old = (m.get("provenance") or {}).get("config_sha256")
     if old != config_sha256:
         return None, f"config hash {str(old)[:12]} != {config_sha256[:12]}"
+    for key, new in (code or {}).items():
+        was = (m.get("provenance") or {}).get(key)
+        if was != new:
+            what = _CODE_WHAT.get(key, key)
+            if was is None:
+                return None, f"the result records no {what} hash (written by older code)"
+            return None, (f"the result came from other {what} ({what} hash {str(was)[:12]} != "
+                          f"{str(new)[:12]})")
     if m.get("status") not in RESUME_STATUSES:
         return None, f"status {m.get('status')!r}"
     return m, ""
@@ -367,6 +394,13 @@ def summary_line(metrics: dict, out_dir: Path) -> str:
             f" (rtf {f('rtf', '.3f')}) -> {out_dir}")
 
 
+def warning_lines(metrics: dict) -> list[str]:
+    """``[law] warning: ...`` per entry of ``metrics["warnings"]``
+    (:func:`vmsctl.diagnostics.run_warnings`), printed after the summary line."""
+    return [f"[{metrics.get('controller')}] warning: {w}"
+            for w in metrics.get("warnings") or ()]
+
+
 # ---------------------------------------------------------------------------- the job
 def run_job(cfg: DictConfig) -> dict:
     """Run the experiment of ``cfg`` (a composed Hydra config) and write its files.
@@ -393,12 +427,14 @@ def run_job(cfg: DictConfig) -> dict:
         resume = _resume_enabled(container) and multirun
         if resume:
             chash = provenance.config_hash(container)
-            old, why = existing_result(out_dir, chash)
+            old, why = existing_result(out_dir, chash, code_identity(container))
             if old is not None:
                 print(f"[{old.get('controller')}] skip (result exists, config hash "
                       f"{chash[:12]}, status {old.get('status')}) -> {out_dir}", flush=True)
                 return old
-            if why != "no metrics.json" and not container.get("quiet"):
+            # a result of other code is dropped: say so even with quiet=true
+            if why != "no metrics.json" and (not container.get("quiet") or "code" in why
+                                              or "MJCF" in why):
                 print(f"vmsctl: re-running {out_dir}: {why}", file=sys.stderr, flush=True)
         _remove_stale_temporaries(out_dir)
         result = build_experiment(container).run()
@@ -434,12 +470,35 @@ def run_job(cfg: DictConfig) -> dict:
     write_json_atomic(out_dir / "metrics.json", metrics)
     if exit_code != 2:
         print(summary_line(metrics, out_dir), flush=True)
+        for line in warning_lines(metrics):
+            print(line, flush=True)
     elif multirun:
         print(f"[{metrics.get('controller')}] failed (invalid input) -> {out_dir}", flush=True)
     if exit_code and not multirun:
         if invalid is not None and _user_full_error():
             raise invalid
         sys.exit(exit_code)
+    return metrics
+
+
+def record_failed_job(out_dir: Path, container: dict, message: str,
+                      overrides: list[str]) -> dict:
+    """Write ``out_dir/metrics.json`` for a job that ended without writing one itself (a
+    launcher saw it die: e.g. Slurm killed it, ``hydra_plugins.vmsctl_launcher.slurm_launcher``):
+    status ``failed``, ``message``, NaN metrics, the overrides, the output dir and provenance, as
+    :func:`run_job` records a failed job. A stale ``timeseries.csv.gz`` is removed. Returns the
+    metrics."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    container = dict(container)
+    container.pop("resume", None)
+    metrics = _failed_metrics(container, message)
+    metrics["overrides"] = list(overrides)
+    metrics["output_dir"] = str(out_dir)
+    metrics["provenance"] = provenance.collect(container, container.get("seed"), None)
+    _remove_stale_temporaries(out_dir)
+    (out_dir / "timeseries.csv.gz").unlink(missing_ok=True)
+    write_json_atomic(out_dir / "metrics.json", metrics)
     return metrics
 
 
