@@ -42,6 +42,8 @@ EXPECTED = {
     "model_error": {
         "none": {"inertia_scale": 1.0, "coriolis_scale": 1.0},
         "paper": {"inertia_scale": 1.4, "coriolis_scale": 1.4},
+        "random": {"kind": "random", "spread": 0.4, "static_spread": 0.02,
+                   "inertia_scale": 1.0},
     },
     "disturbance": {
         "none": {"kind": "none"},
@@ -50,6 +52,8 @@ EXPECTED = {
         "sinusoid": {"kind": "sinusoid"},
         "noise": {"kind": "noise"},
         "current": {"kind": "current"},
+        "waves": {"kind": "waves", "peak_period": 8.0, "gamma": 3.3},
+        "current_field": {"kind": "current_field", "current_std": 0.05},
     },
     "scenario": {
         "paper": {"duration": 20.0, "transient": 5.0, "ee_period": 10.0},
@@ -62,6 +66,10 @@ EXPECTED = {
     "plant": {
         "aiauv": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": True},
         "aiauv_linear": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": False},
+    },
+    "sensing": {
+        "exact": {"q_std": 0.0, "zeta_std": 0.0, "delay": 0},
+        "noisy": {"q_std": 0.001, "zeta_std": 0.001, "delay": 0},
     },
 }
 
