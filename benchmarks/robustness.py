@@ -351,7 +351,8 @@ def write_montecarlo_plot(df: pd.DataFrame, extra: list[str], out: Path,
                     color="k", alpha=0.5, markersize=4)
         ax.boxplot(data, showfliers=False)
         ax.set_xticks(range(1, len(names) + 1), names, fontsize=8)
-        ax.set_yscale("log")
+        if any(np.isfinite(x).any() for x in data):  # every run failed: no log axis to draw
+            ax.set_yscale("log")
         ax.set_ylabel(lab)
         ax.grid(True, axis="y", alpha=0.3)
         if col == "pos_mean_cm":

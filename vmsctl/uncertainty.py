@@ -160,10 +160,10 @@ class _TrueError:
     controller's, computed on what it measured)."""
 
     def __init__(self, out, error):
-        self._out, self.error = out, error
+        self._inner, self.error = out, error
 
     def __getattr__(self, name):
-        return getattr(self._out, name)
+        return getattr(self._inner, name)
 
 
 class SensedController:

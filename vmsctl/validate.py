@@ -98,22 +98,6 @@ def validate(c: ExperimentConf) -> None:
             and 0 <= me.static_spread < 1):
         raise ConfigError("model_error.static_spread", me.static_spread,
                           "a relative spread in [0, 1) of weight and buoyancy")
-    _whole("model_error.seed", me.seed)
-    sn = c.sensing
-    for key in ("q_std", "zeta_std"):
-        v = getattr(sn, key)
-        what = ("a standard deviation >= 0, or a list of them (one per velocity coordinate: "
-                "base linear 3, base angular 3, then the joints)")
-        try:
-            a = np.asarray(v, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"sensing.{key}", v, what) from None
-        if isinstance(v, bool) or a.ndim > 1 or not np.all(np.isfinite(a)) or np.any(a < 0):
-            raise ConfigError(f"sensing.{key}", v, what)
-    if isinstance(sn.delay, bool) or not isinstance(sn.delay, int) or sn.delay < 0:
-        raise ConfigError("sensing.delay", sn.delay, "a whole number of control updates >= 0")
-    _whole("sensing.seed", sn.seed)
-
     s = c.sim
     _finite_positive("sim.timestep", s.timestep)
     if s.integrator not in INTEGRATORS:
@@ -160,6 +144,22 @@ def validate(c: ExperimentConf) -> None:
                           f"task kinds from {list(TASK_KINDS)} (unknown: "
                           f"{', '.join(repr(t) for t in unknown)})")
     _whole("seed", c.seed)
+    _whole("model_error.seed", me.seed)
+    sn = c.sensing
+    for key in ("q_std", "zeta_std"):
+        v = getattr(sn, key)
+        what = ("a standard deviation >= 0, or a list of them (one per velocity coordinate: "
+                "base linear 3, base angular 3, then the joints)")
+        try:
+            a = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"sensing.{key}", v, what) from None
+        if isinstance(v, bool) or a.ndim > 1 or not np.all(np.isfinite(a)) or np.any(a < 0):
+            raise ConfigError(f"sensing.{key}", v, what)
+    if isinstance(sn.delay, bool) or not isinstance(sn.delay, int) or sn.delay < 0:
+        raise ConfigError("sensing.delay", sn.delay, "a whole number of control updates >= 0")
+    _whole("sensing.seed", sn.seed)
+
 
     d = c.disturbance
     from .disturbances import DISTURBANCES
