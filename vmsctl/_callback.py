@@ -11,7 +11,7 @@ computation as the Python callback of :class:`vmsctl.simulate._ClosedLoop` (held
 ``tests/test_fast_path.py``) without the per-stage Python calls.
 
 How the C callback finds its arrays: :data:`_SLOT` (one per process, its address compiled
-into the cfunc) holds the address and length of the active *context*, an int64 array
+into the forwarder) holds the address and length of the active *context*, an int64 array
 ``[mjData*, offsetof(mjData, time), (address, n0, n1) per array of kernels.CONTEXT]``. Every array
 it points to is kept alive by :class:`CompiledCallback`. The callback checks the ``mjData*``
 MuJoCo passes against the context's and does nothing to any other MjData (status
@@ -48,27 +48,47 @@ def _stage_cfunc():
     return _STAGE
 
 
+class _Forwarder:
+    """The process's MuJoCo callback ``void control(const mjModel*, mjData*)``: if
+    :data:`_SLOT` holds a context, call the stage function with it and the mjData pointer.
+    Both addresses are constants of this ten-instruction function, so it is emitted as LLVM
+    IR and compiled by llvmlite directly (a few ms; a numba cfunc for it cost 0.2-0.4 s per
+    process, as its constants defeat numba's cache)."""
+
+    def __init__(self, slot_addr: int, stage_addr: int):
+        import llvmlite.binding as llvm
+        from llvmlite import ir
+
+        i64 = ir.IntType(64)
+        vp = ir.IntType(8).as_pointer()
+        mod = ir.Module(name="vmsctl_control")
+        fn = ir.Function(mod, ir.FunctionType(ir.VoidType(), [vp, vp]), name="vmsctl_control")
+        b = ir.IRBuilder(fn.append_basic_block())
+        slot = b.inttoptr(ir.Constant(i64, slot_addr), i64.as_pointer())
+        ctx = b.load(slot)
+        n = b.load(b.gep(slot, [ir.Constant(ir.IntType(32), 1)]))
+        with b.if_then(b.icmp_unsigned("!=", ctx, ir.Constant(i64, 0))):
+            sig = ir.FunctionType(ir.VoidType(), [i64, i64, i64])
+            b.call(b.inttoptr(ir.Constant(i64, stage_addr), sig.as_pointer()),
+                   [ctx, n, b.ptrtoint(fn.args[1], i64)])
+        b.ret_void()
+        llvm.initialize_native_target()
+        llvm.initialize_native_asmprinter()
+        tm = llvm.Target.from_default_triple().create_target_machine()
+        m = llvm.parse_assembly(str(mod))
+        m.verify()
+        self._engine = llvm.create_mcjit_compiler(m, tm)  # owns the code: kept alive here
+        self._engine.finalize_object()
+        addr = self._engine.get_function_address("vmsctl_control")
+        self.ctypes = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(addr)
+
+
 def _cfunc():
-    """The process's MuJoCo callback: reads :data:`_SLOT` (its address is a constant here) and
-    calls the stage function through its address, so compiling it is cheap (nothing of the
-    kernels is compiled again)."""
+    """The process's MuJoCo callback (:class:`_Forwarder`), built once."""
     global _CFUNC
     if _CFUNC is None:
-        import numba
-
-        stage = ctypes.CFUNCTYPE(None, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)(
-            _stage_cfunc().address)
-        slot = int(_SLOT.ctypes.data)
-        i2p, p2i = K._i2p, K._p2i
-
-        @numba.cfunc(numba.types.void(numba.types.voidptr, numba.types.voidptr))
-        def control(m, d):  # noqa: ARG001 - MuJoCo's mjfGeneric(const mjModel*, mjData*)
-            s = numba.carray(i2p(slot), 2, np.int64)
-            if s[0] != 0:
-                stage(s[0], s[1], p2i(d))
-
-        _CFUNC = (control, stage)
-    return _CFUNC[0]
+        _CFUNC = _Forwarder(int(_SLOT.ctypes.data), int(_stage_cfunc().address))
+    return _CFUNC
 
 
 _SUPPORTED: bool | None = None

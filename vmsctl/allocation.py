@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 __all__ = ["Allocation", "Allocator", "ALLOCATORS"]
 
@@ -66,6 +65,8 @@ class Allocator:
             u = self._min_norm(B, tau)
             u = np.clip(u, self.lower, self.upper)
         else:
+            from scipy.optimize import lsq_linear  # only here: scipy costs ~0.5 s to import
+
             u = lsq_linear(B, tau, bounds=(self.lower, self.upper), method="bvls").x
             u = np.clip(u, self.lower, self.upper)  # bvls may overshoot a bound by an ulp
         achieved = B @ u
