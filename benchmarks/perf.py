@@ -16,6 +16,13 @@ Measures, in one run on this machine (one process, one core unless stated):
 - ``sweep_wall_s_basic`` / ``sweep_wall_s_joblib``: the Table 2 sweep (4 laws) through the real
   Hydra launchers, basic and joblib (2 workers), with ``scenario.duration`` = --sweep-duration
   (0 skips them); ``sweep_duration_s`` records which duration was measured;
+- ``cli_job_wall_s``: ``python -m benchmarks.run controller=csma`` (the 20 s paper job) timed
+  as a user runs it, process start to exit, best of 3; ``cli_job_rtf`` = 20 s / that;
+  ``cli_startup_s``: the same command for a 0.1 s job (start-up, composition, model, compiled
+  path, outputs), best of 3;
+- ``rtf_user_law``: the closed loop (callback mode) with a law the kernels do not have (the
+  README's tanh law, :class:`examples.my_controller.TanhSlidingLaw`): its Python ``torque``
+  on the compiled hierarchy;
 - ``controller_eval_us_snake``: controller_eval_us for generated snakes with 8, 16, 32 joints;
 - ``numba_first_compile_s``: the compile time the first evaluation pays in a fresh checkout
   (a subprocess with an empty numba cache; ``numba_first_compile`` per kernel: the fused
@@ -29,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -135,6 +143,42 @@ def sweep_wall(launcher: str, duration: float) -> float:
         return time.perf_counter() - t0
 
 
+CLI_REPEATS = 3
+
+
+def cli_wall(duration: float, repeats: int = CLI_REPEATS, *extra: str) -> float:
+    """Wall seconds of ``python -m benchmarks.run controller=csma scenario.duration=...``
+    (process start to exit, outputs written), the best of ``repeats``."""
+    best = math.inf
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats):
+            cmd = [sys.executable, "-m", "benchmarks.run", "controller=csma",
+                   f"scenario.duration={duration}", "quiet=true", f"hydra.run.dir={tmp}/{i}",
+                   *extra]
+            t0 = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+            best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def rtf_user_law(duration: float) -> float:
+    """rtf of the closed loop (callback mode) with the example's tanh law (Python law on the
+    compiled hierarchy; the Python callback), best of :data:`RTF_REPEATS`."""
+    sys.path.insert(0, str(ROOT))
+    from examples.my_controller import TanhSlidingLaw, register
+
+    register()
+    over = {"sim.control": "callback", "scenario.duration": duration,
+            "scenario.transient": 0.0, "controller.name": TanhSlidingLaw.name}
+    Experiment(_conf(**{**over, "scenario.duration": 0.01})).run()
+    best = 0.0
+    for _ in range(RTF_REPEATS):
+        r = Experiment(_conf(**over)).run()
+        assert r.metrics["callback"] == "python"
+        best = max(best, float(r.metrics["rtf"]))
+    return best
+
+
 def snake_eval_us(n_joints: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, f"snake{n_joints}.xml")
@@ -183,6 +227,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", help="write the JSON report here as well")
     ap.add_argument("--rtf-duration", type=float, default=2.0, help="simulated s per RTF run")
+    ap.add_argument("--cli", action=argparse.BooleanOptionalAction, default=True,
+                    help="time the command-line jobs (cli_job_wall_s, cli_startup_s)")
     ap.add_argument("--sweep-duration", type=float, default=0.0,
                     help="scenario.duration of the timed Table 2 sweeps (0: skip; 20: full)")
     a = ap.parse_args(argv)
@@ -197,6 +243,7 @@ def main(argv: list[str] | None = None) -> dict:
     rep["rtf_sampled"] = rtf("sampled", a.rtf_duration)
     rep["rtf_callback_python"] = rtf("callback", a.rtf_duration, compiled=False)
     rep["rtf_sampled_python"] = rtf("sampled", a.rtf_duration, compiled=False)
+    rep["rtf_user_law"] = rtf_user_law(a.rtf_duration)
     rep["rtf_duration_s"] = a.rtf_duration
     rep["rtf_repeats"] = RTF_REPEATS
     rep["controller_eval_us_snake"] = {str(n): snake_eval_us(n) for n in (8, 16, 32)}
@@ -204,6 +251,10 @@ def main(argv: list[str] | None = None) -> dict:
     rep["numba_first_compile_s"] = float(sum(rep["numba_first_compile"].values()))
     numba_first_compile(cache=True)  # fills this checkout's cache if an edit emptied it
     rep["numba_cache_load_s"] = float(sum(numba_first_compile(cache=True).values()))
+    if a.cli:
+        rep["cli_job_wall_s"] = cli_wall(20.0)
+        rep["cli_job_rtf"] = 20.0 / rep["cli_job_wall_s"]
+        rep["cli_startup_s"] = cli_wall(0.1)
     if a.sweep_duration > 0:
         rep["sweep_duration_s"] = a.sweep_duration
         rep["sweep_wall_s_basic"] = sweep_wall("basic", a.sweep_duration)

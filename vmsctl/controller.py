@@ -258,19 +258,14 @@ def assemble_law_inputs(dec: Decomposition, Jp, Jp_dot, M, C, D, g, v, v_r, vr_d
     derivative): Gamma = Jbar^+T (C Jbar^+ +
     M Jbar^+_dot) and Delta = Jbar^+T D Jbar^+ of (11), split into block-diagonal and
     off-diagonal parts, and the projected gains K = Jbar Jbar^+ K' Jbar Jbar^+ (Section 3.3)."""
-    return _law_inputs(dec.dims, dec.Jbar, dec.Lambda, dec.proj, Jp, Jp_dot, M, C, D, g, v, v_r,
-                       vr_dot, s, Kd, Ks)
-
-
-def _law_inputs(dims, Jbar, Lambda, P, Jp, Jp_dot, M, C, D, g, v, v_r, vr_dot, s, Kd,
-                Ks) -> LawInputs:
-    """:func:`assemble_law_inputs` from the hierarchy's arrays (P = Jbar Jbar^+)."""
+    dims = dec.dims
     Gamma = Jp.T @ (C @ Jp + M @ Jp_dot)
     Gamma_d = block_diagonal(Gamma, dims)
     Delta = Jp.T @ D @ Jp
     Delta_d = block_diagonal(Delta, dims)
+    P = dec.proj
     return LawInputs(
-        g=g, Jbar=Jbar, Lambda=Lambda,
+        g=g, Jbar=dec.Jbar, Lambda=dec.Lambda,
         Gamma_d=Gamma_d, Gamma_s=Gamma - Gamma_d,
         Delta_d=Delta_d, Delta_nd=Delta - Delta_d,
         v=v, v_r=v_r, vr_dot=vr_dot, s=s,
@@ -402,6 +397,7 @@ class _FastPath:
         self._out = np.zeros(self.size)
         self._ranks = np.zeros(len(self.dims), dtype=np.int64)
         self._ctx_par = None
+        self._law_x = None
         self._gravity = self.model.opt.gravity  # a live view of the model's option
 
     def prepare(self, data: mujoco.MjData) -> None:
@@ -459,28 +455,30 @@ class _FastPath:
         return _FastOutput(self, out, ranks, alloc)
 
     def buffer_law_inputs(self, out: np.ndarray) -> LawInputs:
-        """:class:`LawInputs` from a fused evaluation's output and this path's workspace (valid
-        until the next evaluation): equal to the reference path's (tests/test_fast_path.py)."""
-        nv, m, ws, wl = self.nv, self.m, self.ws, self.wlay
+        """:class:`LawInputs` of the last evaluation (``out`` its output; the rest computed by
+        the kernels into the workspace, ``kernels.laws.law_inputs``, for a law in Python):
+        views, valid until the next evaluation; equal to the reference path's
+        (tests/test_user_law_fast.py)."""
+        ws, wl = self.ws, self.wlay
 
         def work(k):
             o, n0, n1 = wl[k]
             return ws[o:o + n0 * n1].reshape(n0, n1)
 
-        ctl = self.ctl
-        Jbar = work(K.W.Jtr) @ work(K.W.L).T  # Jbar = Jtr L^T (kernels.decompose)
-        return _law_inputs(ctl.stack.dims, Jbar, work(K.W.Lam).copy(), work(K.W.proj).copy(),
-                           self.view(out, "Jbar_pinv", (nv, m)),
-                           self.view(out, "Jp_dot", (nv, m)), self.view(out, "M", (nv, nv)),
-                           self.view(out, "C", (nv, nv)), self.view(out, "D", (nv, nv)),
-                           self.view(out, "g"), self.view(out, "v"), self.view(out, "v_r"),
-                           self.view(out, "vr_dot"), self.view(out, "s"), ctl.Kd, ctl.Ks)
+        return LawInputs(
+            g=self.view(out, "g"), Jbar=work(K.W.Jbar), Lambda=work(K.W.Lam),
+            Gamma_d=work(K.W.Gamma_d), Gamma_s=work(K.W.Gamma_s), Delta_d=work(K.W.Delta_d),
+            Delta_nd=work(K.W.Delta_nd), v=self.view(out, "v"), v_r=self.view(out, "v_r"),
+            vr_dot=self.view(out, "vr_dot"), s=self.view(out, "s"), K_d=work(K.W.K_d),
+            K_s=work(K.W.K_s))
 
     def _evaluate_py_law(self, out: np.ndarray, ranks: np.ndarray) -> ControlOutput:
         """A law the kernels do not have: its Python ``torque`` on the compiled hierarchy's
         :class:`LawInputs`, then the compiled allocation (the allocator for other methods)."""
+        if self._law_x is None:  # views of the bound buffers (this evaluation's values)
+            self._law_x = self.buffer_law_inputs(self._out)
         tau = self.view(out, "tau")
-        tau[:] = self.ctl.law.torque(self.buffer_law_inputs(out))
+        tau[:] = self.ctl.law.torque(self._law_x)
         alloc = None
         if not self.fast_alloc:
             alloc = self.ctl.allocator(self.view(out, "B", (self.nv, self.nu)), tau)

@@ -21,7 +21,7 @@ from .allocation import actuator_map, lsq_clip
 from .decompose import decompose_with_rates
 from .jacobians import model_terms
 from .jit import jit
-from .laws import task_force, torque, velocities
+from .laws import law_inputs, task_force, torque, velocities
 from .layout import O, W, view1, view2
 from .tasks import reference_velocity, stack
 
@@ -79,6 +79,7 @@ def fused_evaluate(par, tab, st, t, buf):
     # the law (unless it runs in Python) and allocation
     actuator_map(st, tab.actfp, view2(out, ol, O.B))
     if ip[IP_PY_LAW]:
+        law_inputs(par, out, ol, ws, wl)
         return OK
     task_force(par, buf.ranks, out, ol, ws, wl)
     torque(out, ol, ws, wl)

@@ -23,7 +23,7 @@ from .layout import O, W, view1, view2
 from .linalg import matvec
 
 __all__ = ["SLIDE_NONE", "SLIDE_SGN", "SLIDE_SAT", "COMPILED_LAWS", "switching", "velocities",
-           "task_force", "torque"]
+           "task_force", "torque", "law_inputs"]
 
 # switching functions phi of the sliding term
 SLIDE_NONE, SLIDE_SGN, SLIDE_SAT = 0, 1, 2
@@ -174,3 +174,47 @@ def torque(out, ol, ws, wl):
         for k in range(a + 1):
             sacc += L[a, k] * jf[k]
         tau[a] = sacc
+
+
+@jit
+def _split_blocks(X, Xd, dims, offs):
+    """X -> (Xd, X): the block-diagonal part of X (task blocks) into Xd, removed from X."""
+    m = X.shape[0]
+    for a in range(m):
+        for c in range(m):
+            Xd[a, c] = 0.0
+    for i in range(dims.shape[0]):
+        o, n = offs[i], dims[i]
+        for a in range(o, o + n):
+            for c in range(o, o + n):
+                Xd[a, c] = X[a, c]
+                X[a, c] = 0.0
+
+
+@jit
+def law_inputs(par, out, ol, ws, wl):
+    """What :class:`vmsctl.laws.LawInputs` holds beyond the output buffer, into ws: Jbar =
+    Jtr L^T; Gamma = Jbar^+T (C Jbar^+ + M Jbar^+_dot) and Delta = Jbar^+T D Jbar^+ of (11),
+    split into block-diagonal and off-diagonal parts; K_x = P K'_x P (Section 3.3); as
+    controller.assemble_law_inputs does (for a law that runs in Python)."""
+    Mh, Ch, D = view2(out, ol, O.M), view2(out, ol, O.C), view2(out, ol, O.D)
+    Jp, Jpd = view2(out, ol, O.Jbar_pinv), view2(out, ol, O.Jp_dot)
+    L, Jtr, proj = view2(ws, wl, W.L), view2(ws, wl, W.Jtr), view2(ws, wl, W.proj)
+    KJ, KJt, PK = view2(ws, wl, W.KJ), view2(ws, wl, W.KJt), view2(ws, wl, W.PK)
+    Gs, Ds = view2(ws, wl, W.Gamma_s), view2(ws, wl, W.Delta_nd)
+    np.dot(Jtr, L.T, view2(ws, wl, W.Jbar))
+    np.dot(Ch, Jp, KJ)
+    np.dot(Mh, Jpd, KJt)
+    nv, m = Jp.shape
+    for a in range(nv):
+        for c in range(m):
+            KJ[a, c] += KJt[a, c]
+    np.dot(Jp.T, KJ, Gs)
+    _split_blocks(Gs, view2(ws, wl, W.Gamma_d), par.dims, par.offs)
+    np.dot(D, Jp, KJ)
+    np.dot(Jp.T, KJ, Ds)
+    _split_blocks(Ds, view2(ws, wl, W.Delta_d), par.dims, par.offs)
+    np.dot(proj, par.Kd, PK)
+    np.dot(PK, proj, view2(ws, wl, W.K_d))
+    np.dot(proj, par.Ks, PK)
+    np.dot(PK, proj, view2(ws, wl, W.K_s))

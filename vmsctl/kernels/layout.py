@@ -64,6 +64,9 @@ WORK = (
     ("X1", "nv", 0), ("Xi", "nv", 0), ("jf", "nv", 0),
     # the allocation (allocation.lsq_clip)
     ("G", "nv", "nv"), ("LG", "nv", "nv"), ("yv", "nv", 0),
+    # LawInputs for a law in Python (laws.law_inputs; read by controller._FastPath)
+    ("Jbar", "m", "nv"), ("Gamma_d", "m", "m"), ("Gamma_s", "m", "m"), ("Delta_d", "m", "m"),
+    ("Delta_nd", "m", "m"), ("K_d", "m", "m"), ("K_s", "m", "m"), ("PK", "m", "m"),
 )
 
 # the kernel's inputs as records (numba passes a namedtuple of arrays as one argument; its
