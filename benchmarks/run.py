@@ -471,6 +471,27 @@ def cli(app=None) -> None:
         print(f"vmsctl: error: {describe_hydra_error(exc, sys.argv[1:])}", file=sys.stderr,
               flush=True)
         sys.exit(2)
+    except ValueError as exc:
+        if not str(exc).startswith(_ONE_MODE):
+            raise
+        print(f"vmsctl: error: {mode_conflict_message(sys.argv[1:])}", file=sys.stderr,
+              flush=True)
+        sys.exit(2)
+
+
+_ONE_MODE = "Only one of --run, --multirun, --cfg"
+_MODE_FLAGS = {"-r": "--run", "--run": "--run", "-m": "--multirun", "--multirun": "--multirun",
+               "-c": "--cfg", "--cfg": "--cfg", "-i": "--info", "--info": "--info",
+               "-sc": "--shell-completion", "--shell-completion": "--shell-completion"}
+
+
+def mode_conflict_message(argv: list[str]) -> str:
+    """One line for Hydra's "Only one of --run, --multirun, --cfg ..." (e.g. ``-m --cfg job``)."""
+    given = list(dict.fromkeys(_MODE_FLAGS[a.split("=", 1)[0]] for a in argv
+                               if a.split("=", 1)[0] in _MODE_FLAGS))
+    return (f"{' and '.join(given) or 'these flags'} given together: Hydra takes one of "
+            "--run, --multirun, --cfg, --info, --shell-completion (to see a sweep's config, "
+            "drop -m: `--cfg job` with the same overrides prints one job's config)")
 
 
 if __name__ == "__main__":
