@@ -19,9 +19,12 @@ taken *along the current flow*, with the current state's ranks frozen (see
 Backends: ``numpy`` is the reference implementation (:meth:`HierarchicalController.law_inputs`
 step by step). ``numba`` (default) runs the same mathematics fused into one compiled call,
 :func:`vmsctl.kernels.fused_evaluate`, after MuJoCo's own ``mj_fullM``, for the built-in
-tasks, references, laws and ``lsq_clip`` allocation with analytic derivatives; anything else
-(user tasks or laws, ``derivatives=fd``) runs the reference path with the compiled
-decomposition. ``tests/test_fast_path.py`` holds the two backends equal to 1e-10.
+tasks, references, laws and ``lsq_clip`` allocation with analytic derivatives. A law the
+kernels do not have (a user's) runs in Python on the compiled hierarchy: the kernel computes
+every :class:`~vmsctl.laws.LawInputs` field, the law's ``torque`` runs, the allocation is
+compiled again (tests/test_user_law_fast.py). Anything else (user tasks, ``derivatives=fd``)
+runs the reference path with the compiled decomposition. ``tests/test_fast_path.py`` holds
+the two backends equal to 1e-10.
 """
 
 from __future__ import annotations
