@@ -2,9 +2,10 @@
 
 With ``sim.compiled=true`` (default) and a configuration the fused kernel covers (built-in
 tasks, references and compiled laws, ``lsq_clip`` allocation, analytic derivatives, a
-disturbance with a :meth:`~vmsctl.disturbances.Disturbance.compiled_form`), MuJoCo's ``mjcb_control`` is a C
-function pointer: a ten-instruction forwarder (:class:`_Forwarder`, emitted by llvmlite) that
-calls :func:`vmsctl.kernels.callback.cb_stage`, a numba ``cfunc`` cached on disk. Per stage
+disturbance with a :meth:`~vmsctl.disturbances.Disturbance.compiled_form`), MuJoCo's
+``mjcb_control`` is a C function pointer: a ten-instruction forwarder (:class:`_Forwarder`,
+emitted by llvmlite) that calls :func:`vmsctl.kernels.callback.cb_stage`, a numba ``cfunc``
+cached on disk. Per stage
 it applies the disturbance, rebuilds M from MuJoCo's sparse inertia (``mj_fullM``'s result,
 bit for bit), runs :func:`vmsctl.kernels.fused_evaluate` and writes ``ctrl``; at the first
 stage of a step it copies the output to the buffer the recorder reads. This is the same
