@@ -7,6 +7,8 @@ Composes ``conf/config.yaml`` (schema :class:`vmsctl.config.ExperimentConf`), ru
 - ``metrics.json``: every metric of the run, ``message``, ``overrides``, ``output_dir`` and
   ``provenance`` (:func:`vmsctl.provenance.collect`); non-finite numbers are written as null;
 - ``timeseries.csv.gz``: the recorded time series (t, task errors, inputs, ranks, ...).
+- ``frames.npz``: with ``sim.video_fps > 0`` only, the state at the frame rate for
+  ``benchmarks.render`` / ``benchmarks.replay`` (:mod:`vmsctl.recording`).
 
 Both are written atomically (a temporary file in the same dir, then ``os.replace``), so a
 reader never sees half a file; ``metrics.json`` is written last, so its presence means the job
@@ -84,7 +86,7 @@ RESUME_STATUSES = ("ok", "diverged")
 NO_RESUME_ENV = "VMSCTL_NO_RESUME"
 #: set by :func:`cli` where it sets HYDRA_FULL_ERROR=1 itself (the user did not ask for it)
 _IMPLIED_FULL_ERROR = "_VMSCTL_IMPLIED_HYDRA_FULL_ERROR"
-_RESULT_FILES = ("metrics.json", "timeseries.csv.gz")
+_RESULT_FILES = ("metrics.json", "timeseries.csv.gz", "frames.npz")
 
 
 # ---------------------------------------------------------------------------- files
@@ -128,6 +130,17 @@ def _write_timeseries(path: Path, df) -> None:
     import gzip
 
     write_atomic(path, gzip.compress(data, compresslevel=6, mtime=0))
+
+
+def _write_frames(path: Path, frames: dict | None) -> None:
+    """``frames.npz`` of a run with ``sim.video_fps > 0`` (:mod:`vmsctl.recording`); without
+    frames, a stale file of an earlier config is removed."""
+    if frames is None:
+        path.unlink(missing_ok=True)
+        return
+    from vmsctl.recording import to_npz_bytes
+
+    write_atomic(path, to_npz_bytes(frames))
 
 
 def _remove_stale_temporaries(out_dir: Path) -> None:
@@ -422,10 +435,12 @@ def run_job(cfg: DictConfig) -> dict:
         metrics = dict(result.metrics)
         metrics.setdefault("message", result.message)
         _write_timeseries(out_dir / "timeseries.csv.gz", result.timeseries)
+        _write_frames(out_dir / "frames.npz", result.frames)
         if result.status == "failed":
             exit_code = 1
     else:  # no series of this config: a stale one of an earlier config must not be plotted
         (out_dir / "timeseries.csv.gz").unlink(missing_ok=True)
+        (out_dir / "frames.npz").unlink(missing_ok=True)
     wall = time.perf_counter() - t0
     metrics.setdefault("wall_time", wall)
     metrics["overrides"] = list(hc.overrides.task)

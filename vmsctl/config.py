@@ -85,6 +85,7 @@ class SimConf:
     max_error: float = 10.0  # m or rad: a task error beyond this counts as divergence
     progress_every: float = 2.0  # simulated seconds between progress lines (0: never)
     compiled: bool = True  # the compiled control callback where it covers the configuration
+    video_fps: float = 0.0  # frames/s of qpos for playback (frames.npz, benchmarks.render); 0: off
 
 
 @dataclass

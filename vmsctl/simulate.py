@@ -15,6 +15,8 @@ installed for one run and always removed (also on error); it never calls ``mj_fo
 ``mj_step``. The recorder samples at step starts (= previous step ends) from the stage-1
 evaluation, every step for the metrics and every ``sim.record_every`` steps for the saved
 time series.
+With ``sim.video_fps > 0`` a :class:`vmsctl.recording.FrameRecorder` also copies ``qpos`` at
+the step starts nearest to the frame times (for ``benchmarks.render`` / ``benchmarks.replay``).
 
 Divergence (NaN/Inf, a MuJoCo warning, a task error above ``sim.max_error``) stops the run
 with status ``diverged`` and keeps what was recorded; an exception in the controller stops it
@@ -43,6 +45,7 @@ from .disturbances import make_disturbance
 from .errors import ConfigError
 from .laws import make_law
 from .plant import Plant
+from .recording import FrameRecorder
 from .scenario import ScenarioSpec, build_stack
 from .tasks import JointTask
 from .validate import validate
@@ -107,6 +110,7 @@ class RunResult:
     message: str
     metrics: dict
     timeseries: pd.DataFrame = field(repr=False)
+    frames: dict | None = field(default=None, repr=False)  # sim.video_fps > 0 (vmsctl.recording)
 
 
 # ---------------------------------------------------------------------------- experiment
@@ -253,8 +257,11 @@ class _ClosedLoop:
                 cb.last_error
             ST_STAGE, ST_STATUS, ST_DUE = K.CB_STAGE, K.CB_STATUS, K.CB_SAMPLE_DUE
         installed = cb.installed() if cb is not None else control_callback(self)
+        frames = FrameRecorder.create(exp)  # None unless sim.video_fps > 0
         with installed:
             for k in range(n_steps):
+                if frames is not None and k == frames.next_k:
+                    frames.capture(k, qpos_v)  # the state at the step start
                 self.stage = 0
                 self.sample_due = (k % exp.hold) == 0
                 if cb is not None:  # CompiledCallback.begin_step, inlined
@@ -349,7 +356,9 @@ class _ClosedLoop:
             active_set_switch_rate=float(switches / max(k_done * dt, dt)),
             final_ranks=[int(r) for r in ranks],
         )
-        return RunResult(status, message, metrics, ts)
+        fr = (frames.arrays(k_done, ee_pos, ee_ori, u_arr, status) if frames is not None
+              else None)
+        return RunResult(status, message, metrics, ts, fr)
 
     def _vector_columns(self) -> dict[str, list[str]]:
         """Column names of the recorded vectors: s per task row (``s_<task>[_<k>]``), tau per

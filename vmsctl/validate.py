@@ -98,6 +98,10 @@ def validate(c: ExperimentConf) -> None:
         raise ConfigError("sim.record_every", s.record_every, "a whole number >= 1 (steps)")
     _finite_positive("sim.max_error", s.max_error)
     _finite_positive("sim.progress_every", s.progress_every, allow_zero=True)
+    _finite_positive("sim.video_fps", s.video_fps, allow_zero=True)
+    if s.video_fps * s.timestep > 1.0:
+        raise ConfigError("sim.video_fps", s.video_fps, f"0 (off) or a frame rate of at most "
+                          f"1/sim.timestep = {1.0 / s.timestep:g} frames/s")
 
     sc = c.scenario
     _finite_positive("scenario.duration", sc.duration)

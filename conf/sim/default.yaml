@@ -11,3 +11,4 @@ control_rate: 1000.0  # Hz (sampled mode only)
 record_every: 10  # steps between saved time-series rows
 max_error: 10.0  # m or rad: a task error beyond this counts as divergence
 progress_every: 2.0  # simulated s between progress lines on stderr (0: never)
+video_fps: 0  # frames/s of qpos saved for playback (frames.npz; benchmarks.render); 0: off
