@@ -113,6 +113,10 @@ def auto_camera(models: list[mujoco.MjModel], recs: list[Recording], aspect: flo
     right = np.cross(fwd, up)
     ty = math.tan(math.radians(float(models[0].vis.global_.fovy)) / 2)
     tx = ty * aspect
+    d = pts - centre  # centre the view on the projected extent, not the world box
+    xs, ys = d @ right, d @ up
+    centre = centre + right * 0.5 * ((xs - rad).min() + (xs + rad).max()) \
+        + up * 0.5 * ((ys - rad).min() + (ys + rad).max())
     d = pts - centre
     depth, x, y = d @ fwd, np.abs(d @ right) + rad, np.abs(d @ up) + rad
     dist = float(np.max(np.maximum(x / tx, y / ty) - depth + rad))
@@ -240,4 +244,5 @@ def _thruster_arrows(scene, model, data, rec: Recording, i: int, style: Style) -
         sat = u[a] >= hi[a] - 1e-9 or u[a] <= lo[a] + 1e-9
         rgba = (np.array([1.0, 0.1, 0.1, 1.0], dtype=np.float32) if sat else
                 np.array([1.0, 0.9 - 0.6 * frac, 0.2, 1.0], dtype=np.float32))
-        _connector(scene, mujoco.mjtGeom.mjGEOM_ARROW, style.arrow_width, p, tip, rgba)
+        width = style.arrow_width * min(1.0, frac / 0.25)  # short arrows: thinner heads
+        _connector(scene, mujoco.mjtGeom.mjGEOM_ARROW, width, p, tip, rgba)

@@ -147,13 +147,13 @@ def find_jobs(path: Path, only: list[str] | None = None) -> list[Job]:
 
 def _label(jobs: list[Job]) -> None:
     """Law and equation, plus the overrides in which the jobs differ (the swept keys)."""
-    from benchmarks.aggregate import EQUATIONS
+    from vmsctl.laws import LAWS
 
     ovs = [set(j.metrics.get("overrides") or []) for j in jobs]
     common = set.intersection(*ovs) if ovs else set()
     for j, o in zip(jobs, ovs, strict=True):
         law = j.metrics.get("controller") or (j.rec.meta.get("controller") if j.rec else "?")
-        eq = EQUATIONS.get(law, "")
+        eq = getattr(LAWS.get(law), "equation", "") or ""
         j.label = f"{law} {eq}".strip()
         j.extra = sorted(x for x in o - common if not x.startswith(("controller=", "experiment=")))
 
