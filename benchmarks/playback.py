@@ -27,7 +27,8 @@ import numpy as np
 from vmsctl.errors import ConfigError
 from vmsctl.recording import Recording
 
-__all__ = ["render_model", "set_frame", "auto_camera", "named_camera", "decorate", "Style"]
+__all__ = ["render_model", "set_frame", "auto_camera", "follow_camera", "named_camera",
+           "decorate", "ee_positions", "Style"]
 
 GHOST_RGBA = np.array([0.2, 1.0, 0.35, 0.45], dtype=np.float32)
 REF_TRAIL_RGBA = np.array([0.2, 1.0, 0.35, 0.9], dtype=np.float32)
@@ -128,12 +129,29 @@ def auto_camera(models: list[mujoco.MjModel], recs: list[Recording], aspect: flo
     return cam
 
 
+def follow_camera(rec: Recording, i: int, azimuth: float, elevation: float,
+                  distance: float) -> mujoco.MjvCamera:
+    """A free camera looking at the end effector's reference at frame ``i`` (a close-up that
+    shows centimetre errors; ``--camera ee``)."""
+    task = rec.meta.get("ee_task")
+    ref = rec.arrays.get(f"ref_{task}_pos") if task else None
+    if ref is None:
+        raise ConfigError("--camera", "ee", "'auto' or a model camera: this run has no "
+                          "end-effector task to follow")
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = ref[i]
+    cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
+    return cam
+
+
 def named_camera(model: mujoco.MjModel, name: str) -> mujoco.MjvCamera:
     """The model's camera ``name``; ConfigError naming the accepted values if there is none."""
     cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
     if cid < 0:
         names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, c) for c in range(model.ncam)]
-        raise ConfigError("--camera", name, "'auto' (a fixed camera framing the whole run) or a "
+        raise ConfigError("--camera", name, "'auto' (a fixed camera framing the whole run), "
+                          "'ee' (following the end effector's reference) or a "
                           f"camera of the model ({', '.join(names) if names else 'it has none'})")
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FIXED

@@ -14,9 +14,10 @@ status.
 
 Options (all optional): ``--width/--height`` of one panel (even, default 640 x 480 for a run,
 480 x 360 per panel for a sweep), ``--fps`` of the video (30), ``--speed`` simulated seconds
-per video second (1), ``--start/--end`` (s of simulated time), ``--camera auto|NAME`` (auto: a
-fixed camera framing the whole run; NAME: a camera of the model), ``--azimuth/--elevation``
-(deg, auto camera), ``--format mp4|gif|webp`` (gif/webp: animated previews, all frames held in
+per video second (1), ``--start/--end`` (s of simulated time), ``--camera auto|ee|NAME`` (auto:
+a fixed camera framing the whole run; ee: a close-up following the end effector's reference,
+where centimetre errors show; NAME: a camera of the model), ``--azimuth/--elevation`` (deg),
+``--distance`` (m), ``--format mp4|gif|webp`` (gif/webp: animated previews, all frames held in
 memory: keep them small), ``--out FILE``, ``--only a,b`` (jobs of a sweep by dir or law name,
 in that order), ``--cols``, ``--arrow-length``, ``--trail`` (s of trail, default all),
 ``--quality`` (mp4, 0-10), ``--no-overlay``.
@@ -268,13 +269,16 @@ def _check(a: argparse.Namespace) -> None:
         raise ConfigError("--quality", a.quality, "0 to 10 (imageio-ffmpeg's scale)")
     if a.cols is not None and a.cols < 1:
         raise ConfigError("--cols", a.cols, "a whole number >= 1")
+    if a.distance is not None and not (math.isfinite(a.distance) and a.distance > 0):
+        raise ConfigError("--distance", a.distance, "metres > 0")
     if a.trail is not None and not a.trail >= 0:
         raise ConfigError("--trail", a.trail, "seconds >= 0")
 
 
 def render(path, *, out=None, fmt=None, width=None, height=None, fps=DEFAULTS["fps"],
            speed=DEFAULTS["speed"], start=0.0, end=None, camera="auto",
-           azimuth=DEFAULTS["azimuth"], elevation=DEFAULTS["elevation"], only=None, cols=None,
+           azimuth=DEFAULTS["azimuth"], elevation=DEFAULTS["elevation"], distance=None,
+           only=None, cols=None,
            arrow_length=DEFAULTS["arrow_length"], trail=None, quality=DEFAULTS["quality"],
            overlay=True, quiet=False) -> dict:
     """Render ``path`` (a run or sweep dir) to a video; returns what was written (path, frames,
@@ -288,7 +292,8 @@ def render(path, *, out=None, fmt=None, width=None, height=None, fps=DEFAULTS["f
     if fmt not in FORMATS:
         raise ConfigError("--format", fmt, f"one of {', '.join(FORMATS)}")
     _check(argparse.Namespace(width=width, height=height, fps=fps, speed=speed,
-                              arrow_length=arrow_length, quality=quality, cols=cols, trail=trail))
+                              arrow_length=arrow_length, quality=quality, cols=cols, trail=trail,
+                              distance=distance))
     jobs = find_jobs(path, only)
     grid = len(jobs) > 1
     w0, h0 = DEFAULTS["grid_size"] if len(jobs) > 1 else DEFAULTS["run_size"]
@@ -314,6 +319,12 @@ def render(path, *, out=None, fmt=None, width=None, height=None, fps=DEFAULTS["f
     if camera == "auto":
         cam = pb.auto_camera([j.model for j in live], [j.rec for j in live], width / height,
                              azimuth, elevation)
+        if distance is not None:
+            cam.distance = distance
+    elif camera == "ee":
+        for j in live:
+            pb.follow_camera(j.rec, 0, azimuth, elevation, 1.0)  # checks for the task
+        cam = None
     else:
         cam = pb.named_camera(live[0].model, camera)
     try:
@@ -345,7 +356,9 @@ def render(path, *, out=None, fmt=None, width=None, height=None, fps=DEFAULTS["f
                     if i != j.last_i:
                         r = renderers[id(j.model)]
                         pb.set_frame(j.model, j.data, j.rec, i)
-                        r.update_scene(j.data, camera=cam)
+                        c = cam or pb.follow_camera(j.rec, i, azimuth, elevation,
+                                                    distance or 1.5)
+                        r.update_scene(j.data, camera=c)
                         pb.decorate(r.scene, j.model, j.data, j.rec, i, style, j.ee_path)
                         j.last_img, j.last_i = r.render(), i
                     img = _overlay(j.last_img, j, t, i, speed) if overlay else j.last_img
@@ -385,7 +398,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated seconds per video second")
     p.add_argument("--start", type=float, default=0.0, help="first simulated second")
     p.add_argument("--end", type=float, help="last simulated second (default: the end)")
-    p.add_argument("--camera", default="auto", help="auto or a camera name of the model")
+    p.add_argument("--camera", default="auto",
+                   help="auto (fixed, frames the run), ee (follows the end effector's "
+                   "reference) or a camera name of the model")
+    p.add_argument("--distance", type=float,
+                   help="camera distance (m) for auto (default: fitted) and ee (1.5)")
     p.add_argument("--azimuth", type=float, default=DEFAULTS["azimuth"], help="deg (auto)")
     p.add_argument("--elevation", type=float, default=DEFAULTS["elevation"], help="deg (auto)")
     p.add_argument("--only", help="comma-separated job dirs or law names of a sweep, in order")
@@ -406,7 +423,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         render(a.dir, out=a.out, fmt=a.fmt, width=a.width, height=a.height, fps=a.fps,
                speed=a.speed, start=a.start, end=a.end, camera=a.camera, azimuth=a.azimuth,
-               elevation=a.elevation, only=a.only.split(",") if a.only else None, cols=a.cols,
+               elevation=a.elevation, distance=a.distance,
+               only=a.only.split(",") if a.only else None, cols=a.cols,
                arrow_length=a.arrow_length, trail=a.trail, quality=a.quality,
                overlay=not a.no_overlay, quiet=a.quiet)
     except VmsctlError as exc:

@@ -178,15 +178,26 @@ def test_render_a_sweep_as_a_labelled_grid(run_dir, gl, tmp_path):
         assert im.size == (160, 60) and im.n_frames == 3
 
 
-def test_render_errors_are_one_line_and_exit_2(run_dir, tmp_path):
+def _main_error_line(main, argv, capsys) -> str:
+    """``main(argv)`` in-process (these errors come before any GL context): exit 2, one line."""
+    capsys.readouterr()
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("vmsctl: error: "), err
+    return err[0]
+
+
+def test_render_errors_are_one_line_and_exit_2(run_dir, tmp_path, capsys):
+    from benchmarks.render import main
+
     empty = tmp_path / "norun"
     empty.mkdir()
     (empty / "metrics.json").write_text("{}")
-    assert "sim.video_fps" in _one_error_line(_py(["-m", "benchmarks.render", str(empty)]))
-    line = _one_error_line(_py(["-m", "benchmarks.render", str(run_dir), "--camera", "nope"]))
+    assert "sim.video_fps" in _main_error_line(main, [str(empty)], capsys)
+    line = _main_error_line(main, [str(run_dir), "--camera", "nope"], capsys)
     assert "--camera" in line and "nope" in line
-    assert "--width" in _one_error_line(_py(["-m", "benchmarks.render", str(run_dir),
-                                             "--width", "97"]))
+    assert "--width" in _main_error_line(main, [str(run_dir), "--width", "97"], capsys)
+    assert "--only" in _main_error_line(main, [str(run_dir), "--only", "smc"], capsys)
     assert not (run_dir / "video.mp4").exists()
 
 
@@ -199,16 +210,18 @@ def test_render_without_a_gl_backend_is_one_line(run_dir):
 
 
 # ---------------------------------------------------------------------------- replay
-def test_replay_without_a_display_is_one_line(run_dir, tmp_path):
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MUJOCO_GL")}
-    r = subprocess.run([sys.executable, "-m", "benchmarks.replay", str(run_dir)], cwd=ROOT,
-                       env=env, capture_output=True, text=True, timeout=120)
-    assert "display" in _one_error_line(r)
+def test_replay_without_a_display_is_one_line(run_dir, tmp_path, capsys, monkeypatch):
+    from benchmarks.replay import main
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the display check is Linux's (DISPLAY / WAYLAND_DISPLAY)")
+    for k in ("DISPLAY", "WAYLAND_DISPLAY", "MUJOCO_GL"):
+        monkeypatch.delenv(k, raising=False)
+    assert "display" in _main_error_line(main, [str(run_dir)], capsys)
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    assert "MUJOCO_GL" in _main_error_line(main, [str(run_dir)], capsys)
     (tmp_path / "metrics.json").write_text("{}")
-    r = subprocess.run([sys.executable, "-m", "benchmarks.replay", str(tmp_path)], cwd=ROOT,
-                       env=env, capture_output=True, text=True, timeout=120)
-    assert "sim.video_fps" in _one_error_line(r)
+    assert "sim.video_fps" in _main_error_line(main, [str(tmp_path)], capsys)
 
 
 def test_replay_keys_play_pause_and_scrub():
