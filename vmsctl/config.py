@@ -42,6 +42,17 @@ class ControllerConf:
     deriv_step: float = 1e-4  # s, central differences along the flow (derivatives=fd)
     allocation: str = "lsq_clip"  # lsq_clip | bounded
     backend: str = "numba"  # numba (compiled hot path) | numpy (reference); same mathematics
+    # baselines (vmsctl.baselines; BASELINES.md): super-twisting gains of gsta/sta (scalars or
+    # one entry per task), TPIK's velocity-loop integral gain and damped least squares, and
+    # the integral states' anti-windup (vmsctl.baselines.state)
+    k1: Any = 0.0  # gsta/sta: -k1 phi1(s)
+    k2: Any = 0.0  # gsta/sta: w_dot = -k2 phi2(s)
+    k3: Any = 0.0  # gsta only (sta: 0)
+    ki: float = 0.0  # tpik: k_i M_hat int(zeta_r - zeta), 1/s^2
+    dls_damping: float = 0.05  # tpik: lambda_max of the variable damping
+    dls_eps: float = 0.1  # tpik: damping starts when sigma_min < dls_eps
+    anti_windup: bool = True  # integral states held under actuator saturation
+    w_max: float = float("inf")  # |w_i|, |z_i| bound of the integral states
 
 
 @dataclass

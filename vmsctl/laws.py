@@ -151,3 +151,8 @@ def make_law(name: str, eps: float = 0.01, use_vr: bool = False) -> Hierarchical
 
         raise ConfigError("controller.name", name, f"one of {sorted(LAWS)}") from None
     return cls(eps=eps, use_vr=use_vr)
+
+
+# The baselines beyond Table 1 (BASELINES.md) register themselves here, so that every importer
+# of this registry (validation, the harness, parallel launchers' workers) sees them.
+from . import baselines as _baselines  # noqa: E402,F401

@@ -38,7 +38,7 @@ from . import _kernels as K
 from ._callback import CompiledCallback
 from .allocation import Allocator
 from .config import ExperimentConf
-from .controller import ControlOutput, Gains, HierarchicalController, ModelError
+from .controller import ControlOutput, Gains, ModelError
 from .disturbances import make_disturbance
 from .errors import ConfigError
 from .laws import make_law
@@ -141,14 +141,21 @@ class Experiment:
         self.stack = build_stack(self.plant, self.data, self.spec)
         cc = c.controller
         law = make_law(cc.name, eps=cc.eps, use_vr=cc.use_vr)
+        if hasattr(law, "configure"):  # the baselines' own keys (vmsctl.baselines)
+            law.configure(cc)
         lo, hi = self.plant.ctrl_limits()
-        self.controller = HierarchicalController(
+        from .baselines.controller import controller_class_for  # OSC, TPIK, GSTA
+
+        controller_class = controller_class_for(law)
+        self.controller = controller_class(
             self.plant, self.stack, law,
             Gains(kp=cc.kp, kd=cc.kd, ks=cc.ks, eps=cc.eps, sv_tol=cc.sv_tol),
             ModelError(c.model_error.inertia_scale, c.model_error.coriolis_scale),
             Allocator(lo, hi, cc.allocation), deriv_step=cc.deriv_step, backend=cc.backend,
             derivatives=cc.derivatives,
         )
+        if hasattr(law, "bind"):
+            law.bind(self.stack.dims)
         dc = c.disturbance
         self.disturbance = make_disturbance(
             self.plant, dc.kind, value=dc.value, t_start=dc.t_start, frequency=dc.frequency,
@@ -253,6 +260,9 @@ class _ClosedLoop:
                 cb.last_error
             ST_STAGE, ST_STATUS, ST_DUE = K.CB_STAGE, K.CB_STATUS, K.CB_SAMPLE_DUE
         installed = cb.installed() if cb is not None else control_callback(self)
+        # a law with integral state advances it at each step boundary from the step's
+        # stage-1 output (held over the RK4 stages; vmsctl.baselines.state)
+        advance_state = getattr(exp.controller.law, "advance", None)
         with installed:
             for k in range(n_steps):
                 self.stage = 0
@@ -282,6 +292,8 @@ class _ClosedLoop:
                         err, ranks = out.error, out.ranks
                     else:
                         err = self.last_error
+                if advance_state is not None:  # integral states (vmsctl.baselines.state)
+                    advance_state(out, dt)
                 t = k * dt  # the stage-1 evaluation was at the step start
                 t_arr[k] = t
                 u_arr[k] = u_now  # the stage-1 command (callback) or the held one

@@ -65,7 +65,9 @@ def validate(c: ExperimentConf) -> None:
     _gain("controller.kp", cc.kp)
     _gain("controller.kd", cc.kd)
     # (12) and (13) have no sliding term: K_s is unused there and may be 0
-    _gain("controller.ks", cc.ks, allow_zero=cc.name in ("standard", "hydrodynamic"))
+    _gain("controller.ks", cc.ks, allow_zero=cc.name in ("standard", "hydrodynamic")
+          or not getattr(LAWS[cc.name], "uses_ks", True))
+    _validate_baseline_gains(cc)
     _finite_positive("controller.eps", cc.eps)
     _finite_positive("controller.sv_tol", cc.sv_tol)
     _finite_positive("controller.deriv_step", cc.deriv_step)
@@ -141,3 +143,22 @@ def validate(c: ExperimentConf) -> None:
         cur = np.asarray(d.current, dtype=float) if isinstance(d.current, (list, tuple)) else None
         if cur is None or cur.shape != (3,) or not np.all(np.isfinite(cur)):
             raise ConfigError("disturbance.current", d.current, "a list of 3 finite numbers (m/s)")
+
+
+def _validate_baseline_gains(cc) -> None:
+    """The baselines' own keys (vmsctl.baselines): k1, k2 > 0 for gsta/sta, k3 >= 0 for gsta;
+    tpik's scalar velocity gain kd, ki >= 0 and its damped least squares; w_max > 0."""
+    if cc.name in ("gsta", "sta"):
+        _gain("controller.k1", cc.k1)
+        _gain("controller.k2", cc.k2)
+        _gain("controller.k3", cc.k3, allow_zero=True)
+    if cc.name == "tpik":
+        if isinstance(cc.kd, (list, tuple)):
+            raise ConfigError("controller.kd", cc.kd, "a scalar for tpik (k_v of the "
+                              "velocity loop, 1/s, on M-scaled errors)")
+        _finite_positive("controller.ki", cc.ki, allow_zero=True)
+        _finite_positive("controller.dls_damping", cc.dls_damping, allow_zero=True)
+        _finite_positive("controller.dls_eps", cc.dls_eps)
+    if not (isinstance(cc.w_max, (int, float)) and not isinstance(cc.w_max, bool)
+            and cc.w_max > 0):
+        raise ConfigError("controller.w_max", cc.w_max, "a number > 0 (inf: no bound)")

@@ -1,0 +1,36 @@
+# Singularity-robust kinematic task priority (Chiaverini 1997; Antonelli 2018) with damped
+# least squares and variable damping, plus a model-based velocity PI loop with restoring-force
+# compensation (vmsctl.baselines.tpik):
+#   tau = M zr_dot + C zr + D zr + g + kd M (zr - zeta) + ki M int(zr - zeta)
+# kp: kinematic gain (1/s), kd: k_v (1/s), ki: k_i (1/s^2), both on M-scaled errors.
+# Published set (Trekel et al. 2025, BlueROV2 + Alpha 5): kinematic gain 4, SVD damping 0.005,
+# K_p 10, K_i 25: `controller.gain_set=published`. The default `paper` set: by the paper's
+# procedure (inputs of similar size to (12); see README "Baselines").
+defaults:
+  - schema_controller
+  - _self_
+
+name: tpik
+gain_set: paper
+gain_sets:
+  paper:  # by the paper's procedure (see above)
+    kp: 1.0
+    kd: 5.0
+    ks: 0.0
+    ki: 5.0
+    dls_damping: 0.05
+  published:  # Trekel et al. 2025
+    kp: 4.0
+    kd: 10.0
+    ks: 0.0
+    ki: 25.0
+    dls_damping: 0.005
+kp: ${.gain_sets.${.gain_set}.kp}
+kd: ${.gain_sets.${.gain_set}.kd}
+ks: ${.gain_sets.${.gain_set}.ks}
+ki: ${.gain_sets.${.gain_set}.ki}
+dls_damping: ${.gain_sets.${.gain_set}.dls_damping}
+dls_eps: 0.1  # variable damping below this smallest singular value
+eps: 0.01  # unused
+sv_tol: 0.01  # cut-off of the plain pseudo-inverse in the projectors
+anti_windup: true

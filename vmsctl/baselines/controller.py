@@ -1,0 +1,126 @@
+"""The controller of the task-space laws (OSC, TPIK): model view -> task stack -> law ->
+allocation, with the same model error, allocation and limits as the paper's laws.
+
+It reuses :class:`vmsctl.controller.HierarchicalController`'s construction (model view, model
+error, gains, allocator) and replaces only :meth:`evaluate`; the evaluation is stateless
+(every RK4 stage sees only its own state; the laws' integral states are advanced by the
+simulation loop, :mod:`vmsctl.baselines.state`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from ..controller import ControlOutput, HierarchicalController
+from .model_law import ModelInputs, TaskSpaceLaw
+
+__all__ = ["TaskSpaceController", "TaskSpaceOutput", "SuperTwistingController",
+           "controller_class_for"]
+
+
+@dataclass
+class TaskSpaceOutput(ControlOutput):
+    """:class:`ControlOutput` plus the law's extras (e.g. TPIK's zeta_r - zeta)."""
+
+    extra: dict = field(default_factory=dict, repr=False)
+
+
+class TaskSpaceController(HierarchicalController):
+    """Evaluates a :class:`TaskSpaceLaw` on the controller's (erroneous) model."""
+
+    def __init__(self, plant, stack, law: TaskSpaceLaw, gains, *args, **kwargs):
+        if not isinstance(law, TaskSpaceLaw):
+            raise TypeError(f"{law!r} is not a TaskSpaceLaw")
+        super().__init__(plant, stack, law, gains, *args, **kwargs)
+        if self.derivatives != "analytic" or not stack.has_jacobian_dot:
+            raise ValueError(f"controller={law.name} needs every task's jacobian_dot "
+                             "(derivatives=analytic)")
+        law.bind(stack.dims)
+        if hasattr(law, "backend"):  # the decomposition's backend (numba: compiled, equal)
+            law.backend = self.backend
+
+    def model_inputs(self, data: mujoco.MjData, t: float) -> ModelInputs:
+        """M_hat, C_hat, D_lin, g and the stacked task quantities at the state in ``data``."""
+        me = self.model_error
+        terms = self.view.terms(data)
+        ev = self.stack.evaluate(self.model, data, t)
+        zeta = data.qvel.copy()
+        Jd = self.stack.jacobian_dot(self.model, data)
+        return ModelInputs(M=me.inertia_scale * terms.M, C=me.coriolis_scale * terms.C,
+                           D=terms.D, g=terms.g, zeta=zeta, J=ev.J, Jdot_zeta=Jd @ zeta,
+                           error=ev.error, xd_dot=ev.xd_dot,
+                           xd_ddot=self.stack.desired_acceleration(t),
+                           dims=list(self.stack.dims), sv_tol=self.gains.sv_tol)
+
+    def evaluate(self, data: mujoco.MjData, t: float | None = None) -> TaskSpaceOutput:
+        t = float(data.time if t is None else t)
+        x = self.model_inputs(data, t)
+        r = self.law.compute(x)
+        alloc = self.allocator(self.plant.actuator_map(data), r.tau)
+        self.n_evaluations += 1
+        return TaskSpaceOutput(r.tau, alloc, x.error, r.s, r.v, r.v_r, np.asarray(r.ranks),
+                               None, extra=r.extra)
+
+
+class SuperTwistingController(HierarchicalController):
+    """The hierarchy's controller for gsta/sta, with a faster evaluation where it can.
+
+    The reference path is :class:`HierarchicalController`'s (the law's ``task_force`` on
+    :meth:`law_inputs`). With ``backend=numba`` the hierarchy runs in the fused kernel of the
+    hydrodynamic law (13), whose bracket is the GSTA bracket without F_sta; then
+    tau = tau_(13) + Jbar^T F_sta(s) (Jbar from the compiled decomposition at the kernel's
+    ranks) and the allocation runs on that tau. ``tests/test_baselines.py`` holds the two
+    paths equal to 1e-9.
+    """
+
+    def __init__(self, plant, stack, law, gains, *args, **kwargs):
+        super().__init__(plant, stack, law, gains, *args, **kwargs)
+        law.bind(stack.dims)
+        self._shadow: HierarchicalController | None = None
+
+    def _hydrodynamic_fast_path(self):
+        """The fused path of (13) with this controller's model, gains and allocation."""
+        from ..laws import HydrodynamicLaw
+
+        if self.backend != "numba" or not self.analytic:
+            return None
+        sh = self._shadow
+        if sh is None or sh.law.use_vr != self.law.use_vr or sh.gains is not self.gains \
+                or sh.model_error is not self.model_error:
+            sh = HierarchicalController.__new__(HierarchicalController)
+            sh.__dict__.update(self.__dict__)
+            sh._shadow = None
+            sh.law = HydrodynamicLaw(eps=self.law.eps, use_vr=self.law.use_vr)
+            sh._fast, sh._fast_key = None, ()
+            self._shadow = sh
+        sh.Kp, sh.Kd, sh.Ks = self.Kp, self.Kd, self.Ks
+        return sh._fast_path()
+
+    def evaluate(self, data: mujoco.MjData, t: float | None = None) -> ControlOutput:
+        t = float(data.time if t is None else t)
+        fp = self._hydrodynamic_fast_path()
+        if fp is None:
+            return super().evaluate(data, t)
+        out, ranks, _ = fp.run(data, t)
+        nv = fp.nv
+        dec = fp.decomposition(out, ranks)
+        s = fp.view(out, "s").copy()
+        tau = fp.view(out, "tau") + dec.Jbar.T @ self.law.sta_force(s)
+        alloc = self.allocator(fp.view(out, "B", (nv, self.model.nu)), tau)
+        self.n_evaluations += 1
+        return ControlOutput(tau, alloc, fp.view(out, "error").copy(), s,
+                             fp.view(out, "v").copy(), fp.view(out, "v_r").copy(), ranks, dec)
+
+
+def controller_class_for(law) -> type[HierarchicalController]:
+    """The controller class that evaluates ``law``."""
+    from .sta import GSTALaw
+
+    if isinstance(law, TaskSpaceLaw):
+        return TaskSpaceController
+    if isinstance(law, GSTALaw):
+        return SuperTwistingController
+    return HierarchicalController
