@@ -48,6 +48,7 @@ class ControllerConf:
     k1: Any = 0.0  # gsta/sta: -k1 phi1(s)
     k2: Any = 0.0  # gsta/sta: w_dot = -k2 phi2(s)
     k3: Any = 0.0  # gsta only (sta: 0)
+    sta_scale: str = "force"  # gsta/sta: S F_sta with S = I (force) or Lambda (inertia)
     ki: float = 0.0  # tpik: k_i M_hat int(zeta_r - zeta), 1/s^2
     dls_damping: float = 0.05  # tpik: lambda_max of the variable damping
     dls_eps: float = 0.1  # tpik: damping starts when sigma_min < dls_eps

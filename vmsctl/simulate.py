@@ -428,7 +428,8 @@ def compute_metrics(t, ee_pos, ee_ori, u, thr, mot, limits, dt, transient, statu
     Position: two-norm of the end-effector position error, mean / max (cm), std (mm);
     orientation: two-norm of the error quaternion's vector part, mean / max / std.
     Energy proxy sum_k u[k]^2 dt over the whole run, thrusters and joints separately.
-    Chattering index: mean |u[k+1] - u[k]| / dt (N/s, N m/s) per actuator group.
+    Chattering index: mean |u[k+1] - u[k]| / dt (N/s, N m/s) per actuator group; total
+    variation sum_k sum_a |u_a[k+1] - u_a[k]| per group.
     """
     ss = t >= transient - 1e-12
     nan = float("nan")
@@ -451,6 +452,9 @@ def compute_metrics(t, ee_pos, ee_ori, u, thr, mot, limits, dt, transient, statu
         out[f"peak_{key}"] = float(np.max(np.abs(x))) if len(x) else nan
         out[f"chattering_{key}"] = (float(np.mean(np.abs(np.diff(x, axis=0))) / dt)
                                     if len(x) > 1 else nan)
+        # input total variation sum_k sum_a |u_a[k+1] - u_a[k]| (N, N m), the baselines' metric
+        out[f"total_variation_{key}"] = (float(np.sum(np.abs(np.diff(x, axis=0))))
+                                         if len(x) > 1 else nan)
         if len(x):
             at = (x >= hi[idx] - 1e-9) | (x <= lo[idx] + 1e-9)
             out[f"saturated_fraction_{key}"] = float(np.mean(at))

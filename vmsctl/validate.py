@@ -152,6 +152,8 @@ def _validate_baseline_gains(cc) -> None:
         _gain("controller.k1", cc.k1)
         _gain("controller.k2", cc.k2)
         _gain("controller.k3", cc.k3, allow_zero=True)
+        if cc.sta_scale not in ("inertia", "force"):
+            raise ConfigError("controller.sta_scale", cc.sta_scale, "one of ['inertia', 'force']")
     if cc.name == "tpik":
         if isinstance(cc.kd, (list, tuple)):
             raise ConfigError("controller.kd", cc.kd, "a scalar for tpik (k_v of the "

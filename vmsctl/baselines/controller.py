@@ -18,7 +18,7 @@ from ..controller import ControlOutput, HierarchicalController
 from .model_law import ModelInputs, TaskSpaceLaw
 
 __all__ = ["TaskSpaceController", "TaskSpaceOutput", "SuperTwistingController",
-           "controller_class_for"]
+           "controller_class_for", "shadow_fast_path"]
 
 
 @dataclass
@@ -26,6 +26,30 @@ class TaskSpaceOutput(ControlOutput):
     """:class:`ControlOutput` plus the law's extras (e.g. TPIK's zeta_r - zeta)."""
 
     extra: dict = field(default_factory=dict, repr=False)
+
+
+def shadow_fast_path(ctl: HierarchicalController):
+    """The fused compiled evaluation of the hydrodynamic law (13) with ``ctl``'s model, model
+    error, tasks, gains and allocation (None where the fused path does not cover them). Its
+    output buffer holds the hierarchy (s, v, v_r, Jbar^+) and the model (M_hat, C_hat, D, g,
+    J, x~) at the evaluated state; the baselines read what they need from it."""
+    from ..laws import HydrodynamicLaw
+
+    if ctl.backend != "numba" or not ctl.analytic:
+        return None
+    sh = ctl.__dict__.get("_shadow")
+    if sh is None or sh.law.use_vr != ctl.law.use_vr or sh.gains is not ctl.gains \
+            or sh.model_error is not ctl.model_error:
+        sh = HierarchicalController.__new__(HierarchicalController)
+        sh.__dict__.update({k: v for k, v in ctl.__dict__.items() if k != "_shadow"})
+        sh.law = HydrodynamicLaw(eps=ctl.law.eps, use_vr=ctl.law.use_vr)
+        sh._fast, sh._fast_key = None, ()
+        ctl._shadow = sh
+    sh.Kp, sh.Kd, sh.Ks = ctl.Kp, ctl.Kd, ctl.Ks
+    try:
+        return sh._fast_path()
+    except Exception:  # an interface change of the fused path: the reference path runs
+        return None
 
 
 class TaskSpaceController(HierarchicalController):
@@ -43,7 +67,30 @@ class TaskSpaceController(HierarchicalController):
             law.backend = self.backend
 
     def model_inputs(self, data: mujoco.MjData, t: float) -> ModelInputs:
-        """M_hat, C_hat, D_lin, g and the stacked task quantities at the state in ``data``."""
+        """M_hat, C_hat, D_lin, g and the stacked task quantities at the state in ``data``
+        (``backend=numba``: the model terms, J and x~ from one compiled call, the fused kernel
+        of :func:`shadow_fast_path`; ``numpy``: the reference, :meth:`model_inputs_reference`;
+        equal to 1e-9, tests/test_baselines.py)."""
+        fp = shadow_fast_path(self)
+        if fp is None:
+            return self.model_inputs_reference(data, t)
+        out, _, _ = fp.run(data, t)
+        nv, m = fp.nv, fp.m
+        zeta = data.qvel.copy()
+        J = fp.view(out, "J", (m, nv)).copy()
+        xd = np.concatenate([np.asarray(tk.desired_velocity(t), dtype=float).reshape(tk.dim)
+                             for tk in self.stack.tasks])
+        Jd = self.stack.jacobian_dot(self.model, data)
+        return ModelInputs(M=fp.view(out, "M", (nv, nv)).copy(),
+                           C=fp.view(out, "C", (nv, nv)).copy(),
+                           D=fp.view(out, "D", (nv, nv)).copy(), g=fp.view(out, "g").copy(),
+                           zeta=zeta, J=J, Jdot_zeta=Jd @ zeta,
+                           error=fp.view(out, "error").copy(), xd_dot=xd,
+                           xd_ddot=self.stack.desired_acceleration(t),
+                           dims=list(self.stack.dims), sv_tol=self.gains.sv_tol)
+
+    def model_inputs_reference(self, data: mujoco.MjData, t: float) -> ModelInputs:
+        """The numpy reference of :meth:`model_inputs`."""
         me = self.model_error
         terms = self.view.terms(data)
         ev = self.stack.evaluate(self.model, data, t)
@@ -71,7 +118,7 @@ class SuperTwistingController(HierarchicalController):
     The reference path is :class:`HierarchicalController`'s (the law's ``task_force`` on
     :meth:`law_inputs`). With ``backend=numba`` the hierarchy runs in the fused kernel of the
     hydrodynamic law (13), whose bracket is the GSTA bracket without F_sta; then
-    tau = tau_(13) + Jbar^T F_sta(s) (Jbar from the compiled decomposition at the kernel's
+    tau = tau_(13) + Jbar^T S F_sta(s) (Jbar, Lambda from the compiled decomposition at the kernel's
     ranks) and the allocation runs on that tau. ``tests/test_baselines.py`` holds the two
     paths equal to 1e-9.
     """
@@ -79,25 +126,9 @@ class SuperTwistingController(HierarchicalController):
     def __init__(self, plant, stack, law, gains, *args, **kwargs):
         super().__init__(plant, stack, law, gains, *args, **kwargs)
         law.bind(stack.dims)
-        self._shadow: HierarchicalController | None = None
 
     def _hydrodynamic_fast_path(self):
-        """The fused path of (13) with this controller's model, gains and allocation."""
-        from ..laws import HydrodynamicLaw
-
-        if self.backend != "numba" or not self.analytic:
-            return None
-        sh = self._shadow
-        if sh is None or sh.law.use_vr != self.law.use_vr or sh.gains is not self.gains \
-                or sh.model_error is not self.model_error:
-            sh = HierarchicalController.__new__(HierarchicalController)
-            sh.__dict__.update(self.__dict__)
-            sh._shadow = None
-            sh.law = HydrodynamicLaw(eps=self.law.eps, use_vr=self.law.use_vr)
-            sh._fast, sh._fast_key = None, ()
-            self._shadow = sh
-        sh.Kp, sh.Kd, sh.Ks = self.Kp, self.Kd, self.Ks
-        return sh._fast_path()
+        return shadow_fast_path(self)
 
     def evaluate(self, data: mujoco.MjData, t: float | None = None) -> ControlOutput:
         t = float(data.time if t is None else t)
@@ -108,7 +139,7 @@ class SuperTwistingController(HierarchicalController):
         nv = fp.nv
         dec = fp.decomposition(out, ranks)
         s = fp.view(out, "s").copy()
-        tau = fp.view(out, "tau") + dec.Jbar.T @ self.law.sta_force(s)
+        tau = fp.view(out, "tau") + dec.Jbar.T @ self.law.scaled_sta_force(s, dec.Lambda)
         alloc = self.allocator(fp.view(out, "B", (nv, self.model.nu)), tau)
         self.n_evaluations += 1
         return ControlOutput(tau, alloc, fp.view(out, "error").copy(), s,

@@ -9,16 +9,16 @@ super-twisting algorithm (Moreno & Osorio 2012, eqs. (3)-(4); k3 = 0: Levant's 1
     phi2(s) = 1/2 sgn(s) + 3/2 k3 |s|^(1/2) sgn(s) + k3^2 s
 
 so that tau = g + Jbar^T [ Lambda vr_dot + (Gamma_d + Delta_d) v_r + (Gamma_s + Delta_nd) v
-                           - K_d s + F_sta ].
+                           - K_d s + S F_sta ].
 
-The discontinuity sits behind the integral: the input is continuous, while s and s_dot still
-converge in finite time for a Lipschitz disturbance (|d_dot| <= L; rules of thumb
-k1 = 1.5 sqrt(L), k2 = 1.1 L, Levant 2003 / Moreno & Osorio 2012). Gains k1, k2, k3 are scalars
-or one entry per task (``controller.k1|k2|k3``, as K'_s); with scalar or per-task gains the
-term equals its projected form Jbar^T P K P phi (P = Jbar Jbar^+), because Jbar^T = Jbar^T P
-and P is block diagonal. w is controller state: held over each RK4 step, advanced at the step
-boundary from the first-stage s, clamped under actuator saturation
-(:mod:`vmsctl.baselines.state`).
+**Scaling S (explicit choice, ``controller.sta_scale``).** ``force`` (default): S = I, the
+literal replacement of K_s sgn(s) of (14) in force units, gains comparable to K'_s = 5.
+``inertia``: S = Lambda (block diagonal), so that k1, k2 are in acceleration units and
+Levant's conditions (stated for a unit control gain; here the gain is Lambda^-1, (19)) apply
+channel by channel. Measured on the AIAUV (paper scenario, 3 s): ``inertia`` is much worse
+(29 cm mean position error vs 3.3 cm), because Lambda_i = 1/sigma_i^2 reaches 1/sv_tol^2 = 1e4
+in the nearly singular directions the hierarchy keeps, and the square-root term is then huge
+there; it stays as the ablation.
 """
 
 from __future__ import annotations
@@ -60,10 +60,15 @@ class GSTALaw(HierarchicalLaw):
         self.k1, self.k2, self.k3 = 1.0, 1.0, 1.0
         self.state = IntegralState()
         self._gains: tuple | None = None  # (dims, k1, k2, k3) as per-element vectors
+        self.scale = "force"
+
+    #: S of the module doc: ``inertia`` (S = Lambda) or ``force`` (S = I)
+    STA_SCALES = ("inertia", "force")
 
     def configure(self, cc) -> None:
-        """Read k1, k2, k3, anti_windup, w_max from a ControllerConf."""
+        """Read k1, k2, k3, sta_scale, anti_windup, w_max from a ControllerConf."""
         self.k1, self.k2, self.k3 = cc.k1, cc.k2, self._k3(cc)
+        self.scale = cc.sta_scale
         self.state = IntegralState(cc.anti_windup, cc.w_max)
         self._gains = None
 
@@ -93,8 +98,13 @@ class GSTALaw(HierarchicalLaw):
         _, k2, k3 = self._vectors(len(s))
         return -k2 * phi2(s, k3)
 
+    def scaled_sta_force(self, s: np.ndarray, Lambda: np.ndarray) -> np.ndarray:
+        """S F_sta (S = Lambda or I, module doc)."""
+        F = self.sta_force(s)
+        return Lambda @ F if self.scale == "inertia" else F
+
     def task_force(self, x: LawInputs) -> np.ndarray:
-        return super().task_force(x) + self.sta_force(x.s)
+        return super().task_force(x) + self.scaled_sta_force(x.s, x.Lambda)
 
     def advance(self, out, dt: float) -> None:
         """Advance w over one step from the stage-1 output ``out`` (state module's rule)."""
