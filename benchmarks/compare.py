@@ -31,7 +31,7 @@ import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from benchmarks.aggregate import Job, _equation, _law_rank, load_jobs
+from benchmarks.aggregate import LAW_ORDER, Job, _equation, load_jobs
 
 __all__ = ["compare", "build_comparison", "CompareCallback", "COMPARE_COLUMNS", "main"]
 
@@ -58,6 +58,14 @@ def _tabulate_frame(df: pd.DataFrame, formats: dict, fmt: str) -> str:
     align = ["right" if c in formats else "left" for c in shown.columns]
     return tabulate(shown.astype(str), headers="keys", tablefmt=fmt, showindex=False,
                     disable_numparse=True, colalign=align)
+
+
+def _order(name: str) -> tuple[int, str]:
+    """Table 1's laws, then the baselines in BASELINE_LAWS order, then any other law."""
+    from vmsctl.baselines import BASELINE_LAWS
+
+    known = (*LAW_ORDER, *BASELINE_LAWS)
+    return (known.index(name), "") if name in known else (len(known), name)
 
 
 def _num(v) -> float:
@@ -88,7 +96,7 @@ def _rms_columns(job: Job) -> dict[str, float]:
 
 def build_comparison(jobs: list[Job]) -> pd.DataFrame:
     rows = []
-    for j in sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num)):
+    for j in sorted(jobs, key=lambda j: (_order(j.controller), j.num)):
         m = j.metrics
         row = {"controller": j.controller, "equation": _equation(j.controller),
                "status": m.get("status", "missing")}

@@ -1,8 +1,10 @@
 # Generalized super-twisting (Moreno & Osorio 2012) on the hierarchy's sliding variables:
 # (14) with -K_s sgn(s) replaced by -k1 phi1(s) + w, w_dot = -k2 phi2(s) (vmsctl.baselines.sta).
-# K'_p, K'_d: the paper's values for (14), (16). k1, k2, k3: no published set for this plant;
-# chosen by the paper's procedure (inputs of similar size to (12): the thruster energy of the
-# 20 s paper scenario within the band of the paper's four laws; see README "Baselines").
+# K'_p, K'_d: the paper's values for (14), (16). k1, k2, k3: no published set for
+# this plant; by the paper's procedure (inputs of similar size to (12)) on the paper's
+# scenario (5 s, steady state after 3 s; thruster energy / (12)'s, mean EE error):
+# (k1, k2, k3) = (5, 5, 1): 8.5x, 11.7 cm; (5, 5, 0.05): 7.5x, 1.6 cm; (2, 2, 0.5): 16x,
+# 18 cm; (8, 4, 0.2): 2.3x, 0.45 cm, chosen. The linear terms need k1 large vs k2.
 # w: held over each RK4 step, advanced at step boundaries; clamped under saturation.
 defaults:
   - schema_controller
@@ -15,9 +17,9 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 0.0
-    k1: 5.0
-    k2: 5.0
-    k3: 1.0
+    k1: 8.0
+    k2: 4.0
+    k3: 0.2
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}

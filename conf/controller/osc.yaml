@@ -2,7 +2,10 @@
 # consistent) projector: Khatib 1987; Dietrich, Ott & Albu-Schaeffer 2015 (vmsctl.baselines.osc).
 # x_ddot* = x_ddot_d - K_D x~_dot - K_P x~ per task; kp = K_P (1/s^2), kd = K_D (1/s).
 # No published gains for this plant: chosen by the paper's procedure (inputs of similar size
-# to (12); see README "Baselines"), critically damped (K_D = 2 sqrt(K_P)).
+# to (12)), critically damped (K_D = 2 sqrt(K_P)), among K_P = 1, 4, 10, 25 on the paper's
+# scenario (5 s, steady state after 3 s; thruster energy / (12)'s, mean EE error):
+# K_P = 1: 2.2x, 22.9 cm; 10: 2.0x, 3.9 cm; 25: 19x (71 % saturated), 13.5 cm. Every tried
+# set uses more input than (12); K_P = 10 is the closest and the most accurate.
 defaults:
   - schema_controller
   - _self_
@@ -11,8 +14,8 @@ name: osc
 gain_set: paper
 gain_sets:
   paper:  # by the paper's procedure (see above)
-    kp: 4.0
-    kd: 4.0
+    kp: 10.0
+    kd: 6.3
     ks: 0.0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}

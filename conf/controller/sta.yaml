@@ -1,8 +1,10 @@
 # Super-twisting (Levant 1993; GSTA with k3 = 0) on the hierarchy's sliding variables:
 # (14) with -K_s sgn(s) replaced by -k1 phi1(s) + w, w_dot = -k2 phi2(s) (vmsctl.baselines.sta).
-# K'_p, K'_d: the paper's values for (14), (16). k1, k2: no published set for this plant;
-# chosen by the paper's procedure (inputs of similar size to (12): the thruster energy of the
-# 20 s paper scenario within the band of the paper's four laws; see README "Baselines").
+# K'_p, K'_d: the paper's values for (14), (16). k1, k2: no published set for
+# this plant; by the paper's procedure (inputs of similar size to (12)) on the paper's
+# scenario (5 s, steady state after 3 s; thruster energy / (12)'s, mean EE error):
+# (k1, k2) = (5, 5): 4.2x, 0.65 cm; (2, 2): 9.6x, 8.8 cm (k1 too small for k2: saturated
+# oscillation); (8, 4): 3.3x, 0.66 cm, chosen (least input at that error).
 # w: held over each RK4 step, advanced at step boundaries; clamped under saturation.
 defaults:
   - schema_controller
@@ -15,8 +17,8 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 0.0
-    k1: 5.0
-    k2: 5.0
+    k1: 8.0
+    k2: 4.0
     k3: 0.0  # STA: k3 = 0 (fixed)
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}

@@ -4,8 +4,10 @@
 #   tau = M zr_dot + C zr + D zr + g + kd M (zr - zeta) + ki M int(zr - zeta)
 # kp: kinematic gain (1/s), kd: k_v (1/s), ki: k_i (1/s^2), both on M-scaled errors.
 # Published set (Trekel et al. 2025, BlueROV2 + Alpha 5): kinematic gain 4, SVD damping 0.005,
-# K_p 10, K_i 25: `controller.gain_set=published`. The default `paper` set: by the paper's
-# procedure (inputs of similar size to (12); see README "Baselines").
+# K_p 10, K_i 25: `controller.gain_set=published`; on this plant it saturates the thrusters
+# (28 %) and uses 8.5x the thruster energy of (12) (paper scenario, 5 s, steady state after
+# 3 s: 0.27 cm). The default `paper` set: by the paper's procedure (inputs of similar size to
+# (12)): 1.3x (12)'s thruster energy, 2.5 cm on the same run.
 defaults:
   - schema_controller
   - _self_
