@@ -22,6 +22,9 @@ Measures, in one run on this machine (one process, one core unless stated):
   evaluation and the decomposition kernel); ``numba_cache_load_s``: the same from this
   checkout's cache (what every new process pays).
 
+- ``laws`` (``--laws a,b|all``; ``--laws-only`` for just these): one row per law,
+  :mod:`benchmarks.perf_laws` (rtf_callback, eval_us, callback kind, meets_3x).
+
 Timings are medians of repeats; the machine is shared, so compare ratios from one report.
 """
 
@@ -185,7 +188,13 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--rtf-duration", type=float, default=2.0, help="simulated s per RTF run")
     ap.add_argument("--sweep-duration", type=float, default=0.0,
                     help="scenario.duration of the timed Table 2 sweeps (0: skip; 20: full)")
+    ap.add_argument("--laws", default="",
+                    help="comma-separated laws: one row each under 'laws' (benchmarks.perf_laws;"
+                         " 'all': every law of Table 1 and the baselines); --laws-only: only")
+    ap.add_argument("--laws-only", action="store_true", help="skip everything but --laws")
     a = ap.parse_args(argv)
+    if a.laws_only:
+        return _laws_report(a)
     rep: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
                              "mujoco": mujoco.__version__, "numpy": np.__version__}}
     rep["plant_step_us"] = plant_step_us()
@@ -204,6 +213,8 @@ def main(argv: list[str] | None = None) -> dict:
     rep["numba_first_compile_s"] = float(sum(rep["numba_first_compile"].values()))
     numba_first_compile(cache=True)  # fills this checkout's cache if an edit emptied it
     rep["numba_cache_load_s"] = float(sum(numba_first_compile(cache=True).values()))
+    if a.laws:
+        rep["laws"] = _laws_report(a, write=False)["laws"]
     if a.sweep_duration > 0:
         rep["sweep_duration_s"] = a.sweep_duration
         rep["sweep_wall_s_basic"] = sweep_wall("basic", a.sweep_duration)
@@ -212,6 +223,20 @@ def main(argv: list[str] | None = None) -> dict:
     print(text)
     if a.out:
         Path(a.out).write_text(text + "\n")
+    return rep
+
+
+def _laws_report(a, write: bool = True) -> dict:
+    """One row per law (:func:`benchmarks.perf_laws.law_rows`, ``--rtf-duration`` each)."""
+    from benchmarks.perf_laws import ALL_LAWS, law_rows
+
+    laws = ALL_LAWS if a.laws in ("", "all") else [x for x in a.laws.split(",") if x]
+    rep = {"laws": law_rows(laws, a.rtf_duration)}
+    if write:
+        text = json.dumps(rep, indent=2)
+        print(text)
+        if a.out:
+            Path(a.out).write_text(text + "\n")
     return rep
 
 

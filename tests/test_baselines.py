@@ -240,14 +240,20 @@ def test_integral_state_anti_windup_clamps_under_saturation():
 def test_sta_input_total_variation_10x_below_smc_on_the_paper_scenario():
     """The paper's scenario (40 % model error, f = 1, limits), first 1.5 s: the input's total
     variation sum_k |u[k+1] - u[k]| of sta is at least 10x below SMC's (14)."""
-    tv = {}
+    tv, exps = {}, {}
     for law in ("smc", "sta"):
-        r = Experiment(conf(law, "scenario.duration=1.5", "scenario.transient=1.0",
-                            "sim.record_every=1")).run()
+        exps[law] = exp = Experiment(conf(law, "scenario.duration=1.5",
+                                          "scenario.transient=1.0", "sim.record_every=1"))
+        r = exp.run()
         assert r.status == "ok", r.message
         u = r.timeseries[[c for c in r.timeseries.columns if c.startswith("u_")]].to_numpy()
         tv[law] = float(np.abs(np.diff(u, axis=0)).sum())
+        # the metric the comparison reports is the same sum at full rate
+        assert r.metrics["total_variation_thrusters"] + r.metrics["total_variation_joints"] \
+            == pytest.approx(tv[law], rel=1e-9)
     assert tv["sta"] * 10 <= tv["smc"], tv
+    # the start saturates the thrusters: the anti-windup clamp held w in some steps
+    assert exps["sta"].controller.law.state.n_clamped > 0
 
 
 def test_state_rule_held_over_stages_and_bit_reproducible():
@@ -278,7 +284,7 @@ def test_gsta_fast_path_equals_the_numpy_reference():
     law = ctl.law
     law.state.z[:] = np.random.default_rng(2).normal(0.0, 1.0, law.state.z.shape)
     fast = ctl.evaluate(d)
-    assert ctl._hydrodynamic_fast_path() is not None
+    assert ctl._fast_path() is not None and ctl._fast_path().py_law  # the compiled hierarchy
     ctl.backend = "numpy"
     ref = ctl.evaluate(d)
     for k in ("tau", "s", "v", "v_r", "error"):

@@ -113,37 +113,16 @@ class TaskSpaceController(HierarchicalController):
 
 
 class SuperTwistingController(HierarchicalController):
-    """The hierarchy's controller for gsta/sta, with a faster evaluation where it can.
-
-    The reference path is :class:`HierarchicalController`'s (the law's ``task_force`` on
-    :meth:`law_inputs`). With ``backend=numba`` the hierarchy runs in the fused kernel of the
-    hydrodynamic law (13), whose bracket is the GSTA bracket without F_sta; then
-    tau = tau_(13) + Jbar^T S F_sta(s) (Jbar, Lambda from the compiled decomposition at the kernel's
-    ranks) and the allocation runs on that tau. ``tests/test_baselines.py`` holds the two
-    paths equal to 1e-9.
+    """The hierarchy's controller for gsta/sta: :class:`HierarchicalController` whose law has
+    state (sized here). With ``backend=numba`` the hierarchy runs compiled and the law's
+    Python ``torque`` runs on its :class:`LawInputs` (the "user law" fast path of
+    :class:`vmsctl.controller._FastPath`, compiled allocation); ``backend=numpy`` is the
+    reference. ``tests/test_baselines.py`` holds the two equal to 1e-9.
     """
 
     def __init__(self, plant, stack, law, gains, *args, **kwargs):
         super().__init__(plant, stack, law, gains, *args, **kwargs)
         law.bind(stack.dims)
-
-    def _hydrodynamic_fast_path(self):
-        return shadow_fast_path(self)
-
-    def evaluate(self, data: mujoco.MjData, t: float | None = None) -> ControlOutput:
-        t = float(data.time if t is None else t)
-        fp = self._hydrodynamic_fast_path()
-        if fp is None:
-            return super().evaluate(data, t)
-        out, ranks, _ = fp.run(data, t)
-        nv = fp.nv
-        dec = fp.decomposition(out, ranks)
-        s = fp.view(out, "s").copy()
-        tau = fp.view(out, "tau") + dec.Jbar.T @ self.law.scaled_sta_force(s, dec.Lambda)
-        alloc = self.allocator(fp.view(out, "B", (nv, self.model.nu)), tau)
-        self.n_evaluations += 1
-        return ControlOutput(tau, alloc, fp.view(out, "error").copy(), s,
-                             fp.view(out, "v").copy(), fp.view(out, "v_r").copy(), ranks, dec)
 
 
 def controller_class_for(law) -> type[HierarchicalController]:
