@@ -145,7 +145,7 @@ def _figure(df: pd.DataFrame, out: Path) -> None:
 
 def compare(directory: str | Path, figures: bool = True, quiet: bool = False) -> pd.DataFrame:
     """Write baselines.{csv,md,tex} (and error_energy.{png,pdf}) in ``directory``."""
-    from benchmarks.run import write_atomic
+    from benchmarks.aggregate import _write_text as write_atomic
 
     root = Path(directory)
     jobs = load_jobs(root)

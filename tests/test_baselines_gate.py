@@ -7,7 +7,7 @@ its table against ``benchmarks/baselines/baselines_short.csv`` with the default 
 The paper's Table 2 gate (tests/test_gate.py) is unchanged. Regenerate on purpose with
 
     python -m benchmarks.run -m experiment=baselines \\
-        hydra.sweeper.params.controller=sta,gsta,osc,osc_successive,tpik \\
+        controller=sta,gsta,osc,osc_successive,tpik \\
         scenario=short scenario.duration=1.5 scenario.transient=1.0 hydra.sweep.dir=DIR
     python -m benchmarks.baseline DIR --name baselines_short
 """
@@ -31,7 +31,7 @@ CI_SCENARIO = ("scenario=short", "scenario.duration=1.5", "scenario.transient=1.
 def sweep(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("baselines_short")
     cmd = [sys.executable, "-m", "benchmarks.run", "-m", "experiment=baselines",
-           f"hydra.sweeper.params.controller={LAWS}", *CI_SCENARIO, "hydra/launcher=joblib",
+           f"controller={LAWS}", *CI_SCENARIO, "hydra/launcher=joblib",
            "quiet=true", f"hydra.sweep.dir={out}"]
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
