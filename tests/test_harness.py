@@ -38,6 +38,12 @@ EXPECTED = {
         "hydrodynamic": {"name": "hydrodynamic", "kp": 1.2, "kd": 200.0, "ks": 0.0, "eps": 0.01},
         "smc": {"name": "smc", "kp": 3.0, "kd": 3.0, "ks": 5.0, "eps": 0.01},
         "csma": {"name": "csma", "kp": 3.0, "kd": 3.0, "ks": 5.0, "eps": 0.01},
+        # the baselines (vmsctl.baselines)
+        "sta": {"name": "sta", "kp": 3.0, "kd": 3.0, "k1": 8.0, "k2": 4.0, "k3": 0.0},
+        "gsta": {"name": "gsta", "kp": 3.0, "kd": 3.0, "k1": 8.0, "k2": 4.0, "k3": 0.2},
+        "osc": {"name": "osc", "kp": 10.0, "kd": 6.3},
+        "osc_successive": {"name": "osc_successive", "kp": 10.0, "kd": 6.3},
+        "tpik": {"name": "tpik", "kp": 1.0, "kd": 5.0, "ki": 5.0, "dls_damping": 0.05},
     },
     "model_error": {
         "none": {"inertia_scale": 1.0, "coriolis_scale": 1.0},
@@ -166,9 +172,11 @@ def test_gain_set_switching(hydra_ctx):
 def test_only_the_paper_gain_set_ships():
     # the paper's gains meet the paper's own tuning criterion on this plant (similar input
     # energy for (12) and (16)); no separately tuned set is shipped (see the closed-loop notes)
+    # (a baseline may also ship its literature's set as `published`: tpik, Trekel et al. 2025)
     for f in (CONF / "controller").glob("*.yaml"):
         cfg = OmegaConf.load(f)
-        assert list(cfg.gain_sets) == ["paper"], f.name
+        sets = list(cfg.gain_sets)
+        assert sets[0] == "paper" and set(sets) <= {"paper", "published"}, f.name
 
 
 # ---------------------------------------------------------------------------- provenance
