@@ -15,6 +15,8 @@ installed for one run and always removed (also on error); it never calls ``mj_fo
 ``mj_step``. The recorder samples at step starts (= previous step ends) from the stage-1
 evaluation, every step for the metrics and every ``sim.record_every`` steps for the saved
 time series.
+With ``sim.video_fps > 0`` a :class:`vmsctl.recording.FrameRecorder` also copies ``qpos`` at
+the step starts nearest to the frame times (for ``benchmarks.render`` / ``benchmarks.replay``).
 
 Divergence (NaN/Inf, a MuJoCo warning, a task error above ``sim.max_error``) stops the run
 with status ``diverged`` and keeps what was recorded; an exception in the controller stops it
@@ -44,6 +46,7 @@ from .disturbances import make_disturbance
 from .errors import ConfigError
 from .laws import CSMALaw, make_law
 from .plant import Plant
+from .recording import FrameRecorder
 from .scenario import ScenarioSpec, build_stack
 from .tasks import JointTask
 from .validate import validate
@@ -108,6 +111,7 @@ class RunResult:
     message: str
     metrics: dict
     timeseries: pd.DataFrame = field(repr=False)
+    frames: dict | None = field(default=None, repr=False)  # sim.video_fps > 0 (vmsctl.recording)
 
 
 # ---------------------------------------------------------------------------- experiment
@@ -265,8 +269,11 @@ class _ClosedLoop:
         # a law with integral state advances it at each step boundary from the step's
         # stage-1 output (held over the RK4 stages; vmsctl.baselines.state)
         advance_state = getattr(exp.controller.law, "advance", None)
+        frames = FrameRecorder.create(exp)  # None unless sim.video_fps > 0
         with installed:
             for k in range(n_steps):
+                if frames is not None and k == frames.next_k:
+                    frames.capture(k, qpos_v)  # the state at the step start
                 self.stage = 0
                 self.sample_due = (k % exp.hold) == 0
                 if cb is not None:  # CompiledCallback.begin_step, inlined
@@ -372,7 +379,9 @@ class _ClosedLoop:
         ctrl_period = dt * exp.hold
         metrics["warnings"] = (run_warnings(metrics, c.warnings, ctrl_period)
                                if c.warnings.enabled else [])
-        return RunResult(status, message, metrics, ts)
+        fr = (frames.arrays(k_done, ee_pos, ee_ori, u_arr, status) if frames is not None
+              else None)
+        return RunResult(status, message, metrics, ts, fr)
 
     def _vector_columns(self) -> dict[str, list[str]]:
         """Column names of the recorded vectors: s per task row (``s_<task>[_<k>]``), tau per
