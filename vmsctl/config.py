@@ -93,10 +93,13 @@ class PlantConf:
     mjcf: str = "mjcf/aiauv.xml"  # relative paths: to the current dir, then the project root
     ee_site: str = "ee"
     base_site: str = "base"
-    keyframe: str = "c_shape"
+    keyframe: str | None = "c_shape"  # null: start from the model's qpos0
     quadratic_drag: bool = True  # False: fluid density 0, only the linear (Stokes) damping
     linear_damping: bool = True  # False: viscosity 0, no linear (Stokes) damping either
     actuator_limits: bool = True  # False: unlimited thrusters and motors (theory checks)
+    # the gain set of each law that fits this plant (conf/controller/*.yaml, `gain_sets`); the
+    # controller configs default `gain_set` to it, `controller.gain_set=...` still overrides
+    gain_set: str = "paper"
 
 
 @dataclass
