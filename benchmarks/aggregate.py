@@ -192,7 +192,8 @@ def build_table(jobs: list[Job], with_paper: bool = True,
                 v = j.metrics.get(k)
                 row[k] = float(v) if isinstance(v, int | float) else math.nan
             rows.append(row)
-        if with_paper and law in PAPER_TABLE2:
+        if with_paper and law in PAPER_TABLE2 and any(
+                _paper_plant(j) for j in ours if j.controller == law):
             row = {"source": "paper", "controller": law, "equation": _equation(law),
                    "model_error": "paper", "disturbance": "paper", "status": "reported",
                    "job": "", "message": "Dyrhaug et al. (2023), Table 2"}
@@ -201,6 +202,13 @@ def build_table(jobs: list[Job], with_paper: bool = True,
             row.update(energy_thrusters=math.nan, energy_joints=math.nan)
             rows.append(row)
     return pd.DataFrame(rows, columns=columns)
+
+
+def _paper_plant(job: Job) -> bool:
+    """True for a job on the AIAUV (``plant.name`` aiauv or a variant ``aiauv_*``, or no plant
+    name): the paper's rows describe the paper's vehicle, not the UVMS or the space plant."""
+    name = str(_get(job.config, "plant.name", "aiauv") or "aiauv")
+    return name == "aiauv" or name.startswith("aiauv_")
 
 
 _FORMATS = {"pos_mean_cm": ".3f", "pos_max_cm": ".3f", "pos_std_mm": ".3f", "ori_mean": ".3e",

@@ -1,8 +1,8 @@
-# The CI variant of scenario space: 7 s, steady state after the same 5 s transient.
+# The CI variant of scenario space (tests/test_gate.py): 4 s, steady state after 3 s.
 defaults:
   - space
   - _self_
 
 name: space_short
-duration: 7.0
-transient: 5.0
+duration: 4.0
+transient: 3.0

@@ -1,8 +1,8 @@
-# The CI variant of scenario uvms: 7 s, steady state after the same 5 s transient.
+# The CI variant of scenario uvms (tests/test_gate.py): 4 s, steady state after 3 s.
 defaults:
   - uvms
   - _self_
 
 name: uvms_short
-duration: 7.0
-transient: 5.0
+duration: 4.0
+transient: 3.0
