@@ -125,6 +125,25 @@ def test_same_config_twice_is_bit_identical():
     pd.testing.assert_frame_equal(a.timeseries, b.timeseries, check_exact=True)
 
 
+#: every shipped plant besides the AIAUV: its short scenario and committed baseline
+#: (``benchmarks/baselines/table2_<plant>_short.csv``; the gate of issue 12)
+PLANT_GATES = {"uvms": "uvms_short", "space": "space_short"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plant", sorted(PLANT_GATES))
+def test_plant_short_sweep_within_committed_baseline(plant, tmp_path):
+    """The Table 2 sweep of each new plant (its 4 s CI scenario, its own gain sets) gated
+    against its baseline; every law ends with status ok and the paper's rows are absent (they
+    describe the AIAUV's experiment only)."""
+    sweep = _sweep(tmp_path / plant, f"plant={plant}", f"scenario={PLANT_GATES[plant]}")
+    t = pd.read_csv(sweep / "table2.csv")
+    assert set(t.source) == {"vmsctl"}
+    assert (t.status == "ok").all(), t[["controller", "status", "message"]]
+    r = _regress(BASELINES / f"table2_{plant}_short.csv", sweep / "table2.csv")
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(os.environ.get("VMSCTL_FULL_GATE") != "1",
                     reason="the full 20 s sweep gate is opt-in: VMSCTL_FULL_GATE=1")
