@@ -33,8 +33,8 @@ import sys
 import mujoco
 import numpy as np
 
-__all__ = ["main", "sliding_margins", "lambda_rate_gains", "report", "REF_LAMBDA",
-           "PAPER_GAINS", "RK4_LIMIT"]
+__all__ = ["main", "sliding_margins", "lambda_rate_gains", "closed_loop_rate", "report",
+           "REF_LAMBDA", "PAPER_GAINS", "RK4_LIMIT"]
 
 #: geometric mean of the eigenvalues of the AIAUV's end-effector Lambda at ``c_shape`` (kg, the
 #: controller's 1.4 M of the paper's model error): the mass scale the paper's gains were tuned on
@@ -85,8 +85,18 @@ def sliding_margins(exp, x, dec, f: np.ndarray) -> list[dict]:
             "disturbance": float(np.max(np.abs(Jf))) if rank else 0.0,
             "margin": float(np.min(ks - np.abs(Jf))) if rank else float("nan"),
             "kd": _gain_vector(ctl.Kd, sl), "ks": ks,
+            "Lambda": x.Lambda[sl, sl].copy(), "Kd": np.asarray(ctl.Kd)[sl, sl].copy(),
+            "Ks": np.asarray(ctl.Ks)[sl, sl].copy(),
         })
     return out
+
+
+def closed_loop_rate(Lam: np.ndarray, K: np.ndarray) -> float:
+    """The fastest rate of Lambda s_dot = -K s on the task's active subspace: the largest
+    |eigenvalue| of Lambda^+ K (1/s). ``K``: the projected K_d (+ K_s / eps for the sliding
+    laws, the slope of sat_eps near s = 0)."""
+    ev = np.linalg.eigvals(np.linalg.pinv(Lam, rcond=1e-9) @ K)
+    return float(np.max(np.abs(ev))) if ev.size else float("nan")
 
 
 def lambda_rate_gains(exp, x, law: str, ref_lambda: float = REF_LAMBDA) -> dict:
@@ -245,18 +255,16 @@ def report(exp) -> tuple[str, list[str]]:
     w("  task            dim rank  lambda_min  lambda_max  rate 1/s  |Jbar+T f|  margin K's-|.|")
     sliding = c.controller.name in ("smc", "csma")
     for r in sliding_margins(exp, x, dec, f):
-        kdv, ksv = r["kd"], r["ks"]
-        rate = float("nan")
-        if r["rank"]:
-            k_eff = kdv + (ksv / eps if sliding else 0.0)
-            rate = float(np.max(k_eff)) / r["lambda_min"]
+        rate = closed_loop_rate(r["Lambda"], r["Kd"] + (r["Ks"] / eps if sliding else 0.0)) \
+            if r["rank"] else float("nan")
         w(f"  {r['task']:<15} {r['dim']:>3} {r['rank']:>4}  {r['lambda_min']:10.4g}  "
           f"{r['lambda_max']:10.4g}  {rate:8.4g}  {r['disturbance']:10.4g}  "
           f"{r['margin']:10.4g}")
         if r["rank"] and rate > rk4:
-            todo.append(f"task {r['task']}: rate {rate:.3g} 1/s > {rk4:.0f} 1/s (1 ms RK4 "
-                        "cannot resolve it; expect divergence): scale the gains with Lambda "
-                        "(the lambda_rate set below) or shorten sim.timestep")
+            todo.append(f"task {r['task']}: rate {rate:.3g} 1/s > {rk4:.0f} 1/s (RK4 at this "
+                        "time step cannot resolve it in the linear zone: expect chattering or "
+                        "divergence): scale the gains with Lambda (the lambda_rate set below) "
+                        "or shorten sim.timestep")
         if sliding and r["rank"] and r["margin"] < 0:
             todo.append(f"task {r['task']}: sliding condition violated (K'_s - |Jbar^+T f| = "
                         f"{r['margin']:.3g} < 0): SMC/CSMA cannot hold it against f; raise "

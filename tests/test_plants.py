@@ -234,16 +234,26 @@ def test_user_model_runs_from_the_command_line(tmp_path, name):
     assert math.isfinite(m["pos_mean_cm"]) and m["n_steps"] == 200
 
 
-def test_user_model_without_keyframe_needs_null():
-    r = _cli("benchmarks.doctor", "plant.mjcf=tests/models/no_keyframe.xml")
+def _doctor(capsys, *args: str) -> subprocess.CompletedProcess:
+    """``python -m benchmarks.doctor ARGS`` in this process (its main(); the same code path as
+    the command line, without a second interpreter's start-up)."""
+    from benchmarks.doctor import main
+
+    rc = main(list(args))
+    cap = capsys.readouterr()
+    return subprocess.CompletedProcess(["benchmarks.doctor", *args], rc, cap.out, cap.err)
+
+
+def test_user_model_without_keyframe_needs_null(capsys):
+    r = _doctor(capsys, "plant.mjcf=tests/models/no_keyframe.xml")
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("vmsctl: error: PlantError")
     assert "keyframe 'c_shape'" in lines[0]
 
 
-def test_doctor_on_a_model_without_keyframe():
-    r = _cli("benchmarks.doctor", *USER_MODELS["no_keyframe"])
+def test_doctor_on_a_model_without_keyframe(capsys):
+    r = _doctor(capsys, *USER_MODELS["no_keyframe"])
     assert r.returncode == 0, r.stderr[-2000:]
     out = r.stdout
     assert "start: the model's qpos0 (plant.keyframe=null)" in out
@@ -257,8 +267,8 @@ def test_doctor_on_a_model_without_keyframe():
         assert any(line.strip().startswith(task) for line in out.splitlines()), task
 
 
-def test_doctor_on_a_model_with_other_site_names():
-    r = _cli("benchmarks.doctor", *USER_MODELS["other_sites"], "controller=smc")
+def test_doctor_on_a_model_with_other_site_names(capsys):
+    r = _doctor(capsys, *USER_MODELS["other_sites"], "controller=smc")
     assert r.returncode == 0, r.stderr[-2000:]
     out = r.stdout
     assert "sites ee='gripper_tip', base='hull_origin'" in out
@@ -267,26 +277,26 @@ def test_doctor_on_a_model_with_other_site_names():
     assert "margin K's-|.|" in out
 
 
-def test_doctor_on_the_uvms_names_what_cannot_hold():
+def test_doctor_on_the_uvms_names_what_cannot_hold(capsys):
     """With the paper's gains the doctor predicts the RK4 problem and the sliding-condition
     violation, and that f = 1 N m exceeds the wrist's 0.6 N m."""
-    r = _cli("benchmarks.doctor", "plant=uvms", "scenario=uvms", "controller=csma",
-             "controller.gain_set=paper")
+    r = _doctor(capsys, "plant=uvms", "scenario=uvms", "controller=csma",
+                "controller.gain_set=paper")
     assert r.returncode == 0, r.stderr[-2000:]
     out = r.stdout
     assert "B(q) at the start: rank 10 of 10, condition number 8.364" in out
     assert "(asymmetric)" in out
-    assert "task ee_pose: rate" in out and "expect divergence" in out
+    assert "task ee_pose: rate 2.46e+04 1/s > 2785 1/s" in out and "divergence" in out
     assert "task ee_pose: sliding condition violated" in out
     assert "the disturbance on motor_B (1 N m) exceeds its torque limit 0.6" in out
 
 
-def test_doctor_refuses_a_bad_model(tmp_path):
+def test_doctor_refuses_a_bad_model(tmp_path, capsys):
     bad = tmp_path / "fixed_base.xml"
     bad.write_text('<mujoco><worldbody><body name="b"><joint name="j" type="hinge"/>'
                    '<geom size="0.1"/><site name="ee"/><site name="base"/></body></worldbody>'
                    "</mujoco>")
-    r = _cli("benchmarks.doctor", f"plant.mjcf={bad}", "plant.keyframe=null")
+    r = _doctor(capsys, f"plant.mjcf={bad}", "plant.keyframe=null")
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("vmsctl: error: PlantError")
