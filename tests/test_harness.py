@@ -54,6 +54,10 @@ EXPECTED = {
     "scenario": {
         "paper": {"duration": 20.0, "transient": 5.0, "ee_period": 10.0},
         "short": {"duration": 7.0, "transient": 5.0, "ee_period": 10.0},
+        "uvms": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.05, 0.0, 0.0]},
+        "uvms_short": {"duration": 4.0, "transient": 3.0},
+        "space": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.2, 0.0, 0.0]},
+        "space_short": {"duration": 4.0, "transient": 3.0},
     },
     "sim": {
         "default": {"timestep": 0.001, "integrator": "RK4", "control": "callback"},
@@ -62,6 +66,8 @@ EXPECTED = {
     "plant": {
         "aiauv": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": True},
         "aiauv_linear": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": False},
+        "uvms": {"mjcf": "mjcf/uvms/uvms.xml", "keyframe": "work", "gain_set": "uvms"},
+        "space": {"mjcf": "mjcf/space/space.xml", "keyframe": "work", "gain_set": "space"},
     },
 }
 
@@ -163,12 +169,17 @@ def test_gain_set_switching(hydra_ctx):
         _compose(["controller.gain_set=nosuch"]).controller.kp  # noqa: B018
 
 
-def test_only_the_paper_gain_set_ships():
-    # the paper's gains meet the paper's own tuning criterion on this plant (similar input
-    # energy for (12) and (16)); no separately tuned set is shipped (see the closed-loop notes)
+def test_gain_sets_are_the_papers_and_one_per_new_plant():
+    # on the AIAUV the paper's gains meet the paper's own tuning criterion (similar input
+    # energy for (12) and (16)), so no separately tuned AIAUV set is shipped; each further plant
+    # (conf/plant/*.yaml with its own `gain_set`) has its set in every law (issue 12)
+    plant_sets = {OmegaConf.load(f).get("gain_set", "paper")
+                  for f in (CONF / "plant").glob("*.yaml")}
+    assert plant_sets == {"paper", "uvms", "space"}
     for f in (CONF / "controller").glob("*.yaml"):
         cfg = OmegaConf.load(f)
-        assert list(cfg.gain_sets) == ["paper"], f.name
+        assert set(cfg.gain_sets) == plant_sets, f.name
+        assert OmegaConf.to_container(cfg)["gain_set"] == "${plant.gain_set}", f.name
 
 
 # ---------------------------------------------------------------------------- provenance
