@@ -21,8 +21,9 @@ prints, without running the closed loop:
 
 Exit code 0 when the report was made (whatever it found), 2 for invalid input.
 
-The sliding margin here is evaluated at the start state only (this module's own small
-function, :func:`sliding_margins`); a per-run margin over the whole run is the recorder's job.
+The sliding margin here is :func:`vmsctl.diagnostics.sliding_margin` (the definition the run's
+``sliding_margin_<task>`` metrics use) at the start state only; the run records its minimum
+over the whole run.
 """
 
 from __future__ import annotations
@@ -69,7 +70,10 @@ def disturbance_qfrc(exp, t: float = 0.0) -> np.ndarray:
 def sliding_margins(exp, x, dec, f: np.ndarray) -> list[dict]:
     """Per task: K'_s - max_k |(Jbar_i^+T f)_k| (the sliding condition of the paper's proof,
     element-wise like sgn(s)), with the rank and Lambda's eigenvalues at the same state."""
+    from vmsctl.diagnostics import sliding_margin
+
     ctl = exp.controller
+    margins = sliding_margin(dec, ctl.Ks, f)  # the run recorder's definition (issue 18)
     out = []
     for i, sl in enumerate(_task_blocks(dec)):
         task = exp.stack.tasks[i]
@@ -83,7 +87,7 @@ def sliding_margins(exp, x, dec, f: np.ndarray) -> list[dict]:
             "lambda_min": float(nz.min()) if nz.size else float("nan"),
             "lambda_max": float(nz.max()) if nz.size else float("nan"),
             "disturbance": float(np.max(np.abs(Jf))) if rank else 0.0,
-            "margin": float(np.min(ks - np.abs(Jf))) if rank else float("nan"),
+            "margin": float(margins[i]) if rank else float("nan"),
             "kd": _gain_vector(ctl.Kd, sl), "ks": ks,
             "Lambda": x.Lambda[sl, sl].copy(), "Kd": np.asarray(ctl.Kd)[sl, sl].copy(),
             "Ks": np.asarray(ctl.Ks)[sl, sl].copy(),
