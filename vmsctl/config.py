@@ -5,10 +5,12 @@ schema of ``config.yaml``, so a misspelt key or a wrong type is rejected by Hydr
 :func:`vmsctl.simulate.run_experiment` takes the same object (or a plain dict / DictConfig with
 these keys). Defaults are the paper's conditions (Section 6) with the CSMA law.
 
-Gain sets (``controller.gain_set``): ``paper`` are the paper's values (Section 6), the only set
-shipped: on this plant they already meet the paper's own tuning criterion (the laws' inputs are
-of similar size: thruster energy of (16) within 11 % of (12)), so no separately tuned set
-exists; users add their own under ``controller.gain_sets``.
+Gain sets (``controller.gain_set``, by default the plant's ``plant.gain_set``): ``paper`` are
+the paper's values (Section 6), the AIAUV's set: on that plant they already meet the paper's own
+tuning criterion (the laws' inputs are of similar size: thruster energy of (16) within 11 % of
+(12)), so no separately tuned AIAUV set exists. The UVMS and the space plant have their own sets
+(``uvms``, ``space``: the lambda_rate procedure of :mod:`benchmarks.doctor`); users add their own
+under ``controller.gain_sets``.
 """
 
 from __future__ import annotations
@@ -95,10 +97,13 @@ class PlantConf:
     mjcf: str = "mjcf/aiauv.xml"  # relative paths: to the current dir, then the project root
     ee_site: str = "ee"
     base_site: str = "base"
-    keyframe: str = "c_shape"
+    keyframe: str | None = "c_shape"  # null: start from the model's qpos0
     quadratic_drag: bool = True  # False: fluid density 0, only the linear (Stokes) damping
     linear_damping: bool = True  # False: viscosity 0, no linear (Stokes) damping either
     actuator_limits: bool = True  # False: unlimited thrusters and motors (theory checks)
+    # the gain set of each law that fits this plant (conf/controller/*.yaml, `gain_sets`); the
+    # controller configs default `gain_set` to it, `controller.gain_set=...` still overrides
+    gain_set: str = "paper"
 
 
 @dataclass
