@@ -202,6 +202,11 @@ def sliding_limits(cfg) -> dict[str, float]:
     return out
 
 
+def _drop_none(d):
+    return {k: _drop_none(v) if isinstance(v, dict) else v for k, v in d.items()
+            if v is not None}
+
+
 def _sliding_columns(jobs: list[Job], mg: pd.DataFrame) -> pd.DataFrame:
     """Add ``sliding_f_<task>`` (the ee tasks and the base) for SMC/CSMA rows of ``mg``."""
     seen: dict[str, dict] = {}
@@ -209,7 +214,9 @@ def _sliding_columns(jobs: list[Job], mg: pd.DataFrame) -> pd.DataFrame:
         law = j.controller
         if law in seen or law not in ("smc", "csma"):
             continue
-        cfg = {k: v for k, v in j.config.items() if k not in ("hydra", "resume")}
+        # metrics.json writes non-finite numbers (e.g. an infinite bound) as null: leave those
+        # keys to the schema's defaults
+        cfg = _drop_none({k: v for k, v in j.config.items() if k not in ("hydra", "resume")})
         try:
             lim = sliding_limits(cfg)
         except Exception as exc:  # the margins stand without the prediction

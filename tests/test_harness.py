@@ -38,6 +38,12 @@ EXPECTED = {
         "hydrodynamic": {"name": "hydrodynamic", "kp": 1.2, "kd": 200.0, "ks": 0.0, "eps": 0.01},
         "smc": {"name": "smc", "kp": 3.0, "kd": 3.0, "ks": 5.0, "eps": 0.01},
         "csma": {"name": "csma", "kp": 3.0, "kd": 3.0, "ks": 5.0, "eps": 0.01},
+        # the baselines (vmsctl.baselines)
+        "sta": {"name": "sta", "kp": 3.0, "kd": 3.0, "k1": 8.0, "k2": 4.0, "k3": 0.0},
+        "gsta": {"name": "gsta", "kp": 3.0, "kd": 3.0, "k1": 8.0, "k2": 4.0, "k3": 0.2},
+        "osc": {"name": "osc", "kp": 10.0, "kd": 6.3},
+        "osc_successive": {"name": "osc_successive", "kp": 10.0, "kd": 6.3},
+        "tpik": {"name": "tpik", "kp": 1.0, "kd": 5.0, "ki": 5.0, "dls_damping": 0.05},
     },
     "model_error": {
         "none": {"inertia_scale": 1.0, "coriolis_scale": 1.0},
@@ -58,6 +64,10 @@ EXPECTED = {
     "scenario": {
         "paper": {"duration": 20.0, "transient": 5.0, "ee_period": 10.0},
         "short": {"duration": 7.0, "transient": 5.0, "ee_period": 10.0},
+        "uvms": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.05, 0.0, 0.0]},
+        "uvms_short": {"duration": 4.0, "transient": 3.0},
+        "space": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.2, 0.0, 0.0]},
+        "space_short": {"duration": 4.0, "transient": 3.0},
     },
     "sim": {
         "default": {"timestep": 0.001, "integrator": "RK4", "control": "callback"},
@@ -66,6 +76,8 @@ EXPECTED = {
     "plant": {
         "aiauv": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": True},
         "aiauv_linear": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": False},
+        "uvms": {"mjcf": "mjcf/uvms/uvms.xml", "keyframe": "work", "gain_set": "uvms"},
+        "space": {"mjcf": "mjcf/space/space.xml", "keyframe": "work", "gain_set": "space"},
     },
     "sensing": {
         "exact": {"q_std": 0.0, "zeta_std": 0.0, "delay": 0},
@@ -171,12 +183,25 @@ def test_gain_set_switching(hydra_ctx):
         _compose(["controller.gain_set=nosuch"]).controller.kp  # noqa: B018
 
 
-def test_only_the_paper_gain_set_ships():
-    # the paper's gains meet the paper's own tuning criterion on this plant (similar input
-    # energy for (12) and (16)); no separately tuned set is shipped (see the closed-loop notes)
+def test_gain_sets_are_the_papers_and_one_per_new_plant():
+    # on the AIAUV the paper's gains meet the paper's own tuning criterion (similar input
+    # energy for (12) and (16)), so no separately tuned AIAUV set is shipped; each further plant
+    # (conf/plant/*.yaml with its own `gain_set`) has its set in every law of Table 1 (issue 12).
+    # The baselines (issue 13) have AIAUV gains only (`paper`, and tpik's literature set
+    # `published`); on another plant they run with those until sets are added.
+    from vmsctl.baselines import BASELINE_LAWS
+
+    plant_sets = {OmegaConf.load(f).get("gain_set", "paper")
+                  for f in (CONF / "plant").glob("*.yaml")}
+    assert plant_sets == {"paper", "uvms", "space"}
     for f in (CONF / "controller").glob("*.yaml"):
         cfg = OmegaConf.load(f)
-        assert list(cfg.gain_sets) == ["paper"], f.name
+        if f.stem in BASELINE_LAWS:
+            sets = list(cfg.gain_sets)
+            assert sets[0] == "paper" and set(sets) <= {"paper", "published"}, f.name
+            continue
+        assert set(cfg.gain_sets) == plant_sets, f.name
+        assert OmegaConf.to_container(cfg)["gain_set"] == "${plant.gain_set}", f.name
 
 
 # ---------------------------------------------------------------------------- provenance

@@ -315,7 +315,9 @@ def test_montecarlo_is_bit_reproducible_and_launcher_independent(tmp_path):
     for seed in (3, 4):
         cfg = json.loads((runs[seed] / "metrics.json").read_text())["provenance"]["config"]
         assert cfg["model_error"]["kind"] == "random" and cfg["sensing"]["seed"] == seed
-        mine = run_experiment({k: v for k, v in cfg.items() if k != "resume"})
+        from benchmarks.robustness import _drop_none  # metrics.json: inf -> null
+
+        mine = run_experiment(_drop_none({k: v for k, v in cfg.items() if k != "resume"}))
         with gzip.open(runs[seed] / "timeseries.csv.gz") as fh:
             assert fh.read() == mine.timeseries.to_csv(index=False).encode()  # bit for bit
     a = pd.read_csv(runs[3] / "timeseries.csv.gz")

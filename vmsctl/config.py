@@ -5,10 +5,12 @@ schema of ``config.yaml``, so a misspelt key or a wrong type is rejected by Hydr
 :func:`vmsctl.simulate.run_experiment` takes the same object (or a plain dict / DictConfig with
 these keys). Defaults are the paper's conditions (Section 6) with the CSMA law.
 
-Gain sets (``controller.gain_set``): ``paper`` are the paper's values (Section 6), the only set
-shipped: on this plant they already meet the paper's own tuning criterion (the laws' inputs are
-of similar size: thruster energy of (16) within 11 % of (12)), so no separately tuned set
-exists; users add their own under ``controller.gain_sets``.
+Gain sets (``controller.gain_set``, by default the plant's ``plant.gain_set``): ``paper`` are
+the paper's values (Section 6), the AIAUV's set: on that plant they already meet the paper's own
+tuning criterion (the laws' inputs are of similar size: thruster energy of (16) within 11 % of
+(12)), so no separately tuned AIAUV set exists. The UVMS and the space plant have their own sets
+(``uvms``, ``space``: the lambda_rate procedure of :mod:`benchmarks.doctor`); users add their own
+under ``controller.gain_sets``.
 """
 
 from __future__ import annotations
@@ -49,6 +51,18 @@ class ControllerConf:
     # (activation rising across [sv_tol (1 - rank_band), sv_tol (1 + rank_band)])
     rank_rule: str = "hard"
     rank_band: float = 0.5
+    # baselines (vmsctl.baselines; BASELINES.md): super-twisting gains of gsta/sta (scalars or
+    # one entry per task), TPIK's velocity-loop integral gain and damped least squares, and
+    # the integral states' anti-windup (vmsctl.baselines.state)
+    k1: Any = 0.0  # gsta/sta: -k1 phi1(s)
+    k2: Any = 0.0  # gsta/sta: w_dot = -k2 phi2(s)
+    k3: Any = 0.0  # gsta only (sta: 0)
+    sta_scale: str = "force"  # gsta/sta: S F_sta with S = I (force) or Lambda (inertia)
+    ki: float = 0.0  # tpik: k_i M_hat int(zeta_r - zeta), 1/s^2
+    dls_damping: float = 0.05  # tpik: lambda_max of the variable damping
+    dls_eps: float = 0.1  # tpik: damping starts when sigma_min < dls_eps
+    anti_windup: bool = True  # integral states held under actuator saturation
+    w_max: float = float("inf")  # |w_i|, |z_i| bound of the integral states
 
 
 @dataclass
@@ -121,10 +135,13 @@ class PlantConf:
     mjcf: str = "mjcf/aiauv.xml"  # relative paths: to the current dir, then the project root
     ee_site: str = "ee"
     base_site: str = "base"
-    keyframe: str = "c_shape"
+    keyframe: str | None = "c_shape"  # null: start from the model's qpos0
     quadratic_drag: bool = True  # False: fluid density 0, only the linear (Stokes) damping
     linear_damping: bool = True  # False: viscosity 0, no linear (Stokes) damping either
     actuator_limits: bool = True  # False: unlimited thrusters and motors (theory checks)
+    # the gain set of each law that fits this plant (conf/controller/*.yaml, `gain_sets`); the
+    # controller configs default `gain_set` to it, `controller.gain_set=...` still overrides
+    gain_set: str = "paper"
 
 
 @dataclass

@@ -41,7 +41,7 @@ from . import kernels as K
 from ._callback import CompiledCallback
 from .allocation import Allocator
 from .config import ExperimentConf
-from .controller import ControlOutput, Gains, HierarchicalController, ModelError
+from .controller import ControlOutput, Gains, ModelError
 from .diagnostics import boundary_layer_bandwidth, run_warnings, task_margins
 from .disturbances import make_disturbance
 from .errors import ConfigError
@@ -152,7 +152,11 @@ class Experiment:
         self.stack = build_stack(self.plant, self.data, self.spec)
         cc = c.controller
         law = make_law(cc.name, eps=cc.eps, use_vr=cc.use_vr)
+        if hasattr(law, "configure"):  # the baselines' own keys (vmsctl.baselines)
+            law.configure(cc)
         lo, hi = self.plant.ctrl_limits()
+        from .baselines.controller import controller_class_for  # OSC, TPIK, GSTA
+
         # the controller's model: the plant's, or a randomly perturbed copy (vmsctl.uncertainty)
         me = c.model_error
         ctl_plant, perturbation, rng = self.plant, None, None
@@ -161,7 +165,8 @@ class Experiment:
                                                         me.static_spread)
             ctl_plant = dataclasses.replace(self.plant, model=ctl_model)
         self.perturbation = perturbation
-        self.controller = HierarchicalController(
+        controller_class = controller_class_for(law)
+        self.controller = controller_class(
             ctl_plant, self.stack, law,
             Gains(kp=cc.kp, kd=cc.kd, ks=cc.ks, eps=cc.eps, sv_tol=cc.sv_tol,
                   rank_rule=cc.rank_rule, rank_band=cc.rank_band),
@@ -171,6 +176,8 @@ class Experiment:
         )
         if rng is not None:
             perturb_damping(self.controller.view.damping, me.spread, rng, perturbation)
+        if hasattr(law, "bind"):
+            law.bind(self.stack.dims)
         dc = c.disturbance
         self.disturbance = make_disturbance(
             self.plant, dc.kind, value=dc.value, t_start=dc.t_start, frequency=dc.frequency,
@@ -292,6 +299,9 @@ class _ClosedLoop:
                 cb.last_error
             ST_STAGE, ST_STATUS, ST_DUE = K.CB_STAGE, K.CB_STATUS, K.CB_SAMPLE_DUE
         installed = cb.installed() if cb is not None else control_callback(self)
+        # a law with integral state advances it at each step boundary from the step's
+        # stage-1 output (held over the RK4 stages; vmsctl.baselines.state)
+        advance_state = getattr(exp.controller.law, "advance", None)
         frames = FrameRecorder.create(exp)  # None unless sim.video_fps > 0
         with installed:
             for k in range(n_steps):
@@ -328,6 +338,8 @@ class _ClosedLoop:
                         err, ranks = out.error, out.ranks
                     else:
                         err = self.last_error
+                if advance_state is not None:  # integral states (vmsctl.baselines.state)
+                    advance_state(out, dt)
                 t = k * dt  # the stage-1 evaluation was at the step start
                 t_arr[k] = t
                 u_arr[k] = u_now  # the stage-1 command (callback) or the held one
@@ -555,7 +567,8 @@ def compute_metrics(t, ee_pos, ee_ori, u, thr, mot, limits, dt, transient, statu
     Position: two-norm of the end-effector position error, mean / max (cm), std (mm);
     orientation: two-norm of the error quaternion's vector part, mean / max / std.
     Energy proxy sum_k u[k]^2 dt over the whole run, thrusters and joints separately.
-    Chattering index: mean |u[k+1] - u[k]| / dt (N/s, N m/s) per actuator group.
+    Chattering index: mean |u[k+1] - u[k]| / dt (N/s, N m/s) per actuator group; total
+    variation sum_k sum_a |u_a[k+1] - u_a[k]| per group.
     ``pos_rate`` (1/s): minus the least-squares slope of ln |e_pos(t)| over the steady state,
     the rate at which the ee position error decays there (negative: it grows). On the sliding
     surface s = 0 of (14) the task error obeys x~_dot = -K_p x~, so SMC's rate is about K'_p;
@@ -585,6 +598,9 @@ def compute_metrics(t, ee_pos, ee_ori, u, thr, mot, limits, dt, transient, statu
         out[f"peak_{key}"] = float(np.max(np.abs(x))) if len(x) else nan
         out[f"chattering_{key}"] = (float(np.mean(np.abs(np.diff(x, axis=0))) / dt)
                                     if len(x) > 1 else nan)
+        # input total variation sum_k sum_a |u_a[k+1] - u_a[k]| (N, N m), the baselines' metric
+        out[f"total_variation_{key}"] = (float(np.sum(np.abs(np.diff(x, axis=0))))
+                                         if len(x) > 1 else nan)
         if len(x):
             at = (x >= hi[idx] - 1e-9) | (x <= lo[idx] + 1e-9)
             out[f"saturated_fraction_{key}"] = float(np.mean(at))
