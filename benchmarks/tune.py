@@ -1,0 +1,571 @@
+"""Fair gains by optimisation: ``python -m benchmarks.tune controller=LAW [overrides] tune.*=...``.
+
+The paper tuned its gains "so that the control inputs were of similar size" (Section 6) and
+gives no procedure; this is one, stated and reproducible, with `Optuna <https://optuna.org>`_.
+
+**Config.** The experiment is composed exactly like ``benchmarks.run`` (``conf/config.yaml``,
+schema :class:`vmsctl.config.ExperimentConf`, every override of ``benchmarks.run`` allowed);
+the ``tune.*`` keys have their own schema, :class:`TuneConf`, with the per-law search space in
+``conf/tune/<law>.yaml`` (``tune.space.kp=[0.1,100]`` overrides one range, ``~tune.space.ks``
+drops a gain from the search; gains not searched keep the composed config's values).
+
+**Objective** (minimised; :func:`score`). On the same plant and conditions a *reference* law
+(``tune.reference``, default the standard law (12) with its ``paper`` gains, the paper's
+fairness reference) is run once and its metrics cached in ``tune.dir/reference.json``. With
+``w = tune.pos_weight`` (default 0.5) the steady-state end-effector error is
+
+    error = w * pos_mean_cm / pos_mean_cm_ref + (1 - w) * ori_mean / ori_mean_ref
+
+(Table 2's means after the transient, each normalised by the reference's: the reference scores
+1). A trial is *feasible* when, for thrusters and joints each, its input-energy proxy is at most
+``tune.energy_budget`` times the reference's (default 1.2: "similar size" read as within 20 %)
+and its saturated fraction at most ``tune.saturation_budget * max(ref, tune.saturation_floor)``
+(default 1.5 x, floor 1 % of the samples). An infeasible trial scores
+``error + tune.penalty * (1 + violation)`` (violation: the summed relative excess over the
+limits), so every feasible trial beats every infeasible one while ``error < tune.penalty``; a
+diverged or failed run scores ``10 * tune.penalty`` and is kept as a result.
+
+**Study.** TPE (multivariate, ``tune.startup_trials`` random trials first), log-uniform gains
+rounded to 4 significant digits (so ``best.yaml`` reproduces the trial exactly). The study lives
+in ``tune.dir`` (an Optuna journal file ``study.journal``) or in ``tune.storage`` (any Optuna
+storage URL, e.g. ``sqlite:///study.db`` or ``postgresql://...``). ``tune.n_jobs`` worker
+processes share it; each trial runs in-process in a worker through
+:meth:`vmsctl.simulate.Experiment.run`. The same command again resumes: a trial left RUNNING by
+a killed worker on this host (its pid is gone) is marked FAIL and its parameters re-queued, and
+the workers run until ``tune.n_trials`` trials are COMPLETE (the count and the ask are taken
+under a file lock in ``tune.dir``, so workers never overshoot). A study whose configuration
+(experiment, space, budgets, objective) differs from the one in the storage is refused.
+
+**Reproducibility.** Each proposal is drawn by a TPE sampler seeded with ``(tune.seed, number
+of complete trials, worker index)`` and every run is deterministic, so with ``tune.n_jobs=1``
+the same command gives the same trials (also after a kill and resume: the re-queued trial has
+the same gains, and the proposals after it see the same history). With ``n_jobs > 1`` every
+trial's metrics are reproducible from its gains, but which worker proposes next depends on
+timing, so the sequence of trials (and possibly the best) is not.
+
+**Output** in ``tune.dir``: ``trials.csv``, ``best.yaml`` (:mod:`benchmarks.tune_report`),
+``objective.png`` (objective vs trial) and ``pareto.png`` (error vs energy with the reference
+and the paper's gains marked), and one progress line per finished trial on stdout.
+
+Bad input (an unknown gain in ``tune.space``, an empty or reversed range, a budget <= 0,
+``tune.n_trials`` < 1, ...) is one ``vmsctl: error: ...`` line and exit 2, before any run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import dataclasses
+import fcntl
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import socket
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+import benchmarks  # registers the config schemas
+from benchmarks import run as brun
+from vmsctl import provenance
+from vmsctl.errors import ConfigError, VmsctlError
+
+__all__ = ["TuneConf", "main", "score", "compose_experiment", "load_tune_conf", "GAINS",
+           "LAW_GAINS", "TUNE_CONF_DIR"]
+
+TUNE_CONF_DIR = benchmarks.CONF_DIR / "tune"
+#: the gains a search space may name
+GAINS = ("kp", "kd", "ks")
+#: gains each law uses ((12) and (13) have no sliding term); other laws may use all of GAINS
+LAW_GAINS = {"standard": ("kp", "kd"), "hydrodynamic": ("kp", "kd")}
+#: metrics a trial keeps (metrics.json names); the objective uses the first two
+_RUN_METRICS = ("pos_mean_cm", "ori_mean", "pos_max_cm", "pos_std_mm", "ori_max", "ori_std",
+                "energy_thrusters", "energy_joints", "saturated_fraction_thrusters",
+                "saturated_fraction_joints", "peak_thrusters", "peak_joints",
+                "chattering_thrusters", "chattering_joints", "active_set_switches", "wall_time")
+_HOST = socket.gethostname()
+
+
+@dataclass
+class TuneConf:
+    """The ``tune.*`` keys (schema; defaults here, the space per law in conf/tune/<law>.yaml)."""
+
+    n_trials: int = 40  # COMPLETE trials the study reaches (a resumed study continues to it)
+    n_jobs: int = 1  # worker processes sharing the storage
+    seed: int = 0  # TPE seed (see the module docstring: what it makes reproducible)
+    dir: str | None = None  # default studies/<plant>-<law>-<scenario>
+    storage: str | None = None  # an Optuna storage URL; default the journal file in dir
+    study_name: str | None = None  # default <plant>-<law>-<scenario>
+    space: dict = field(default_factory=dict)  # gain -> [low, high], log-uniform
+    reference: str = "standard"  # the reference law (same plant and conditions)
+    reference_gain_set: str = "paper"
+    energy_budget: float = 1.2  # energy proxy <= budget x reference's (thrusters, joints each)
+    saturation_budget: float = 1.5  # saturated fraction <= budget x max(ref, floor)
+    saturation_floor: float = 0.01
+    pos_weight: float = 0.5  # w of the error (module docstring)
+    penalty: float = 10.0
+    startup_trials: int = 10  # random trials before TPE's model
+    plots: bool = True
+
+
+# ---------------------------------------------------------------------------- objective
+def score(metrics: dict, ref: dict, t: TuneConf | dict) -> dict:
+    """The objective of one run's ``metrics`` against the reference's ``ref`` (module
+    docstring): ``objective, error, feasible, violation`` and the ratios it used."""
+    t = t if isinstance(t, dict) else dataclasses.asdict(t)
+    penalty = float(t["penalty"])
+    out: dict[str, Any] = {}
+    w = float(t["pos_weight"])
+
+    def num(d, k):
+        v = d.get(k)
+        return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else math.nan
+
+    err = (w * num(metrics, "pos_mean_cm") / num(ref, "pos_mean_cm")
+           + (1.0 - w) * num(metrics, "ori_mean") / num(ref, "ori_mean"))
+    violation = 0.0
+    for g in ("thrusters", "joints"):
+        r = num(metrics, f"energy_{g}") / num(ref, f"energy_{g}")
+        limit = float(t["saturation_budget"]) * max(num(ref, f"saturated_fraction_{g}"),
+                                                    float(t["saturation_floor"]))
+        s = num(metrics, f"saturated_fraction_{g}")
+        out[f"energy_ratio_{g}"] = r
+        out[f"saturation_limit_{g}"] = limit
+        violation += max(0.0, r / float(t["energy_budget"]) - 1.0) + max(0.0, s / limit - 1.0)
+    ok_run = metrics.get("status") == "ok" and math.isfinite(err) and math.isfinite(violation)
+    feasible = ok_run and violation == 0.0
+    if not ok_run:
+        objective = 10.0 * penalty
+    elif feasible:
+        objective = err
+    else:
+        objective = err + penalty * (1.0 + violation)
+    out.update(objective=objective, error=err, feasible=bool(feasible), violation=violation)
+    return out
+
+
+# ---------------------------------------------------------------------------- config
+def _split_overrides(argv: list[str]) -> tuple[list[str], list[str]]:
+    """(experiment overrides, tune overrides)."""
+    exp, tune = [], []
+    for tok in argv:
+        key = tok.split("=", 1)[0].lstrip("+~")
+        (tune if key == "tune" or key.startswith("tune.") else exp).append(tok)
+    return exp, tune
+
+
+def compose_experiment(overrides: list[str]) -> dict:
+    """The resolved experiment config of ``overrides`` (as ``benchmarks.run`` composes it),
+    checked like a run's: raises ConfigError (or Hydra's composition errors)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(benchmarks.CONF_DIR), version_base="1.3",
+                               job_name="tune"):
+        cfg = compose(config_name="config", overrides=list(overrides))
+    container = brun._resolve(cfg)
+    container.pop("resume", None)
+    brun._validate(container)
+    return container
+
+
+def _apply_override(node, tok: str) -> None:
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    o = OverridesParser.create().parse_override(tok)
+    key = o.key_or_group.removeprefix("tune").lstrip(".")
+    if o.is_delete():
+        parent, _, name = key.rpartition(".")
+        holder = OmegaConf.select(node, parent) if parent else node
+        if holder is None or name not in holder:
+            raise ConfigError(f"tune.{key}", None, "a key that exists (to delete with ~)")
+        holder.pop(name)
+        return
+    value = o.value()
+    if o.is_sweep_override():
+        raise ConfigError(f"tune.{key}", tok.split("=", 1)[1], "one value (no sweep)")
+    OmegaConf.update(node, key, value, merge=False, force_add=True)
+
+
+def _check_number(key: str, value, positive: bool = True, whole: bool = False, minimum=None):
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if whole:
+        ok = ok and isinstance(value, int)
+    if ok and minimum is not None:
+        ok = value >= minimum
+    elif ok and positive:
+        ok = value > 0
+    if not ok:
+        what = "a whole number" if whole else "a finite number"
+        what += f" >= {minimum}" if minimum is not None else (" > 0" if positive else "")
+        raise ConfigError(f"tune.{key}", value, what)
+
+
+def load_tune_conf(law: str, overrides: list[str]) -> TuneConf:
+    """TuneConf of ``law``: defaults, ``conf/tune/<law>.yaml``, then ``overrides``; checked."""
+    node = OmegaConf.create(dataclasses.asdict(TuneConf()))
+    f = TUNE_CONF_DIR / f"{law}.yaml"
+    if f.is_file():
+        node = OmegaConf.merge(node, OmegaConf.load(f))
+    for tok in overrides:
+        try:
+            _apply_override(node, tok)
+        except ConfigError:
+            raise
+        except Exception as exc:  # Hydra's parser / OmegaConf
+            raise ConfigError(tok.split("=", 1)[0], tok.partition("=")[2],
+                              f"key=value in Hydra's override grammar ({brun._one_line(exc)})"
+                              ) from None
+    try:
+        obj = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TuneConf), node))
+    except OmegaConfBaseException as exc:
+        key = str(getattr(exc, "full_key", "") or "tune")
+        value = OmegaConf.select(node, key, default=None)
+        fields = [f.name for f in dataclasses.fields(TuneConf)]
+        raise ConfigError(f"tune.{key}", value,
+                          f"a key of benchmarks.tune.TuneConf (one of {', '.join(fields)}) "
+                          f"with a value of its type ({brun._one_line(exc.msg)})") from None
+    _check_tune(obj, law)
+    return obj
+
+
+def _check_tune(t: TuneConf, law: str) -> None:
+    _check_number("n_trials", t.n_trials, whole=True, minimum=1)
+    _check_number("n_jobs", t.n_jobs, whole=True, minimum=1)
+    _check_number("seed", t.seed, whole=True, minimum=0)
+    _check_number("startup_trials", t.startup_trials, whole=True, minimum=0)
+    for key in ("energy_budget", "saturation_budget", "saturation_floor", "penalty"):
+        _check_number(key, getattr(t, key))
+    if not (isinstance(t.pos_weight, (int, float)) and 0.0 <= t.pos_weight <= 1.0):
+        raise ConfigError("tune.pos_weight", t.pos_weight, "a number in [0, 1]")
+    from vmsctl.laws import LAWS
+
+    if t.reference not in LAWS:
+        raise ConfigError("tune.reference", t.reference, f"one of {sorted(LAWS)}")
+    usable = LAW_GAINS.get(law, GAINS)
+    if not t.space:
+        raise ConfigError("tune.space", {}, f"at least one gain of {law} with a range, e.g. "
+                          f"tune.space.kp=[0.1,100] (gains of {law}: {', '.join(usable)})")
+    for gain, rng in t.space.items():
+        if gain not in usable:
+            raise ConfigError(f"tune.space.{gain}", rng, f"a gain of {law}: one of "
+                              f"{', '.join(usable)} (remove it with ~tune.space.{gain})")
+        ok = (isinstance(rng, (list, tuple)) and len(rng) == 2
+              and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                      and math.isfinite(v) for v in rng))
+        if not ok or not 0 < rng[0] < rng[1]:
+            raise ConfigError(f"tune.space.{gain}", list(rng) if ok else rng,
+                              "[low, high] with 0 < low < high (a log-uniform range)")
+
+
+# ---------------------------------------------------------------------------- runs
+def _law_overrides(exp_overrides: list[str]) -> list[str]:
+    """``exp_overrides`` without those of the controller (the reference's own config)."""
+    return [o for o in exp_overrides
+            if not o.split("=", 1)[0].lstrip("+~").startswith("controller")]
+
+
+def with_gains(container: dict, gains: dict, name: str = "tuned") -> dict:
+    """A copy of ``container`` running ``gains`` as gain set ``name`` (quiet)."""
+    c = copy.deepcopy(container)
+    c["quiet"] = True
+    ctrl = c["controller"]
+    full = {g: ctrl[g] for g in GAINS} | dict(gains)
+    ctrl.update(full)
+    ctrl["gain_sets"] = dict(ctrl.get("gain_sets") or {}) | {name: full}
+    ctrl["gain_set"] = name
+    return c
+
+
+def run_metrics(container: dict) -> dict:
+    """Run ``container`` in this process: its metrics (:data:`_RUN_METRICS`, status, message);
+    a failure to build or run is status ``failed`` (a result, never an exception)."""
+    t0 = time.perf_counter()
+    try:
+        res = brun.build_experiment(container).run()
+        m, status, message = res.metrics, res.status, res.message
+    except Exception as exc:  # noqa: BLE001 - a trial that raises is a result
+        cause = exc.__cause__ if isinstance(exc, brun._BuildError) else exc
+        m, status, message = {}, "failed", brun.error_message(cause)
+    out = {k: provenance._jsonable(m.get(k)) for k in _RUN_METRICS}
+    out["wall_time"] = out["wall_time"] if out["wall_time"] is not None else \
+        time.perf_counter() - t0
+    out.update(status=status, message=message or "")
+    return out
+
+
+def _cached_run(path: Path, container: dict, label: str) -> dict:
+    """Metrics of ``container``, cached in ``path`` under its config hash."""
+    chash = provenance.config_hash(container)
+    if path.is_file():
+        try:
+            old = json.loads(path.read_text())
+            if old.get("config_sha256") == chash:
+                return old["metrics"]
+        except (OSError, ValueError, KeyError):
+            pass
+    print(f"[tune] running {label} once ({container['controller']['name']}, gains "
+          f"{_gains_text(container['controller'])}) -> {path}", flush=True)
+    m = run_metrics(dict(container, quiet=True))
+    brun.write_json_atomic(path, {"config_sha256": chash, "label": label,
+                                  "gains": {g: container["controller"][g] for g in GAINS},
+                                  "metrics": m, "config": container})
+    return m
+
+
+def _gains_text(gains: dict) -> str:
+    return ", ".join(f"{g}={gains[g]:.4g}" if isinstance(gains[g], (int, float)) else
+                     f"{g}={gains[g]}" for g in GAINS if g in gains)
+
+
+# ---------------------------------------------------------------------------- study
+def _storage(t: TuneConf, out_dir: Path):
+    import optuna
+    from optuna.storages.journal import JournalFileBackend
+
+    if t.storage:
+        s = str(t.storage)
+        if s.endswith((".journal", ".log")) and "://" not in s:
+            return optuna.storages.JournalStorage(JournalFileBackend(s))
+        return s
+    return optuna.storages.JournalStorage(JournalFileBackend(str(out_dir / "study.journal")))
+
+
+def study_identity(container: dict, t: TuneConf) -> str:
+    """sha256 of what makes two studies comparable: the experiment and the objective (not
+    n_trials, n_jobs, seed, dir, storage, plots)."""
+    keep = {k: v for k, v in dataclasses.asdict(t).items()
+            if k not in ("n_trials", "n_jobs", "seed", "dir", "storage", "study_name", "plots",
+                         "startup_trials")}
+    text = provenance.canonical_json({"experiment": provenance.experiment_config(container),
+                                      "tune": provenance._jsonable(keep)})
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _open_study(t: TuneConf, out_dir: Path, identity: str):
+    import optuna
+
+    study = optuna.create_study(study_name=t.study_name, storage=_storage(t, out_dir),
+                                direction="minimize", load_if_exists=True)
+    old = study.user_attrs.get("identity")
+    if old is None:
+        study.set_user_attr("identity", identity)
+    elif old != identity:
+        raise ConfigError("tune.dir", str(out_dir),
+                          f"a dir (or tune.storage/tune.study_name) without a study of another "
+                          f"configuration (its identity {old[:12]} != {identity[:12]}: the "
+                          "experiment, space, budgets or objective differ)")
+    return study
+
+
+@contextlib.contextmanager
+def _locked(path: Path):
+    with open(path, "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _proc_start(pid: int) -> str | None:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _alive(worker: dict) -> bool:
+    pid = int(worker.get("pid", -1))
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return worker.get("start") is None or _proc_start(pid) == worker.get("start")
+
+
+def _reap(study, law: str) -> None:
+    """Re-queue the trials left RUNNING by a dead worker of this host (call under the lock)."""
+    from optuna.trial import TrialState
+
+    for tr in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        w = tr.user_attrs.get("worker")
+        if w is not None and (w.get("host") != _HOST or _alive(w)):
+            continue
+        study.tell(tr.number, state=TrialState.FAIL)
+        if tr.params:
+            study.enqueue_trial(tr.params, user_attrs={"retry_of": tr.number})
+        print(f"[tune {law}] trial {tr.number} was left running by a killed worker "
+              f"({w}); marked FAIL, its gains re-queued", flush=True)
+
+
+def _ask(study, t: TuneConf, law: str, worker: int, lock: Path):
+    """Under the lock: reap, count, and ask the next trial (None when the study is full)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    with _locked(lock):
+        _reap(study, law)
+        trials = study.get_trials(deepcopy=False,
+                                  states=(TrialState.COMPLETE, TrialState.RUNNING))
+        n_complete = sum(tr.state == TrialState.COMPLETE for tr in trials)
+        if len(trials) >= t.n_trials:
+            return None
+        seed = (t.seed * 1_000_003 + n_complete * 101 + worker) % (2**32)
+        study.sampler = optuna.samplers.TPESampler(
+            seed=seed, n_startup_trials=t.startup_trials, multivariate=True,
+            constant_liar=t.n_jobs > 1)
+        trial = study.ask()
+        gains = {g: float(f"{trial.suggest_float(g, lo, hi, log=True):.4g}")
+                 for g, (lo, hi) in t.space.items()}
+        trial.set_user_attr("worker", {"host": _HOST, "pid": os.getpid(),
+                                       "start": _proc_start(os.getpid()), "index": worker})
+        return trial, gains
+
+
+def _progress(law, trial, n_trials, worker, m, s, best) -> str:
+    def f(v, spec):
+        return "nan" if v is None or not math.isfinite(v) else format(v, spec)
+
+    return (f"[tune {law}] trial {trial.number} (worker {worker}) {m['status']}: "
+            f"objective {f(s['objective'], '.4g')}"
+            f" ({'feasible' if s['feasible'] else 'infeasible'})"
+            f" error {f(s['error'], '.4g')}: pos {f(m['pos_mean_cm'], '.3f')} cm,"
+            f" ori {f(m['ori_mean'], '.3e')}; energy x ref thr"
+            f" {f(s['energy_ratio_thrusters'], '.2f')} joints {f(s['energy_ratio_joints'], '.2f')};"
+            f" sat {f(m['saturated_fraction_thrusters'], '.3f')}/"
+            f"{f(m['saturated_fraction_joints'], '.3f')}; gains {_gains_text(trial.params)};"
+            f" wall {f(m['wall_time'], '.1f')} s; best so far {f(best, '.4g')}"
+            f" [{n_trials} wanted]")
+
+
+def worker_loop(container: dict, tconf: dict, ref: dict, law: str, out_dir: str,
+                identity: str, worker: int = 0) -> int:
+    """Run trials until the study holds ``tune.n_trials`` COMPLETE ones; returns how many this
+    worker ran. A worker process's entry point (also called in-process for n_jobs=1)."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    t = TuneConf(**tconf)
+    out = Path(out_dir)
+    study = _open_study(t, out, identity)
+    done = 0
+    while True:
+        asked = _ask(study, t, law, worker, out / ".tune.lock")
+        if asked is None:
+            return done
+        trial, gains = asked
+        m = run_metrics(with_gains(container, gains))
+        s = score(m, ref, t)
+        trial.set_user_attr("metrics", m)
+        trial.set_user_attr("score", provenance._jsonable(s))
+        trial.set_user_attr("gains", {g: container["controller"][g] for g in GAINS} | gains)
+        study.tell(trial, s["objective"])
+        done += 1
+        try:
+            best = study.best_value
+        except ValueError:
+            best = math.nan
+        print(_progress(law, trial, t.n_trials, worker, m, s, best), flush=True)
+
+
+def _run_workers(args: tuple, n_jobs: int, law: str) -> int:
+    """``n_jobs`` worker processes (spawned); the number of workers that did not exit 0."""
+    if n_jobs == 1:
+        worker_loop(*args, 0)
+        return 0
+    ctx = multiprocessing.get_context("spawn")
+    procs = [ctx.Process(target=worker_loop, args=(*args, i), name=f"tune-worker-{i}")
+             for i in range(n_jobs)]
+    for p in procs:
+        p.start()
+    print(f"[tune {law}] {n_jobs} workers: pids {', '.join(str(p.pid) for p in procs)}",
+          flush=True)
+    bad = 0
+    for p in procs:
+        p.join()
+        if p.exitcode != 0:
+            bad += 1
+            print(f"[tune {law}] worker {p.name} (pid {p.pid}) exited with {p.exitcode}",
+                  file=sys.stderr, flush=True)
+    return bad
+
+
+# ---------------------------------------------------------------------------- main
+def _setup(argv: list[str]):
+    exp_over, tune_over = _split_overrides(argv)
+    container = compose_experiment(exp_over)
+    law = container["controller"]["name"]
+    t = load_tune_conf(law, tune_over)
+    plant, scen = container["plant"]["name"], container["scenario"]["name"]
+    t.study_name = t.study_name or f"{plant}-{law}-{scen}"
+    t.dir = str(Path(t.dir or f"studies/{t.study_name}"))
+    ref_container = compose_experiment(_law_overrides(exp_over) + [
+        f"controller={t.reference}", f"controller.gain_set={t.reference_gain_set}"])
+    brun.build_experiment(with_gains(container, {g: lo for g, (lo, _) in t.space.items()}))
+    return exp_over, container, law, t, ref_container
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if any(a in ("-m", "--multirun") for a in argv):
+        print("vmsctl: error: ConfigError: -m is invalid here: expected overrides of one "
+              "experiment (benchmarks.tune runs its own study; set tune.n_jobs for workers)",
+              file=sys.stderr)
+        return 2
+    try:
+        exp_over, container, law, t, ref_container = _setup(argv)
+    except (VmsctlError, brun._BuildError) as exc:
+        cause = exc.__cause__ if isinstance(exc, brun._BuildError) else exc
+        print(f"vmsctl: error: {brun.error_message(cause)}", file=sys.stderr, flush=True)
+        return 2
+    except brun._COMPOSE_ERRORS as exc:
+        print(f"vmsctl: error: {brun.describe_hydra_error(exc, argv)}", file=sys.stderr,
+              flush=True)
+        return 2
+    out = Path(t.dir)
+    out.mkdir(parents=True, exist_ok=True)
+    identity = study_identity(container, t)
+    try:
+        _open_study(t, out, identity)
+    except ConfigError as exc:
+        print(f"vmsctl: error: {brun.error_message(exc)}", file=sys.stderr, flush=True)
+        return 2
+    t0 = time.perf_counter()
+    ref = _cached_run(out / "reference.json", ref_container, "the reference law")
+    if ref.get("status") != "ok":
+        print(f"vmsctl: error: the reference law {t.reference} did not run ok on this "
+              f"configuration (status {ref.get('status')}: {ref.get('message')}); pick another "
+              "tune.reference", file=sys.stderr, flush=True)
+        return 1
+    paper = _cached_run(out / "paper.json", with_gains(container, {}, name=container[
+        "controller"]["gain_set"]), f"{law} with its {container['controller']['gain_set']} gains")
+    print(f"[tune {law}] study {t.study_name} in {t.storage or out / 'study.journal'}: "
+          f"{t.n_trials} trials, {t.n_jobs} worker(s), seed {t.seed}; reference "
+          f"{t.reference} ({t.reference_gain_set}): pos {ref['pos_mean_cm']:.3f} cm, ori "
+          f"{ref['ori_mean']:.3e}", flush=True)
+    bad = _run_workers((container, dataclasses.asdict(t), ref, law, str(out), identity),
+                       t.n_jobs, law)
+    from benchmarks import tune_report
+
+    summary = tune_report.write_outputs(out, t, container, exp_over, ref_container, ref, paper,
+                                        identity, wall=time.perf_counter() - t0)
+    print(summary, flush=True)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

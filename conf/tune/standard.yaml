@@ -1,0 +1,6 @@
+# Search space of benchmarks.tune for the standard law: gain -> [low, high], log-uniform, about
+# a decade either side of the paper's gains (K'_p = 1.2, K'_d = 200; K'_s is unused by this law).
+# Override one range with tune.space.kp=[0.5,10]; drop a gain from the search with ~tune.space.kd.
+space:
+  kp: [0.1, 20.0]
+  kd: [20.0, 2000.0]
