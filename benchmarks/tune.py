@@ -69,6 +69,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
@@ -421,7 +422,8 @@ def _ask(study, t: TuneConf, law: str, worker: int, lock: Path):
         n_complete = sum(tr.state == TrialState.COMPLETE for tr in trials)
         if len(trials) >= t.n_trials:
             return None
-        seed = (t.seed * 1_000_003 + n_complete * 101 + worker) % (2**32)
+        # SeedSequence: nearby integer seeds give correlated first draws of MT19937
+        seed = int(np.random.SeedSequence([t.seed, n_complete, worker]).generate_state(1)[0])
         study.sampler = optuna.samplers.TPESampler(
             seed=seed, n_startup_trials=t.startup_trials, multivariate=True,
             constant_liar=t.n_jobs > 1)

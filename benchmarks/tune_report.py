@@ -46,13 +46,18 @@ def trials_frame(study) -> pd.DataFrame:
         m, s, g = ua.get("metrics") or {}, ua.get("score") or {}, ua.get("gains") or {}
         row = {"number": tr.number, "state": tr.state.name, "status": m.get("status")}
         row.update({k: s.get(k) for k in _SCORE_COLS})
-        row.update({k: g.get(k, tr.params.get(k)) for k in GAINS})
+        row.update({k: g.get(k, _round(tr.params.get(k))) for k in GAINS})
         w = ua.get("worker") or {}
         row.update(retry_of=ua.get("retry_of"), worker=w.get("index"),
                    worker_pid=w.get("pid"))
         row.update({k: v for k, v in m.items() if k not in ("status",)})
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _round(v):
+    """A suggested gain as the trial ran it (4 significant digits, benchmarks.tune)."""
+    return float(f"{v:.4g}") if isinstance(v, float) else v
 
 
 def best_row(df: pd.DataFrame) -> pd.Series | None:

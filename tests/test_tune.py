@@ -1,0 +1,177 @@
+"""benchmarks.tune: the objective, bad input, a tiny study's files, its best trial reproduced by
+benchmarks.run, and a study killed with SIGKILL that the same command completes (and, with one
+worker, completes with the same trials as an uninterrupted one)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from benchmarks import tune
+from benchmarks.regress import DEFAULT_TOLERANCES
+from benchmarks.tune_report import pareto_front
+
+ROOT = Path(__file__).resolve().parent.parent
+#: a tiny study: 1.5 s runs, steady state after 0.5 s, 4 trials (2 random, then TPE)
+TINY = ["controller=csma", "scenario=short", "scenario.duration=1.5", "scenario.transient=0.5",
+        "tune.n_trials=4", "tune.startup_trials=2"]
+REF = {"status": "ok", "pos_mean_cm": 2.0, "ori_mean": 0.04, "energy_thrusters": 100.0,
+       "energy_joints": 10.0, "saturated_fraction_thrusters": 0.02,
+       "saturated_fraction_joints": 0.0}
+
+
+# ---------------------------------------------------------------------------- objective
+def test_score_normalises_by_the_reference_and_penalises_infeasible_runs():
+    t = tune.TuneConf()
+    assert tune.score(REF, REF, t)["objective"] == pytest.approx(1.0)  # the reference scores 1
+    good = dict(REF, pos_mean_cm=0.5, ori_mean=0.02, energy_thrusters=119.0)
+    s = tune.score(good, REF, t)
+    assert s["feasible"] and s["objective"] == pytest.approx(0.5 * 0.25 + 0.5 * 0.5)
+    # energy 30 % above the reference's: infeasible at the default budget 1.2
+    hot = dict(good, energy_joints=13.0)
+    s = tune.score(hot, REF, t)
+    assert not s["feasible"] and s["violation"] == pytest.approx(13 / 12 - 1)
+    assert s["objective"] == pytest.approx(s["error"] + t.penalty * (1 + s["violation"]))
+    # saturation: limit 1.5 x max(ref, floor 0.01) -> 0.03 (thrusters), 0.015 (joints)
+    assert s["saturation_limit_thrusters"] == pytest.approx(0.03)
+    assert not tune.score(dict(good, saturated_fraction_joints=0.016), REF, t)["feasible"]
+    assert tune.score(dict(good, saturated_fraction_joints=0.014), REF, t)["feasible"]
+    # a diverged run is a result with the largest score
+    s = tune.score(dict(good, status="diverged", pos_mean_cm=None), REF, t)
+    assert not s["feasible"] and s["objective"] == 10 * t.penalty
+
+
+def test_pareto_front():
+    x, y = [1.0, 2.0, 0.5, 3.0, math.nan], [3.0, 1.0, 4.0, 0.5, 0.1]
+    assert pareto_front(x, y) == [2, 0, 1, 3]
+    assert pareto_front([1.0, 2.0], [1.0, 2.0]) == [0]
+
+
+# ---------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize(("override", "key"), [
+    ("tune.space.foo=[1,2]", "tune.space.foo"),  # not a gain
+    ("tune.space.ks=[1,2]", "tune.space.ks"),  # (12) has no K_s: law=standard below
+    ("tune.space.kp=[5,1]", "tune.space.kp"),  # reversed
+    ("tune.space.kp=[]", "tune.space.kp"),  # empty
+    ("tune.space.kp=[0,1]", "tune.space.kp"),  # log-uniform needs low > 0
+    ("tune.energy_budget=0", "tune.energy_budget"),
+    ("tune.saturation_budget=-1", "tune.saturation_budget"),
+    ("tune.n_trials=0", "tune.n_trials"),
+    ("tune.n_jobs=0", "tune.n_jobs"),
+    ("tune.nope=1", "tune.nope"),
+    ("tune.reference=nosuch", "tune.reference"),
+])
+def test_bad_input_is_one_line_and_exit_2(override, key, tmp_path, capsys):
+    law = "standard" if "ks" in override else "csma"
+    rc = tune.main([f"controller={law}", override, f"tune.dir={tmp_path / 's'}"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    assert len(err) == 1 and err[0].startswith(f"vmsctl: error: ConfigError: {key}="), err
+    assert not (tmp_path / "s").exists()  # nothing ran, nothing written
+
+
+def test_bad_experiment_override_is_one_line_and_exit_2(tmp_path, capsys):
+    assert tune.main(["controller=nosuch", f"tune.dir={tmp_path}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("vmsctl: error: ConfigError: controller=nosuch")
+
+
+# ---------------------------------------------------------------------------- real studies
+def _env():
+    return dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+
+
+def _tune(args, timeout=180):
+    return subprocess.run([sys.executable, "-m", "benchmarks.tune", *args], cwd=ROOT,
+                          env=_env(), capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def tiny_study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny") / "study"
+    p = _tune([*TINY, f"tune.dir={out}"])
+    assert p.returncode == 0, p.stderr[-3000:]
+    return out, p.stdout
+
+
+def _complete_gains(out: Path) -> list[tuple]:
+    df = pd.read_csv(out / "trials.csv")
+    done = df[df["state"] == "COMPLETE"].sort_values("number")
+    return [tuple(r) for r in done[["kp", "kd", "ks"]].itertuples(index=False)]
+
+
+def test_tiny_study_writes_its_files(tiny_study):
+    out, stdout = tiny_study
+    for name in ("trials.csv", "best.yaml", "objective.png", "pareto.png", "reference.json",
+                 "paper.json", "study.journal"):
+        assert (out / name).stat().st_size > 0, name
+    assert sum(line.startswith("[tune csma] trial ") for line in stdout.splitlines()) == 4
+    df = pd.read_csv(out / "trials.csv")
+    assert list(df["state"]) == ["COMPLETE"] * 4
+    for col in ("objective", "feasible", "status", "kp", "kd", "ks", "pos_mean_cm", "ori_mean",
+                "energy_thrusters", "energy_joints", "saturated_fraction_thrusters"):
+        assert col in df.columns, col
+    assert df["ks"].nunique() == 4  # searched; its range is the csma space
+    lo, hi = yaml.safe_load((tune.TUNE_CONF_DIR / "csma.yaml").read_text())["space"]["ks"]
+    assert df["ks"].between(lo, hi).all()
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    ref = json.loads((out / "reference.json").read_text())
+    assert best["reference"]["law"] == "standard"
+    assert best["reference"]["metrics"]["pos_mean_cm"] == ref["metrics"]["pos_mean_cm"]
+    assert best["plant"] == "aiauv" and best["study"]["seed"] == 0
+    assert best["study"]["trials"] == {"COMPLETE": 4}
+    row = df[df["number"] == best["trial"]].iloc[0]
+    assert best["gain_sets"]["tuned"] == {k: row[k] for k in ("kp", "kd", "ks")}
+    # the best is the feasible trial of least error, else the least objective
+    feas = df[df["feasible"]]
+    want = feas["error"].min() if len(feas) else df["objective"].min()
+    assert best["objective"]["error" if len(feas) else "value"] == pytest.approx(want)
+
+
+def test_best_is_reproduced_by_a_single_run(tiny_study, tmp_path):
+    out, _ = tiny_study
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    cmd = shlex.split(best["reproduce"])
+    assert cmd[:3] == ["python", "-m", "benchmarks.run"]
+    p = subprocess.run([sys.executable, *cmd[1:], f"hydra.run.dir={tmp_path}", "quiet=true"],
+                       cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["provenance"]["config"]["controller"]["kp"] == best["gain_sets"]["tuned"]["kp"]
+    for key, tol in DEFAULT_TOLERANCES.items():
+        assert abs(m[key] - best["metrics"][key]) <= tol.allowed(best["metrics"][key]), key
+
+
+def test_kill_then_the_same_command_completes_the_same_study(tiny_study, tmp_path):
+    out = tmp_path / "study"
+    args = [*TINY, f"tune.dir={out}"]
+    proc = subprocess.Popen([sys.executable, "-m", "benchmarks.tune", *args], cwd=ROOT,
+                            env=_env(), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                            text=True)
+    seen = []
+    deadline = time.monotonic() + 150
+    for line in proc.stdout:  # kill -9 while trial 2 runs (its predecessor just reported)
+        seen.append(line)
+        if line.startswith("[tune csma] trial 1 ") or time.monotonic() > deadline:
+            proc.send_signal(signal.SIGKILL)
+            break
+    proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL, seen
+    p = _tune(args)
+    assert p.returncode == 0, p.stderr[-3000:]
+    df = pd.read_csv(out / "trials.csv")
+    assert (df["state"] == "COMPLETE").sum() == 4  # none lost, none extra
+    assert set(df["state"]) <= {"COMPLETE", "FAIL"}
+    # one worker: the resumed study has the uninterrupted one's trials (same gains, in order)
+    assert _complete_gains(out) == _complete_gains(tiny_study[0])
