@@ -114,6 +114,7 @@ class TuneConf:
     penalty: float = 10.0
     startup_trials: int = 10  # random trials before TPE's model
     plots: bool = True
+    reap_after: float | None = None  # s: a RUNNING trial older than this is lost (any host)
 
 
 # ---------------------------------------------------------------------------- objective
@@ -245,6 +246,8 @@ def _check_tune(t: TuneConf, law: str) -> None:
     _check_number("startup_trials", t.startup_trials, whole=True, minimum=0)
     for key in ("energy_budget", "saturation_budget", "saturation_floor", "penalty"):
         _check_number(key, getattr(t, key))
+    if t.reap_after is not None:
+        _check_number("reap_after", t.reap_after)
     if not (isinstance(t.pos_weight, (int, float)) and 0.0 <= t.pos_weight <= 1.0):
         raise ConfigError("tune.pos_weight", t.pos_weight, "a number in [0, 1]")
     from vmsctl.laws import LAWS
@@ -345,7 +348,7 @@ def study_identity(container: dict, t: TuneConf) -> str:
     n_trials, n_jobs, seed, dir, storage, plots)."""
     keep = {k: v for k, v in dataclasses.asdict(t).items()
             if k not in ("n_trials", "n_jobs", "seed", "dir", "storage", "study_name", "plots",
-                         "startup_trials")}
+                         "startup_trials", "reap_after")}
     text = provenance.canonical_json({"experiment": provenance.experiment_config(container),
                                       "tune": provenance._jsonable(keep)})
     return hashlib.sha256(text.encode()).hexdigest()
@@ -395,13 +398,20 @@ def _alive(worker: dict) -> bool:
     return worker.get("start") is None or _proc_start(pid) == worker.get("start")
 
 
-def _reap(study, law: str) -> None:
-    """Re-queue the trials left RUNNING by a dead worker of this host (call under the lock)."""
+def _reap(study, law: str, reap_after: float | None = None) -> None:
+    """Re-queue the trials left RUNNING by a dead worker of this host, or (``reap_after`` s)
+    by a worker of any host that started them longer ago than that (call under the lock)."""
+    import datetime as dt
+
     from optuna.trial import TrialState
 
     for tr in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         w = tr.user_attrs.get("worker")
-        if w is not None and (w.get("host") != _HOST or _alive(w)):
+        start = tr.datetime_start
+        now = dt.datetime.now(start.tzinfo) if start is not None else None
+        old = reap_after is not None and start is not None and \
+            (now - start).total_seconds() > reap_after
+        if not old and w is not None and (w.get("host") != _HOST or _alive(w)):
             continue
         study.tell(tr.number, state=TrialState.FAIL)
         if tr.params:
@@ -416,7 +426,7 @@ def _ask(study, t: TuneConf, law: str, worker: int, lock: Path):
     from optuna.trial import TrialState
 
     with _locked(lock):
-        _reap(study, law)
+        _reap(study, law, t.reap_after)
         trials = study.get_trials(deepcopy=False,
                                   states=(TrialState.COMPLETE, TrialState.RUNNING))
         n_complete = sum(tr.state == TrialState.COMPLETE for tr in trials)
@@ -553,8 +563,11 @@ def main(argv: list[str] | None = None) -> int:
               f"configuration (status {ref.get('status')}: {ref.get('message')}); pick another "
               "tune.reference", file=sys.stderr, flush=True)
         return 1
-    paper = _cached_run(out / "paper.json", with_gains(container, {}, name=container[
-        "controller"]["gain_set"]), f"{law} with its {container['controller']['gain_set']} gains")
+    paper_container = with_gains(container, {}, name=container["controller"]["gain_set"])
+    paper = (ref if provenance.config_hash(paper_container) == provenance.config_hash(
+        dict(ref_container, quiet=True)) else _cached_run(
+        out / "paper.json", paper_container,
+        f"{law} with its {container['controller']['gain_set']} gains"))
     print(f"[tune {law}] study {t.study_name} in {t.storage or out / 'study.journal'}: "
           f"{t.n_trials} trials, {t.n_jobs} worker(s), seed {t.seed}; reference "
           f"{t.reference} ({t.reference_gain_set}): pos {ref['pos_mean_cm']:.3f} cm, ori "

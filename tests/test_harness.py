@@ -163,12 +163,15 @@ def test_gain_set_switching(hydra_ctx):
         _compose(["controller.gain_set=nosuch"]).controller.kp  # noqa: B018
 
 
-def test_only_the_paper_gain_set_ships():
-    # the paper's gains meet the paper's own tuning criterion on this plant (similar input
-    # energy for (12) and (16)); no separately tuned set is shipped (see the closed-loop notes)
+def test_shipped_gain_sets_are_paper_and_tuned_with_provenance():
+    # `paper` (Section 6) and `tuned` (benchmarks.tune); each tuned set is the best.yaml of its
+    # study, kept next to it in benchmarks/tuned/<plant>-<law>/
     for f in (CONF / "controller").glob("*.yaml"):
         cfg = OmegaConf.load(f)
-        assert list(cfg.gain_sets) == ["paper"], f.name
+        assert list(cfg.gain_sets) == ["paper", "tuned"], f.name
+        best = OmegaConf.load(ROOT / "benchmarks" / "tuned" / f"aiauv-{f.stem}" / "best.yaml")
+        assert best.controller == f.stem
+        assert dict(cfg.gain_sets.tuned) == dict(best.gain_sets.tuned), f.name
 
 
 # ---------------------------------------------------------------------------- provenance
