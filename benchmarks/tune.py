@@ -25,7 +25,9 @@ and its saturated fraction at most ``tune.saturation_budget * max(ref, tune.satu
 limits), so every feasible trial beats every infeasible one while ``error < tune.penalty``; a
 diverged or failed run scores ``10 * tune.penalty`` and is kept as a result.
 
-**Study.** TPE (multivariate, ``tune.startup_trials`` random trials first), log-uniform gains
+**Study.** The first trial of a new study runs the composed config's gains (the paper's;
+``tune.enqueue_paper=false`` to skip), then TPE (multivariate, ``tune.startup_trials`` random
+trials first), log-uniform gains
 rounded to 4 significant digits (so ``best.yaml`` reproduces the trial exactly). The study lives
 in ``tune.dir`` (an Optuna journal file ``study.journal``) or in ``tune.storage`` (any Optuna
 storage URL, e.g. ``sqlite:///study.db`` or ``postgresql://...``). ``tune.n_jobs`` worker
@@ -37,11 +39,12 @@ under a file lock in ``tune.dir``, so workers never overshoot). A study whose co
 (experiment, space, budgets, objective) differs from the one in the storage is refused.
 
 **Reproducibility.** Each proposal is drawn by a TPE sampler seeded with ``(tune.seed, number
-of complete trials, worker index)`` and every run is deterministic, so with ``tune.n_jobs=1``
-the same command gives the same trials (also after a kill and resume: the re-queued trial has
-the same gains, and the proposals after it see the same history). With ``n_jobs > 1`` every
-trial's metrics are reproducible from its gains, but which worker proposes next depends on
-timing, so the sequence of trials (and possibly the best) is not.
+of complete trials, worker index)`` (indices start at ``tune.worker_offset``: give each command
+sharing one storage, e.g. each Slurm array task, its own) and every run is deterministic, so
+with ``tune.n_jobs=1`` the same command gives the same trials (also after a kill and resume:
+the re-queued trial has the same gains, and the proposals after it see the same history).
+With ``n_jobs > 1`` every trial's metrics are reproducible from its gains, but which worker
+proposes next depends on timing, so the sequence of trials (and possibly the best) is not.
 
 **Output** in ``tune.dir``: ``trials.csv``, ``best.yaml`` (:mod:`benchmarks.tune_report`),
 ``objective.png`` (objective vs trial) and ``pareto.png`` (error vs energy with the reference
@@ -115,6 +118,8 @@ class TuneConf:
     startup_trials: int = 10  # random trials before TPE's model
     plots: bool = True
     reap_after: float | None = None  # s: a RUNNING trial older than this is lost (any host)
+    worker_offset: int = 0  # added to the worker indices (one per Slurm array task)
+    enqueue_paper: bool = True  # a new study's first trial: the composed config's gains
 
 
 # ---------------------------------------------------------------------------- objective
@@ -244,6 +249,7 @@ def _check_tune(t: TuneConf, law: str) -> None:
     _check_number("n_jobs", t.n_jobs, whole=True, minimum=1)
     _check_number("seed", t.seed, whole=True, minimum=0)
     _check_number("startup_trials", t.startup_trials, whole=True, minimum=0)
+    _check_number("worker_offset", t.worker_offset, whole=True, minimum=0)
     for key in ("energy_budget", "saturation_budget", "saturation_floor", "penalty"):
         _check_number(key, getattr(t, key))
     if t.reap_after is not None:
@@ -348,7 +354,7 @@ def study_identity(container: dict, t: TuneConf) -> str:
     n_trials, n_jobs, seed, dir, storage, plots)."""
     keep = {k: v for k, v in dataclasses.asdict(t).items()
             if k not in ("n_trials", "n_jobs", "seed", "dir", "storage", "study_name", "plots",
-                         "startup_trials", "reap_after")}
+                         "startup_trials", "reap_after", "worker_offset", "enqueue_paper")}
     text = provenance.canonical_json({"experiment": provenance.experiment_config(container),
                                       "tune": provenance._jsonable(keep)})
     return hashlib.sha256(text.encode()).hexdigest()
@@ -434,15 +440,31 @@ def _ask(study, t: TuneConf, law: str, worker: int, lock: Path):
             return None
         # SeedSequence: nearby integer seeds give correlated first draws of MT19937
         seed = int(np.random.SeedSequence([t.seed, n_complete, worker]).generate_state(1)[0])
-        study.sampler = optuna.samplers.TPESampler(
-            seed=seed, n_startup_trials=t.startup_trials, multivariate=True,
-            constant_liar=t.n_jobs > 1)
+        study.sampler = optuna.samplers.TPESampler(  # constant liar: no effect with 1 worker
+            seed=seed, n_startup_trials=t.startup_trials, multivariate=True, constant_liar=True)
         trial = study.ask()
         gains = {g: float(f"{trial.suggest_float(g, lo, hi, log=True):.4g}")
                  for g, (lo, hi) in t.space.items()}
         trial.set_user_attr("worker", {"host": _HOST, "pid": os.getpid(),
                                        "start": _proc_start(os.getpid()), "index": worker})
         return trial, gains
+
+
+def _enqueue_start(t: TuneConf, out: Path, identity: str, ctrl: dict, law: str) -> None:
+    """Queue the composed config's gains (the paper's, by default) as a new study's first
+    trial (a known, usually feasible start for TPE); not on resume."""
+    start = {g: ctrl[g] for g in t.space}
+    inside = all(isinstance(v, (int, float)) and lo <= v <= hi
+                 for v, (lo, hi) in zip(start.values(), t.space.values(), strict=True))
+    with _locked(out / ".tune.lock"):
+        study = _open_study(t, out, identity)
+        if study.get_trials(deepcopy=False):
+            return
+        if not inside:
+            print(f"[tune {law}] the {ctrl['gain_set']} gains {start} are outside tune.space: "
+                  "not queued as the first trial", flush=True)
+            return
+        study.enqueue_trial(start, user_attrs={"enqueued": ctrl["gain_set"]})
 
 
 def _progress(law, trial, n_trials, worker, m, s, best) -> str:
@@ -482,7 +504,12 @@ def worker_loop(container: dict, tconf: dict, ref: dict, law: str, out_dir: str,
         trial.set_user_attr("metrics", m)
         trial.set_user_attr("score", provenance._jsonable(s))
         trial.set_user_attr("gains", {g: container["controller"][g] for g in GAINS} | gains)
-        study.tell(trial, s["objective"])
+        try:
+            study.tell(trial, s["objective"])
+        except ValueError as exc:  # reaped meanwhile (tune.reap_after too short): re-queued
+            print(f"[tune {law}] trial {trial.number} finished after it was reaped "
+                  f"({exc}); its re-queued copy counts instead", flush=True)
+            continue
         done += 1
         try:
             best = study.best_value
@@ -493,11 +520,12 @@ def worker_loop(container: dict, tconf: dict, ref: dict, law: str, out_dir: str,
 
 def _run_workers(args: tuple, n_jobs: int, law: str) -> int:
     """``n_jobs`` worker processes (spawned); the number of workers that did not exit 0."""
+    offset = args[1]["worker_offset"]
     if n_jobs == 1:
-        worker_loop(*args, 0)
+        worker_loop(*args, offset)
         return 0
     ctx = multiprocessing.get_context("spawn")
-    procs = [ctx.Process(target=worker_loop, args=(*args, i), name=f"tune-worker-{i}")
+    procs = [ctx.Process(target=worker_loop, args=(*args, offset + i), name=f"tune-worker-{i}")
              for i in range(n_jobs)]
     for p in procs:
         p.start()
@@ -556,6 +584,8 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"vmsctl: error: {brun.error_message(exc)}", file=sys.stderr, flush=True)
         return 2
+    if t.enqueue_paper:
+        _enqueue_start(t, out, identity, container["controller"], law)
     t0 = time.perf_counter()
     ref = _cached_run(out / "reference.json", ref_container, "the reference law")
     if ref.get("status") != "ok":

@@ -48,7 +48,8 @@ def trials_frame(study) -> pd.DataFrame:
         row.update({k: s.get(k) for k in _SCORE_COLS})
         row.update({k: g.get(k, _round(tr.params.get(k))) for k in GAINS})
         w = ua.get("worker") or {}
-        row.update(retry_of=ua.get("retry_of"), worker=w.get("index"),
+        row.update(retry_of=ua.get("retry_of"), enqueued=ua.get("enqueued"),
+                   worker=w.get("index"),
                    worker_pid=w.get("pid"))
         row.update({k: v for k, v in m.items() if k not in ("status",)})
         rows.append(row)
@@ -159,7 +160,7 @@ def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, iden
                   "trials": {k: int(v) for k, v in n.items()}, "n_trials": t.n_trials,
                   "n_jobs": t.n_jobs, "seed": t.seed, "identity": identity,
                   "sampler": f"TPESampler(multivariate=True, n_startup_trials="
-                             f"{t.startup_trials}, constant_liar={t.n_jobs > 1}), seeded per "
+                             f"{t.startup_trials}, constant_liar=True), seeded per "
                              "proposal with (seed, complete trials, worker)",
                   "optuna": optuna.__version__},
         "provenance": {"commit": git.get("commit"), "dirty": git.get("dirty"),
@@ -177,7 +178,7 @@ def _plots(df: pd.DataFrame, out: Path, t, ref: dict, paper: dict, best) -> None
     from benchmarks.tune import score
 
     done = df[df["state"] == "COMPLETE"].sort_values("number")
-    law = out.name
+    law = t.study_name or out.name
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ok = done["status"] == "ok"
     feas = done["feasible"].astype(bool)

@@ -69,6 +69,7 @@ def test_pareto_front():
     ("tune.saturation_budget=-1", "tune.saturation_budget"),
     ("tune.n_trials=0", "tune.n_trials"),
     ("tune.n_jobs=0", "tune.n_jobs"),
+    ("tune.worker_offset=-1", "tune.worker_offset"),
     ("tune.nope=1", "tune.nope"),
     ("tune.reference=nosuch", "tune.reference"),
 ])
