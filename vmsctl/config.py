@@ -5,10 +5,10 @@ schema of ``config.yaml``, so a misspelt key or a wrong type is rejected by Hydr
 :func:`vmsctl.simulate.run_experiment` takes the same object (or a plain dict / DictConfig with
 these keys). Defaults are the paper's conditions (Section 6) with the CSMA law.
 
-Gain sets (``controller.gain_set``): ``paper`` are the paper's values (Section 6), the only set
-shipped: on this plant they already meet the paper's own tuning criterion (the laws' inputs are
-of similar size: thruster energy of (16) within 11 % of (12)), so no separately tuned set
-exists; users add their own under ``controller.gain_sets``.
+Gain sets (``controller.gain_set``): ``paper`` are the paper's values (Section 6); ``tuned`` are
+the best gains of a ``benchmarks.tune`` study on the AIAUV under the paper's fairness criterion
+(energy and saturation budgets relative to (12) with its paper gains), with provenance in
+``benchmarks/tuned/aiauv-<law>/best.yaml``; users add their own under ``controller.gain_sets``.
 """
 
 from __future__ import annotations

@@ -13,6 +13,11 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
+  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+    # (error 0.186 vs the paper gains' 0.186; (12) paper = 1); provenance: benchmarks/tuned/aiauv-csma/best.yaml
+    kp: 3.0
+    kd: 3.0
+    ks: 5.0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}

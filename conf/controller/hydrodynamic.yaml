@@ -13,6 +13,11 @@ gain_sets:
     kp: 1.2
     kd: 200.0
     ks: 0.0
+  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+    # (error 0.393 vs the paper gains' 2.39; (12) paper = 1); provenance: benchmarks/tuned/aiauv-hydrodynamic/best.yaml
+    kp: 0.6459
+    kd: 596.0
+    ks: 0.0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}

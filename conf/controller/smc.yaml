@@ -13,6 +13,11 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
+  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: NO feasible trial: the least infeasible one
+    # (error 0.56 vs the paper gains' 0.189; (12) paper = 1); provenance: benchmarks/tuned/aiauv-smc/best.yaml
+    kp: 2.151
+    kd: 14.93
+    ks: 2.49
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
