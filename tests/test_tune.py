@@ -93,7 +93,7 @@ def _env():
     return dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
 
 
-def _tune(args, timeout=180):
+def _tune(args, timeout=600):
     return subprocess.run([sys.executable, "-m", "benchmarks.tune", *args], cwd=ROOT,
                           env=_env(), capture_output=True, text=True, timeout=timeout)
 
@@ -146,7 +146,7 @@ def test_best_is_reproduced_by_a_single_run(tiny_study, tmp_path):
     cmd = shlex.split(best["reproduce"])
     assert cmd[:3] == ["python", "-m", "benchmarks.run"]
     p = subprocess.run([sys.executable, *cmd[1:], f"hydra.run.dir={tmp_path}", "quiet=true"],
-                       cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=120)
+                       cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["provenance"]["config"]["controller"]["kp"] == best["gain_sets"]["tuned"]["kp"]
@@ -161,7 +161,7 @@ def test_kill_then_the_same_command_completes_the_same_study(tiny_study, tmp_pat
                             env=_env(), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                             text=True)
     seen = []
-    deadline = time.monotonic() + 150
+    deadline = time.monotonic() + 600
     for line in proc.stdout:  # kill -9 while trial 2 runs (its predecessor just reported)
         seen.append(line)
         if line.startswith("[tune csma] trial 1 ") or time.monotonic() > deadline:

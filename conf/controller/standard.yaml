@@ -13,6 +13,11 @@ gain_sets:
     kp: 1.2
     kd: 200.0
     ks: 0.0
+  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+    # (error 0.254 vs the paper gains' 1; (12) paper = 1); provenance: benchmarks/tuned/aiauv-standard/best.yaml
+    kp: 2.883
+    kd: 374.1
+    ks: 0.0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
