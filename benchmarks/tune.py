@@ -306,6 +306,12 @@ def run_metrics(container: dict) -> dict:
         cause = exc.__cause__ if isinstance(exc, brun._BuildError) else exc
         m, status, message = {}, "failed", brun.error_message(cause)
     out = {k: provenance._jsonable(m.get(k)) for k in _RUN_METRICS}
+    for k, v in m.items():  # every other scalar metric of the run (e.g. pos_rate), lists joined
+        if k not in out and k not in ("controller", "message"):
+            if isinstance(v, (list, tuple)):
+                v = "; ".join(map(str, v))
+            if v is None or isinstance(v, (int, float, str, bool)):
+                out[k] = provenance._jsonable(v)
     out["wall_time"] = out["wall_time"] if out["wall_time"] is not None else \
         time.perf_counter() - t0
     out.update(status=status, message=message or "")

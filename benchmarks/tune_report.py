@@ -99,10 +99,13 @@ def reproduce_command(exp_overrides: list[str], gains: dict, name: str = "tuned"
 
 
 def _metric_subset(m: dict) -> dict:
-    keys = ("status", "pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max",
-            "ori_std", "energy_thrusters", "energy_joints", "saturated_fraction_thrusters",
+    """The gate's metrics (benchmarks.regress) and the budgets' inputs of one run."""
+    from benchmarks.regress import DEFAULT_TOLERANCES
+
+    keys = ("status", *DEFAULT_TOLERANCES, "saturated_fraction_thrusters",
             "saturated_fraction_joints")
-    return {k: provenance._jsonable(m.get(k)) for k in keys}
+    return {k: provenance._jsonable(_plain(m.get(k))) for k in dict.fromkeys(keys)
+            if k in m}
 
 
 def _plain(x):
