@@ -109,7 +109,7 @@ class TuneConf:
     study_name: str | None = None  # default <plant>-<law>-<scenario>
     space: dict = field(default_factory=dict)  # gain -> [low, high], log-uniform
     reference: str = "standard"  # the reference law (same plant and conditions)
-    reference_gain_set: str = "paper"
+    reference_gain_set: str | None = None  # default: the plant's (plant.gain_set)
     energy_budget: float = 1.2  # energy proxy <= budget x reference's (thrusters, joints each)
     saturation_budget: float = 1.5  # saturated fraction <= budget x max(ref, floor)
     saturation_floor: float = 0.01
@@ -556,8 +556,9 @@ def _setup(argv: list[str]):
     plant, scen = container["plant"]["name"], container["scenario"]["name"]
     t.study_name = t.study_name or f"{plant}-{law}-{scen}"
     t.dir = str(Path(t.dir or f"studies/{t.study_name}"))
-    ref_container = compose_experiment(_law_overrides(exp_over) + [
-        f"controller={t.reference}", f"controller.gain_set={t.reference_gain_set}"])
+    ref_container = compose_experiment(_law_overrides(exp_over) + [f"controller={t.reference}"] + (
+        [f"controller.gain_set={t.reference_gain_set}"] if t.reference_gain_set else []))
+    t.reference_gain_set = ref_container["controller"]["gain_set"]
     brun.build_experiment(with_gains(container, {g: lo for g, (lo, _) in t.space.items()}))
     return exp_over, container, law, t, ref_container
 

@@ -54,6 +54,10 @@ EXPECTED = {
     "scenario": {
         "paper": {"duration": 20.0, "transient": 5.0, "ee_period": 10.0},
         "short": {"duration": 7.0, "transient": 5.0, "ee_period": 10.0},
+        "uvms": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.05, 0.0, 0.0]},
+        "uvms_short": {"duration": 4.0, "transient": 3.0},
+        "space": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.2, 0.0, 0.0]},
+        "space_short": {"duration": 4.0, "transient": 3.0},
     },
     "sim": {
         "default": {"timestep": 0.001, "integrator": "RK4", "control": "callback"},
@@ -62,6 +66,8 @@ EXPECTED = {
     "plant": {
         "aiauv": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": True},
         "aiauv_linear": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": False},
+        "uvms": {"mjcf": "mjcf/uvms/uvms.xml", "keyframe": "work", "gain_set": "uvms"},
+        "space": {"mjcf": "mjcf/space/space.xml", "keyframe": "work", "gain_set": "space"},
     },
 }
 
@@ -163,12 +169,17 @@ def test_gain_set_switching(hydra_ctx):
         _compose(["controller.gain_set=nosuch"]).controller.kp  # noqa: B018
 
 
-def test_shipped_gain_sets_are_paper_and_tuned_with_provenance():
-    # `paper` (Section 6) and `tuned` (benchmarks.tune); each tuned set is the best.yaml of its
-    # study, kept next to it in benchmarks/tuned/<plant>-<law>/
+def test_gain_sets_are_the_papers_one_per_new_plant_and_tuned():
+    # `paper` (Section 6) for the AIAUV, one set per further plant (conf/plant/*.yaml with its
+    # own `gain_set`, issue 12), and `tuned` (benchmarks.tune on the AIAUV, issue 14): each tuned
+    # set is the best.yaml of its study, kept next to it in benchmarks/tuned/aiauv-<law>/
+    plant_sets = {OmegaConf.load(f).get("gain_set", "paper")
+                  for f in (CONF / "plant").glob("*.yaml")}
+    assert plant_sets == {"paper", "uvms", "space"}
     for f in (CONF / "controller").glob("*.yaml"):
         cfg = OmegaConf.load(f)
-        assert list(cfg.gain_sets) == ["paper", "tuned"], f.name
+        assert set(cfg.gain_sets) == plant_sets | {"tuned"}, f.name
+        assert OmegaConf.to_container(cfg)["gain_set"] == "${plant.gain_set}", f.name
         best = OmegaConf.load(ROOT / "benchmarks" / "tuned" / f"aiauv-{f.stem}" / "best.yaml")
         assert best.controller == f.stem
         assert dict(cfg.gain_sets.tuned) == dict(best.gain_sets.tuned), f.name
