@@ -183,12 +183,12 @@ def test_gain_set_switching(hydra_ctx):
         _compose(["controller.gain_set=nosuch"]).controller.kp  # noqa: B018
 
 
-def test_gain_sets_are_the_papers_and_one_per_new_plant():
-    # on the AIAUV the paper's gains meet the paper's own tuning criterion (similar input
-    # energy for (12) and (16)), so no separately tuned AIAUV set is shipped; each further plant
-    # (conf/plant/*.yaml with its own `gain_set`) has its set in every law of Table 1 (issue 12).
-    # The baselines (issue 13) have AIAUV gains only (`paper`, and tpik's literature set
-    # `published`); on another plant they run with those until sets are added.
+def test_gain_sets_are_the_papers_one_per_new_plant_and_tuned():
+    # `paper` (Section 6) for the AIAUV, one set per further plant (conf/plant/*.yaml with its
+    # own `gain_set`, issue 12), and `tuned` (benchmarks.tune on the AIAUV, issue 14) for the four
+    # laws of Table 1: each tuned set is the best.yaml of its study, kept next to it in
+    # benchmarks/tuned/aiauv-<law>/. The baselines (issue 13) have AIAUV gains only (`paper`, and
+    # tpik's literature set `published`); on another plant they run with those until sets are added.
     from vmsctl.baselines import BASELINE_LAWS
 
     plant_sets = {OmegaConf.load(f).get("gain_set", "paper")
@@ -200,8 +200,11 @@ def test_gain_sets_are_the_papers_and_one_per_new_plant():
             sets = list(cfg.gain_sets)
             assert sets[0] == "paper" and set(sets) <= {"paper", "published"}, f.name
             continue
-        assert set(cfg.gain_sets) == plant_sets, f.name
+        assert set(cfg.gain_sets) == plant_sets | {"tuned"}, f.name
         assert OmegaConf.to_container(cfg)["gain_set"] == "${plant.gain_set}", f.name
+        best = OmegaConf.load(ROOT / "benchmarks" / "tuned" / f"aiauv-{f.stem}" / "best.yaml")
+        assert best.controller == f.stem
+        assert dict(cfg.gain_sets.tuned) == dict(best.gain_sets.tuned), f.name
 
 
 # ---------------------------------------------------------------------------- provenance

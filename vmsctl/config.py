@@ -6,9 +6,10 @@ schema of ``config.yaml``, so a misspelt key or a wrong type is rejected by Hydr
 these keys). Defaults are the paper's conditions (Section 6) with the CSMA law.
 
 Gain sets (``controller.gain_set``, by default the plant's ``plant.gain_set``): ``paper`` are
-the paper's values (Section 6), the AIAUV's set: on that plant they already meet the paper's own
-tuning criterion (the laws' inputs are of similar size: thruster energy of (16) within 11 % of
-(12)), so no separately tuned AIAUV set exists. The UVMS and the space plant have their own sets
+the paper's values (Section 6), the AIAUV's set. ``tuned`` are the best gains of a
+``benchmarks.tune`` study on the AIAUV under the paper's fairness criterion (energy and
+saturation budgets relative to (12) with its paper gains), with provenance in
+``benchmarks/tuned/aiauv-<law>/best.yaml``. The UVMS and the space plant have their own sets
 (``uvms``, ``space``: the lambda_rate procedure of :mod:`benchmarks.doctor`); users add their own
 under ``controller.gain_sets``.
 """

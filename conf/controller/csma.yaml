@@ -13,6 +13,11 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
+  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+    # (error 0.186 vs the paper gains' 0.186; (12) paper = 1); provenance: benchmarks/tuned/aiauv-csma/best.yaml
+    kp: 3.0
+    kd: 3.0
+    ks: 5.0
   uvms:  # lambda_rate procedure (benchmarks/doctor.py: lambda_rate_gains; mjcf/uvms/README.md)
     kp: 3
     kd: [[6.35, 3.08, 3.9, 0.0329, 1.37, 0.345], [15.1, 14.9, 19, 2.99, 7.07, 6.77], 0.0125, 0.0437, 0.0165, 0.00823]

@@ -13,6 +13,11 @@ gain_sets:
     kp: 1.2
     kd: 200.0
     ks: 0.0
+  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+    # (error 0.393 vs the paper gains' 2.39; (12) paper = 1); provenance: benchmarks/tuned/aiauv-hydrodynamic/best.yaml
+    kp: 0.6459
+    kd: 596.0
+    ks: 0.0
   uvms:  # lambda_rate procedure (benchmarks/doctor.py: lambda_rate_gains; mjcf/uvms/README.md)
     kp: 1.2
     kd: [[424, 205, 260, 2.19, 91.3, 23], [1010, 991, 1270, 200, 471, 451], 0.83, 2.91, 1.1, 0.549]

@@ -13,6 +13,11 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
+  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: NO feasible trial: the least infeasible one
+    # (error 0.56 vs the paper gains' 0.189; (12) paper = 1); provenance: benchmarks/tuned/aiauv-smc/best.yaml
+    kp: 2.151
+    kd: 14.93
+    ks: 2.49
   uvms:  # lambda_rate procedure (benchmarks/doctor.py: lambda_rate_gains; mjcf/uvms/README.md)
     kp: 3
     kd: [[6.35, 3.08, 3.9, 0.0329, 1.37, 0.345], [15.1, 14.9, 19, 2.99, 7.07, 6.77], 0.0125, 0.0437, 0.0165, 0.00823]
