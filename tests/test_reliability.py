@@ -82,7 +82,8 @@ MJCFS = {
 # (id, overrides, texts the one stderr line must contain); "{nofree}" etc: tiny MJCF paths
 BAD_INPUT = [
     ("group_option", ["controller=pid"],
-     ["ConfigError: controller=pid is invalid: expected one of csma, hydrodynamic, smc, standard"]),
+     ["ConfigError: controller=pid is invalid: expected one of csma, gsta, hydrodynamic, osc, "
+      "osc_successive, smc, sta, standard, tpik"]),
     ("misspelt_key", ["controller.kpp=1"],
      ["ConfigError: controller.kpp=1 is not a config key: expected a key of controller (one of "
       "name, gain_set", "did you mean controller.kp?"]),
@@ -128,8 +129,8 @@ BAD_INPUT = [
      ["ConfigError: sim.control_rate=300.0 is invalid: expected a rate whose period is a whole "
       "multiple of sim.timestep=0.001 s"]),
     ("controller_name", ["controller.name=nosuch"],
-     ["ConfigError: controller.name='nosuch' is invalid: expected one of ['csma', "
-      "'hydrodynamic', 'smc', 'standard']"]),
+     ["ConfigError: controller.name='nosuch' is invalid: expected one of ['csma', 'gsta', "
+      "'hydrodynamic', 'osc', 'osc_successive', 'smc', 'sta', 'standard', 'tpik']"]),
     ("task_kind", ["scenario.tasks=[ee_pose,foo]"],
      ["ConfigError: scenario.tasks=['ee_pose', 'foo'] is invalid: expected task kinds from "
       "['ee_pose', 'base_pose', 'joints', 'ee_position', 'base_position'] (unknown: 'foo')"]),
@@ -317,9 +318,9 @@ def test_multirun_composition_error_stops_before_any_job(bad_runs):
     r, out = bad_runs["multirun_compose"]
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines() == [
-        "vmsctl: error: ConfigError: controller=pid is invalid: expected one of csma, "
-        "hydrodynamic, smc, standard (the options of config group 'controller', Hydra: could "
-        "not find 'controller/pid')"]
+        "vmsctl: error: ConfigError: controller=pid is invalid: expected one of csma, gsta, "
+        "hydrodynamic, osc, osc_successive, smc, sta, standard, tpik (the options of config "
+        "group 'controller', Hydra: could not find 'controller/pid')"]
     assert not list(out.glob("*/metrics.json"))  # Hydra composes every job before the first
 
 
