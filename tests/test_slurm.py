@@ -131,6 +131,59 @@ def test_second_submit_skips_finished_jobs(slurm_sweep):
     assert _metrics(d, 3)["status"] == "failed"
 
 
+# two Slurm array tasks sharing one study (README "Several hosts (Slurm)", the submitit form)
+_TUNE_TINY = ["controller=csma", "scenario=short", "scenario.duration=1.5",
+              "scenario.transient=0.5", "tune.n_trials=4", "tune.startup_trials=2",
+              "tune.n_jobs=1", "tune.reap_after=600"]
+
+
+@pytest.fixture(scope="module")
+def slurm_study(tmp_path_factory):
+    """Two array tasks of ``benchmarks.tune.main`` submitted with submitit as the README shows:
+    (study dir, the tasks' exit codes, their Slurm job ids, the tasks' stdout)."""
+    submitit = pytest.importorskip("submitit")
+    from benchmarks import tune
+
+    out = tmp_path_factory.mktemp("slurm_study") / "study"
+    ex = submitit.AutoExecutor(folder=out / "slurm")
+    ex.update_parameters(slurm_partition="cpu", timeout_min=10, cpus_per_task=1,
+                         slurm_array_parallelism=2)
+    args = [*_TUNE_TINY, f"tune.dir={out}"]
+    jobs = ex.map_array(tune.main, [args + [f"tune.worker_offset={i}"] for i in range(2)])
+    rcs = [j.result() for j in jobs]
+    return out, rcs, [j.job_id for j in jobs], [j.stdout() or "" for j in jobs]
+
+
+@needs_cluster
+def test_two_slurm_workers_share_one_study(slurm_study):
+    import optuna
+    import yaml
+
+    out, rcs, job_ids, stdouts = slurm_study
+    assert rcs == [0, 0], stdouts
+    assert len(set(job_ids)) == 2 and all("_" in j for j in job_ids)  # one array, two tasks
+    # the storage: exactly n_trials COMPLETE, nothing left RUNNING/WAITING, nothing failed
+    storage = optuna.storages.JournalStorage(
+        optuna.storages.journal.JournalFileBackend(str(out / "study.journal")))
+    (summary,) = optuna.get_all_study_summaries(storage)
+    states = [tr.state.name for tr in optuna.load_study(
+        study_name=summary.study_name, storage=storage).get_trials(deepcopy=False)]
+    assert states == ["COMPLETE"] * 4
+    # trials.csv: the same four, numbered 0..3 once each, distinct gains, from both workers
+    df = pd.read_csv(out / "trials.csv")
+    assert sorted(df["number"]) == [0, 1, 2, 3] and list(df["state"]) == ["COMPLETE"] * 4
+    assert not df.duplicated(["kp", "kd", "ks"]).any()
+    assert set(df["worker"]) == {0, 1}, df[["number", "worker", "worker_pid"]]
+    assert df.groupby("worker")["worker_pid"].nunique().eq(1).all()
+    assert df["worker_pid"].nunique() == 2
+    for i, text in enumerate(stdouts):  # each task's own progress lines name it
+        assert f"(worker {i})" in text, text[-2000:]
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    assert best["study"]["trials"] == {"COMPLETE": 4}
+    row = df[df["number"] == best["trial"]].iloc[0]
+    assert best["gain_sets"]["tuned"] == {k: row[k] for k in ("kp", "kd", "ks")}
+
+
 # ---------------------------------------------------------------------- without a cluster
 def test_squeue_watcher_reads_states_reasons_and_left_jobs():
     pytest.importorskip("submitit")
