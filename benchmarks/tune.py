@@ -613,8 +613,11 @@ def main(argv: list[str] | None = None) -> int:
                        t.n_jobs, law)
     from benchmarks import tune_report
 
-    summary = tune_report.write_outputs(out, t, container, exp_over, ref_container, ref, paper,
-                                        identity, wall=time.perf_counter() - t0)
+    # under the ask lock: with several commands on one study (Slurm tasks), the last to stop
+    # reads the study last and so writes last; a slower one's older snapshot cannot win
+    with _locked(out / ".tune.lock"):
+        summary = tune_report.write_outputs(out, t, container, exp_over, ref_container, ref,
+                                            paper, identity, wall=time.perf_counter() - t0)
     print(summary, flush=True)
     return 1 if bad else 0
 
