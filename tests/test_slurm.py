@@ -8,7 +8,10 @@ table), one with bad input (``controller.kp=-1``: recorded as failed by the harn
 kept) and one that Slurm cancels before it starts (``scancel`` in the job's setup line: recorded
 as failed with Slurm's state, the others kept, the table still written); a second submit into
 the same dir skips the finished jobs. No ``sacct`` warning may appear (the cluster has no
-accounting; the launcher polls with ``squeue``).
+accounting; the launcher polls with ``squeue``). Two array tasks of ``benchmarks.tune``
+(submitted with submitit as README's "Several hosts (Slurm)" shows) share one tiny study: exactly
+``tune.n_trials`` COMPLETE trials in the journal and in trials.csv, none lost or repeated, both
+workers contributed, best.yaml written.
 
 The watcher's parsing, the failure message and the script's one-line errors are tested without
 a cluster.
@@ -17,6 +20,7 @@ a cluster.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import shutil
 import subprocess
@@ -140,9 +144,11 @@ _TUNE_TINY = ["controller=csma", "scenario=short", "scenario.duration=1.5",
 @pytest.fixture(scope="module")
 def slurm_study(tmp_path_factory):
     """Two array tasks of ``benchmarks.tune.main`` submitted with submitit as the README shows:
-    (study dir, the tasks' exit codes, their Slurm job ids, the tasks' stdout)."""
+    (study dir, the tasks' exit codes, their Slurm job ids, the tasks' stdout, submitit's log
+    messages while waiting)."""
     submitit = pytest.importorskip("submitit")
     from benchmarks import tune
+    from hydra_plugins.vmsctl_launcher.slurm_launcher import squeue_watcher
 
     out = tmp_path_factory.mktemp("slurm_study") / "study"
     ex = submitit.AutoExecutor(folder=out / "slurm")
@@ -150,8 +156,28 @@ def slurm_study(tmp_path_factory):
                          slurm_array_parallelism=2)
     args = [*_TUNE_TINY, f"tune.dir={out}"]
     jobs = ex.map_array(tune.main, [args + [f"tune.worker_offset={i}"] for i in range(2)])
-    rcs = [j.result() for j in jobs]
-    return out, rcs, [j.job_id for j in jobs], [j.stdout() or "" for j in jobs]
+    watcher = squeue_watcher()  # README: no accounting here, poll squeue (no sacct warnings)
+    for j in jobs:
+        j.watcher = watcher
+        watcher.register_job(j.job_id)
+    seen = _Records()
+    logging.getLogger("submitit").addHandler(seen)
+    try:
+        rcs = [j.result() for j in jobs]
+    finally:
+        logging.getLogger("submitit").removeHandler(seen)
+    return out, rcs, [j.job_id for j in jobs], [j.stdout() or "" for j in jobs], seen.lines
+
+
+class _Records(logging.Handler):
+    """The messages of a logger, kept."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.lines: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.lines.append(record.getMessage())
 
 
 @needs_cluster
@@ -159,8 +185,9 @@ def test_two_slurm_workers_share_one_study(slurm_study):
     import optuna
     import yaml
 
-    out, rcs, job_ids, stdouts = slurm_study
+    out, rcs, job_ids, stdouts, logged = slurm_study
     assert rcs == [0, 0], stdouts
+    assert not [m for m in logged if "sacct" in m], logged[:3]
     assert len(set(job_ids)) == 2 and all("_" in j for j in job_ids)  # one array, two tasks
     # the storage: exactly n_trials COMPLETE, nothing left RUNNING/WAITING, nothing failed
     storage = optuna.storages.JournalStorage(
