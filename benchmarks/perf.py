@@ -155,9 +155,11 @@ def cli_wall(duration: float, repeats: int = CLI_REPEATS, *extra: str) -> float:
     best = math.inf
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
+            # the transient is at most half the run (a 0.1 s job must not be refused for an
+            # empty steady state; the 20 s job keeps the paper's 5 s)
             cmd = [sys.executable, "-m", "benchmarks.run", "controller=csma",
-                   f"scenario.duration={duration}", "quiet=true", f"hydra.run.dir={tmp}/{i}",
-                   *extra]
+                   f"scenario.duration={duration}", f"scenario.transient={min(5.0, duration / 2)}",
+                   "quiet=true", f"hydra.run.dir={tmp}/{i}", *extra]
             t0 = time.perf_counter()
             subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
             best = min(best, time.perf_counter() - t0)
