@@ -221,6 +221,15 @@ def snake_xml(p: SnakeParams | None = None, model_name: str = "aiauv") -> str:
     return "\n".join(out) + "\n"
 
 
+def write_xml(xml: str, out: str) -> None:
+    """A generator's output: to stdout for ``out == "-"``, else to the file ``out``."""
+    if out == "-":
+        print(xml, end="")
+    else:
+        with open(out, "w") as fh:
+            fh.write(xml)
+
+
 def main(argv: list[str] | None = None) -> None:
     import argparse
 
@@ -228,12 +237,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--n-joints", type=int, default=8)
     ap.add_argument("--out", default="-", help="output file (default: stdout)")
     a = ap.parse_args(argv)
-    xml = snake_xml(SnakeParams(n_joints=a.n_joints))
-    if a.out == "-":
-        print(xml, end="")
-    else:
-        with open(a.out, "w") as fh:
-            fh.write(xml)
+    write_xml(snake_xml(SnakeParams(n_joints=a.n_joints)), a.out)
 
 
 if __name__ == "__main__":

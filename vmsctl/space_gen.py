@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .mjcf_gen import _f, _vec
+from .mjcf_gen import _f, _vec, write_xml
 
 __all__ = ["SpaceParams", "SpaceLink", "space_xml"]
 
@@ -156,12 +156,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="-", help="output file (default: stdout)")
     a = ap.parse_args(argv)
-    xml = space_xml()
-    if a.out == "-":
-        print(xml, end="")
-    else:
-        with open(a.out, "w") as fh:
-            fh.write(xml)
+    write_xml(space_xml(), a.out)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from .mjcf_gen import _f, _vec
+from .mjcf_gen import _f, _vec, write_xml
 
 __all__ = ["UVMSParams", "ArmLink", "uvms_xml", "fit_fluid", "axis_damping", "THRUSTERS"]
 
@@ -364,12 +364,7 @@ def main(argv: list[str] | None = None) -> None:
             print(f"{ax}: linear {L[k]:.4g} (published {q.linear_damping[k]}), "
                   f"quadratic {Q[k]:.4g} (published {q.quadratic_damping[k]})")
         return
-    xml = uvms_xml()
-    if a.out == "-":
-        print(xml, end="")
-    else:
-        with open(a.out, "w") as fh:
-            fh.write(xml)
+    write_xml(uvms_xml(), a.out)
 
 
 if __name__ == "__main__":
