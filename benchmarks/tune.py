@@ -82,13 +82,24 @@ from vmsctl import provenance
 from vmsctl.errors import ConfigError, VmsctlError
 
 __all__ = ["TuneConf", "main", "score", "compose_experiment", "load_tune_conf", "GAINS",
-           "LAW_GAINS", "TUNE_CONF_DIR"]
+           "LAW_GAINS", "TUNE_CONF_DIR", "law_gains", "set_gains", "resolve_gains"]
 
 TUNE_CONF_DIR = benchmarks.CONF_DIR / "tune"
-#: the gains a search space may name
-GAINS = ("kp", "kd", "ks")
-#: gains each law uses ((12) and (13) have no sliding term); other laws may use all of GAINS
-LAW_GAINS = {"standard": ("kp", "kd"), "hydrodynamic": ("kp", "kd")}
+#: the gains of a gain set (vmsctl.config.ControllerConf): the paper's K'_p, K'_d, K'_s, the
+#: super-twisting k1, k2, k3 (gsta/sta) and TPIK's velocity-loop k_i and DLS damping
+GAINS = ("kp", "kd", "ks", "k1", "k2", "k3", "ki", "dls_damping")
+#: gains each law uses, the ones a search space may name ((12), (13), OSC have no sliding term;
+#: STA has k3 = 0; TPIK's kp is its kinematic gain, kd its velocity-loop k_v); a law not listed
+#: (a user's) may use kp, kd, ks. Each also as ``<gain>_scale``: a factor on the composed
+#: config's value (scalar or one entry per task), e.g. ``kd_scale`` on the per-task K'_d
+#: vectors of the UVMS and space plants (the lambda_rate sets), which keeps their shape.
+LAW_GAINS = {"standard": ("kp", "kd"), "hydrodynamic": ("kp", "kd"),
+             "smc": ("kp", "kd", "ks"), "csma": ("kp", "kd", "ks"),
+             "sta": ("kp", "kd", "k1", "k2"), "gsta": ("kp", "kd", "k1", "k2", "k3"),
+             "osc": ("kp", "kd"), "osc_successive": ("kp", "kd"),
+             "tpik": ("kp", "kd", "ki", "dls_damping")}
+_DEFAULT_LAW_GAINS = ("kp", "kd", "ks")
+SCALE = "_scale"  # suffix of a searched factor on a gain (see LAW_GAINS)
 #: metrics a trial keeps (metrics.json names); the objective uses the first two
 _RUN_METRICS = ("pos_mean_cm", "ori_mean", "pos_max_cm", "pos_std_mm", "ori_max", "ori_std",
                 "energy_thrusters", "energy_joints", "saturated_fraction_thrusters",
@@ -108,6 +119,8 @@ class TuneConf:
     storage: str | None = None  # an Optuna storage URL; default the journal file in dir
     study_name: str | None = None  # default <plant>-<law>-<scenario>
     space: dict = field(default_factory=dict)  # gain -> [low, high], log-uniform
+    # plant name -> its space (replaces `space` on that plant; conf/tune/<law>.yaml)
+    plant_space: dict = field(default_factory=dict)
     reference: str = "standard"  # the reference law (same plant and conditions)
     reference_gain_set: str | None = None  # default: the plant's (plant.gain_set)
     energy_budget: float = 1.2  # energy proxy <= budget x reference's (thrusters, joints each)
@@ -216,12 +229,16 @@ def _check_number(key: str, value, positive: bool = True, whole: bool = False, m
         raise ConfigError(f"tune.{key}", value, what)
 
 
-def load_tune_conf(law: str, overrides: list[str]) -> TuneConf:
-    """TuneConf of ``law``: defaults, ``conf/tune/<law>.yaml``, then ``overrides``; checked."""
+def load_tune_conf(law: str, overrides: list[str], plant: str | None = None) -> TuneConf:
+    """TuneConf of ``law``: defaults, ``conf/tune/<law>.yaml`` (its ``plant_space.<plant>``,
+    where there is one, replaces ``space``), then ``overrides`` (so ``tune.space.*`` edits the
+    plant's space); checked."""
     node = OmegaConf.create(dataclasses.asdict(TuneConf()))
     f = TUNE_CONF_DIR / f"{law}.yaml"
     if f.is_file():
         node = OmegaConf.merge(node, OmegaConf.load(f))
+    if plant is not None and plant in node.plant_space:
+        node.space = node.plant_space[plant]
     for tok in overrides:
         try:
             _apply_override(node, tok)
@@ -260,20 +277,61 @@ def _check_tune(t: TuneConf, law: str) -> None:
 
     if t.reference not in LAWS:
         raise ConfigError("tune.reference", t.reference, f"one of {sorted(LAWS)}")
-    usable = LAW_GAINS.get(law, GAINS)
+    names = law_gains(law)
+    usable = (*names, *(g + SCALE for g in names))
     if not t.space:
         raise ConfigError("tune.space", {}, f"at least one gain of {law} with a range, e.g. "
-                          f"tune.space.kp=[0.1,100] (gains of {law}: {', '.join(usable)})")
+                          f"tune.space.kp=[0.1,100] (gains of {law}: {', '.join(names)}, "
+                          f"each also as <gain>{SCALE})")
     for gain, rng in t.space.items():
         if gain not in usable:
             raise ConfigError(f"tune.space.{gain}", rng, f"a gain of {law}: one of "
-                              f"{', '.join(usable)} (remove it with ~tune.space.{gain})")
+                              f"{', '.join(names)}, or one of them with {SCALE} (a factor on "
+                              f"the configured value) (remove it with ~tune.space.{gain})")
+        if gain.endswith(SCALE) and gain.removesuffix(SCALE) in t.space:
+            raise ConfigError(f"tune.space.{gain}", rng, f"either {gain.removesuffix(SCALE)} "
+                              f"or {gain} in one space, not both")
         ok = (isinstance(rng, (list, tuple)) and len(rng) == 2
               and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                       and math.isfinite(v) for v in rng))
         if not ok or not 0 < rng[0] < rng[1]:
             raise ConfigError(f"tune.space.{gain}", list(rng) if ok else rng,
                               "[low, high] with 0 < low < high (a log-uniform range)")
+
+
+# ---------------------------------------------------------------------------- gains
+def law_gains(law: str) -> tuple[str, ...]:
+    """The gains of ``law`` a search space may name (:data:`LAW_GAINS`)."""
+    return LAW_GAINS.get(law, _DEFAULT_LAW_GAINS)
+
+
+def set_gains(ctrl: dict) -> tuple[str, ...]:
+    """The keys of a gain set of the composed controller ``ctrl``: those of its selected gain
+    set (in :data:`GAINS` order), else kp, kd, ks and the law's."""
+    chosen = (ctrl.get("gain_sets") or {}).get(ctrl.get("gain_set"))
+    keys = set(chosen) if isinstance(chosen, dict) else {*_DEFAULT_LAW_GAINS,
+                                                         *law_gains(ctrl["name"])}
+    return tuple(g for g in GAINS if g in keys)
+
+
+def _scaled(value, factor: float):
+    """``value`` (a number or nested lists of them) times ``factor``, 4 significant digits."""
+    if isinstance(value, (list, tuple)):
+        return [_scaled(v, factor) for v in value]
+    return float(f"{float(value) * factor:.4g}")
+
+
+def resolve_gains(ctrl: dict, params: dict) -> dict:
+    """The gains a trial runs: a searched ``<g>`` as it is, a searched ``<g>_scale`` times the
+    composed ``ctrl[g]`` (per entry, keeping a per-task vector's shape)."""
+    out = {}
+    for name, v in params.items():
+        if name.endswith(SCALE):
+            g = name.removesuffix(SCALE)
+            out[g] = _scaled(ctrl[g], v)
+        else:
+            out[name] = v
+    return out
 
 
 # ---------------------------------------------------------------------------- runs
@@ -288,7 +346,7 @@ def with_gains(container: dict, gains: dict, name: str = "tuned") -> dict:
     c = copy.deepcopy(container)
     c["quiet"] = True
     ctrl = c["controller"]
-    full = {g: ctrl[g] for g in GAINS} | dict(gains)
+    full = {g: ctrl[g] for g in set_gains(ctrl)} | dict(gains)
     ctrl.update(full)
     ctrl["gain_sets"] = dict(ctrl.get("gain_sets") or {}) | {name: full}
     ctrl["gain_set"] = name
@@ -329,17 +387,27 @@ def _cached_run(path: Path, container: dict, label: str) -> dict:
         except (OSError, ValueError, KeyError):
             pass
     print(f"[tune] running {label} once ({container['controller']['name']}, gains "
-          f"{_gains_text(container['controller'])}) -> {path}", flush=True)
+          f"{_gains_text(_set_of(container['controller']))}) -> {path}", flush=True)
     m = run_metrics(dict(container, quiet=True))
     brun.write_json_atomic(path, {"config_sha256": chash, "label": label,
-                                  "gains": {g: container["controller"][g] for g in GAINS},
+                                  "gains": _set_of(container["controller"]),
                                   "metrics": m, "config": container})
     return m
 
 
+def _set_of(ctrl: dict) -> dict:
+    """The composed controller's gains as a gain set."""
+    return {g: ctrl[g] for g in set_gains(ctrl)}
+
+
 def _gains_text(gains: dict) -> str:
-    return ", ".join(f"{g}={gains[g]:.4g}" if isinstance(gains[g], (int, float)) else
-                     f"{g}={gains[g]}" for g in GAINS if g in gains)
+    def one(v):
+        if isinstance(v, (int, float)):
+            return f"{v:.4g}"
+        flat = np.ravel(np.concatenate([np.ravel(x) for x in v])) if v else []
+        return f"[{len(flat)} entries]"
+
+    return ", ".join(f"{g}={one(v)}" for g, v in gains.items())
 
 
 # ---------------------------------------------------------------------------- study
@@ -360,6 +428,7 @@ def study_identity(container: dict, t: TuneConf) -> str:
     n_trials, n_jobs, seed, dir, storage, plots)."""
     keep = {k: v for k, v in dataclasses.asdict(t).items()
             if k not in ("n_trials", "n_jobs", "seed", "dir", "storage", "study_name", "plots",
+                         "plant_space",
                          "startup_trials", "reap_after", "worker_offset", "enqueue_paper")}
     text = provenance.canonical_json({"experiment": provenance.experiment_config(container),
                                       "tune": provenance._jsonable(keep)})
@@ -459,7 +528,7 @@ def _ask(study, t: TuneConf, law: str, worker: int, lock: Path):
 def _enqueue_start(t: TuneConf, out: Path, identity: str, ctrl: dict, law: str) -> None:
     """Queue the composed config's gains (the paper's, by default) as a new study's first
     trial (a known, usually feasible start for TPE); not on resume."""
-    start = {g: ctrl[g] for g in t.space}
+    start = {g: 1.0 if g.endswith(SCALE) else ctrl[g] for g in t.space}
     inside = all(isinstance(v, (int, float)) and lo <= v <= hi
                  for v, (lo, hi) in zip(start.values(), t.space.values(), strict=True))
     with _locked(out / ".tune.lock"):
@@ -505,11 +574,12 @@ def worker_loop(container: dict, tconf: dict, ref: dict, law: str, out_dir: str,
         if asked is None:
             return done
         trial, gains = asked
-        m = run_metrics(with_gains(container, gains))
+        ran = with_gains(container, resolve_gains(container["controller"], gains))
+        m = run_metrics(ran)
         s = score(m, ref, t)
         trial.set_user_attr("metrics", m)
         trial.set_user_attr("score", provenance._jsonable(s))
-        trial.set_user_attr("gains", {g: container["controller"][g] for g in GAINS} | gains)
+        trial.set_user_attr("gains", _set_of(ran["controller"]))
         try:
             study.tell(trial, s["objective"])
         except ValueError as exc:  # reaped meanwhile (tune.reap_after too short): re-queued
@@ -552,14 +622,15 @@ def _setup(argv: list[str]):
     exp_over, tune_over = _split_overrides(argv)
     container = compose_experiment(exp_over)
     law = container["controller"]["name"]
-    t = load_tune_conf(law, tune_over)
+    t = load_tune_conf(law, tune_over, container["plant"]["name"])
     plant, scen = container["plant"]["name"], container["scenario"]["name"]
     t.study_name = t.study_name or f"{plant}-{law}-{scen}"
     t.dir = str(Path(t.dir or f"studies/{t.study_name}"))
     ref_container = compose_experiment(_law_overrides(exp_over) + [f"controller={t.reference}"] + (
         [f"controller.gain_set={t.reference_gain_set}"] if t.reference_gain_set else []))
     t.reference_gain_set = ref_container["controller"]["gain_set"]
-    brun.build_experiment(with_gains(container, {g: lo for g, (lo, _) in t.space.items()}))
+    brun.build_experiment(with_gains(container, resolve_gains(
+        container["controller"], {g: lo for g, (lo, _) in t.space.items()})))
     return exp_over, container, law, t, ref_container
 
 

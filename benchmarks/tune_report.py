@@ -38,7 +38,7 @@ _SCORE_COLS = ("objective", "error", "feasible", "violation", "energy_ratio_thru
 
 def trials_frame(study) -> pd.DataFrame:
     """One row per trial of ``study`` (see the module docstring)."""
-    from benchmarks.tune import GAINS
+    from benchmarks.tune import SCALE
 
     rows = []
     for tr in study.get_trials(deepcopy=False):
@@ -46,7 +46,9 @@ def trials_frame(study) -> pd.DataFrame:
         m, s, g = ua.get("metrics") or {}, ua.get("score") or {}, ua.get("gains") or {}
         row = {"number": tr.number, "state": tr.state.name, "status": m.get("status")}
         row.update({k: s.get(k) for k in _SCORE_COLS})
-        row.update({k: g.get(k, _round(tr.params.get(k))) for k in GAINS})
+        row.update(g)  # the gain set it ran (per-task gains as lists)
+        row.update({k: _round(v) for k, v in tr.params.items()
+                    if k.endswith(SCALE) or k not in row})  # searched factors; not yet run
         w = ua.get("worker") or {}
         row.update(retry_of=ua.get("retry_of"), enqueued=ua.get("enqueued"),
                    worker=w.get("index"),
@@ -89,13 +91,22 @@ def _override_key(tok: str) -> str:
 
 def reproduce_command(exp_overrides: list[str], gains: dict, name: str = "tuned") -> str:
     """The ``benchmarks.run`` command of the same experiment with ``gains`` as gain set."""
+    from benchmarks.tune import GAINS
+
     keep = [o for o in exp_overrides if _override_key(o) not in
-            ("controller.kp", "controller.kd", "controller.ks", "controller.gain_set")
+            (*(f"controller.{g}" for g in GAINS), "controller.gain_set")
             and not _override_key(o).startswith("controller.gain_sets")]
-    gs = ",".join(f"{k}:{v:g}" if isinstance(v, (int, float)) else f"{k}:{v}"
+    gs = ",".join(f"{k}:{v:g}" if isinstance(v, (int, float)) else f"{k}:{_hydra_list(v)}"
                   for k, v in gains.items())
     return " ".join(["python -m benchmarks.run", *keep,
                      f"'+controller.gain_sets.{name}={{{gs}}}'", f"controller.gain_set={name}"])
+
+
+def _hydra_list(v) -> str:
+    """A (nested) list of numbers in Hydra's override grammar, each number as ``%g``."""
+    if isinstance(v, (list, tuple)):
+        return "[" + ",".join(_hydra_list(x) for x in v) + "]"
+    return f"{v:g}"
 
 
 def _metric_subset(m: dict) -> dict:
@@ -122,10 +133,10 @@ def _plain(x):
 def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, identity) -> dict:
     import optuna
 
-    from benchmarks.tune import GAINS, score
+    from benchmarks.tune import _set_of, score, set_gains
 
     law = container["controller"]["name"]
-    gains = {g: _plain(best[g]) for g in GAINS}
+    gains = {g: _plain(best[g]) for g in set_gains(container["controller"])}
     n = df["state"].value_counts().to_dict() if len(df) else {}
     ps = score(paper, ref, t)
     git = provenance.git_info() or {}
@@ -145,12 +156,13 @@ def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, iden
         },
         "metrics": _metric_subset(best.to_dict()),
         "trial": int(best["number"]),
+        "searched": {k: _plain(best[k]) for k in t.space},  # the trial's parameters
         "paper_gains": {"gain_set": container["controller"]["gain_set"],
-                        "gains": {g: container["controller"][g] for g in GAINS},
+                        "gains": _set_of(container["controller"]),
                         "objective": ps["objective"], "error": ps["error"],
                         "feasible": ps["feasible"], "metrics": _metric_subset(paper)},
         "reference": {"law": t.reference, "gain_set": t.reference_gain_set,
-                      "gains": {g: ref_container["controller"][g] for g in GAINS},
+                      "gains": _set_of(ref_container["controller"]),
                       "metrics": _metric_subset(ref)},
         "budgets": {"energy": t.energy_budget, "saturation": t.saturation_budget,
                     "saturation_floor": t.saturation_floor},

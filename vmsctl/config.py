@@ -6,10 +6,11 @@ schema of ``config.yaml``, so a misspelt key or a wrong type is rejected by Hydr
 these keys). Defaults are the paper's conditions (Section 6) with the CSMA law.
 
 Gain sets (``controller.gain_set``, by default the plant's ``plant.gain_set``): ``paper`` are
-the paper's values (Section 6), the AIAUV's set. ``tuned`` are the best gains of a
-``benchmarks.tune`` study on the AIAUV under the paper's fairness criterion (energy and
-saturation budgets relative to (12) with its paper gains), with provenance in
-``benchmarks/tuned/aiauv-<law>/best.yaml``. The UVMS and the space plant have their own sets
+the paper's values (Section 6), the AIAUV's set. ``tuned`` is the plant's tuned set
+(``plant.tuned_gain_set``: ``tuned_aiauv``, ``tuned_uvms``, ``tuned_space``), the best gains of
+a ``benchmarks.tune`` study on that plant under the paper's fairness criterion (energy and
+saturation budgets relative to (12) with the plant's gains), with provenance in
+``benchmarks/tuned/<plant>-<law>/best.yaml``. The UVMS and the space plant have their own sets
 (``uvms``, ``space``: the lambda_rate procedure of :mod:`benchmarks.doctor`); users add their own
 under ``controller.gain_sets``.
 """
@@ -143,6 +144,9 @@ class PlantConf:
     # the gain set of each law that fits this plant (conf/controller/*.yaml, `gain_sets`); the
     # controller configs default `gain_set` to it, `controller.gain_set=...` still overrides
     gain_set: str = "paper"
+    # the gain set `controller.gain_set=tuned` selects on this plant (benchmarks.tune's best
+    # gains on it, conf/controller/*.yaml; provenance in benchmarks/tuned/<plant>-<law>/)
+    tuned_gain_set: str = "tuned_aiauv"
 
 
 @dataclass

@@ -13,7 +13,10 @@ gain_sets:
     kp: 1.2
     kd: 200.0
     ks: 0.0
-  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+  # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
+  # this law has none for the plant)
+  tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
+  tuned_aiauv:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
     # (error 0.393 vs the paper gains' 2.39; (12) paper = 1); provenance: benchmarks/tuned/aiauv-hydrodynamic/best.yaml
     kp: 0.6459
     kd: 596.0

@@ -13,7 +13,10 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
-  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: NO feasible trial: the least infeasible one
+  # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
+  # this law has none for the plant)
+  tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
+  tuned_aiauv:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: NO feasible trial: the least infeasible one
     # (error 0.56 vs the paper gains' 0.189; (12) paper = 1); provenance: benchmarks/tuned/aiauv-smc/best.yaml
     kp: 2.151
     kd: 14.93

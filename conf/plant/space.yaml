@@ -13,3 +13,4 @@ keyframe: work
 quadratic_drag: false
 linear_damping: false
 gain_set: space
+tuned_gain_set: tuned_space  # controller.gain_set=tuned selects it

@@ -12,3 +12,4 @@ base_site: base
 keyframe: work
 quadratic_drag: true
 gain_set: uvms
+tuned_gain_set: tuned_uvms  # controller.gain_set=tuned selects it

@@ -5,3 +5,15 @@ space:
   kp: [0.3, 30.0]
   kd: [0.3, 30.0]
   ks: [0.5, 50.0]
+# The UVMS and space plants: K'_p (a rate, 1/s) as on the AIAUV; K'_d, K'_s of their per-task
+# lambda_rate sets (conf/controller/*.yaml) scaled by one factor each, the same decade either side
+# (1 = the set).
+plant_space:
+  uvms:
+    kp: [0.3, 30.0]
+    kd_scale: [0.1, 10.0]
+    ks_scale: [0.1, 10.0]
+  space:
+    kp: [0.3, 30.0]
+    kd_scale: [0.1, 10.0]
+    ks_scale: [0.1, 10.0]
