@@ -16,6 +16,10 @@
 - ``pareto.png``: error vs input energy (the larger of the thruster and joint energy ratios to
   the reference) of every run, the budget as a line, the feasible Pareto front, and the
   reference law and the paper's gains marked.
+
+``python -m benchmarks.tune_report DIR [DIR ...]`` prints the studies' ``best.yaml`` files (one
+per DIR, e.g. ``benchmarks/tuned/*``) as one markdown table: per plant and law the composed
+(paper / plant) gains and the tuned ones side by side (:func:`summary_markdown`).
 """
 
 from __future__ import annotations
@@ -30,7 +34,8 @@ import yaml
 from benchmarks import run as brun
 from vmsctl import provenance
 
-__all__ = ["trials_frame", "best_row", "write_outputs", "pareto_front", "reproduce_command"]
+__all__ = ["trials_frame", "best_row", "write_outputs", "pareto_front", "reproduce_command",
+           "summary_rows", "summary_markdown", "main"]
 
 _SCORE_COLS = ("objective", "error", "feasible", "violation", "energy_ratio_thrusters",
                "energy_ratio_joints", "saturation_limit_thrusters", "saturation_limit_joints")
@@ -288,3 +293,92 @@ def write_outputs(out: Path, t, container, exp_over, ref_container, ref, paper, 
             f"{doc['gain_sets']['tuned']}; paper's gains: {doc['paper_gains']['objective']:.4g}"
             f" ({'feasible' if doc['paper_gains']['feasible'] else 'infeasible'}); "
             f"wall {wall:.1f} s -> {out}/best.yaml")
+
+
+# ---------------------------------------------------------------------------- summary
+_LAW_LABEL = {"standard": "(12) standard", "hydrodynamic": "(13) hydrodynamic", "smc": "(14) SMC",
+              "csma": "(16) CSMA"}
+
+
+def _gains_cell(gains: dict, searched: dict | None) -> str:
+    """Scalar gains as ``k=v``; a per-task vector by its searched factor (``kd x1.87``)."""
+    out = []
+    for g, v in gains.items():
+        if isinstance(v, (int, float)):
+            if v or g not in ("ks", "k3"):
+                out.append(f"{g} {v:.4g}")
+        elif searched and f"{g}_scale" in searched:
+            out.append(f"{g} x{searched[g + '_scale']:.4g}")
+        else:
+            out.append(f"{g} (set)")
+    return ", ".join(out)
+
+
+def summary_rows(best_files: list[Path]) -> list[dict]:
+    """Two rows per study (the composed gains, the tuned ones) from its ``best.yaml``."""
+    rows = []
+    for f in best_files:
+        d = yaml.safe_load(Path(f).read_text())
+        ref = d["reference"]["metrics"]
+        for which, m, gains, feas, err, searched in (
+                (d["paper_gains"]["gain_set"], d["paper_gains"]["metrics"],
+                 d["paper_gains"]["gains"], d["paper_gains"]["feasible"],
+                 d["paper_gains"]["error"], None),
+                ("tuned", d["metrics"], d["gain_sets"]["tuned"], d["feasible"],
+                 d["objective"]["error"], d.get("searched"))):
+            rows.append({
+                "plant": d["plant"], "controller": d["controller"],
+                "law": _LAW_LABEL.get(d["controller"], d["controller"]),
+                "gains": which, "values": _gains_cell(gains, searched),
+                "pos_mean_cm": m.get("pos_mean_cm"), "pos_max_cm": m.get("pos_max_cm"),
+                "ori_mean": m.get("ori_mean"),
+                "energy_x_ref": tuple(m.get(f"energy_{g}", math.nan) / ref[f"energy_{g}"]
+                                      for g in ("thrusters", "joints")),
+                "saturation": tuple(m.get(f"saturated_fraction_{g}", math.nan)
+                                    for g in ("thrusters", "joints")),
+                "feasible": bool(feas), "error": err, "trial": d["trial"],
+                "n_trials": d["study"]["trials"].get("COMPLETE")})
+    order = {**{p: i for i, p in enumerate(("aiauv", "uvms", "space"))}}
+    laws = list(_LAW_LABEL.values())
+    rows.sort(key=lambda r: (order.get(r["plant"], 9), r["plant"],
+                             laws.index(r["law"]) if r["law"] in laws else 9, r["law"]))
+    return rows
+
+
+def summary_markdown(best_files: list[Path]) -> str:
+    """:func:`summary_rows` as a markdown table."""
+    def f(v, spec):
+        return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else \
+            format(v, spec)
+
+    lines = ["| plant | law | gains | values | pos mean / max cm | ori mean | energy x (12) thr / "
+             "jnt | saturated thr / jnt | feasible | error (12)=1 |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in summary_rows(best_files):
+        lines.append(
+            f"| {r['plant']} | {r['law']} | {r['gains']} | {r['values']} | "
+            f"{f(r['pos_mean_cm'], '.3f')} / {f(r['pos_max_cm'], '.3f')} | "
+            f"{f(r['ori_mean'], '.3g')} | {f(r['energy_x_ref'][0], '.2f')} / "
+            f"{f(r['energy_x_ref'][1], '.2f')} | {f(r['saturation'][0], '.3f')} / "
+            f"{f(r['saturation'][1], '.3f')} | {'yes' if r['feasible'] else '**no**'} | "
+            f"{f(r['error'], '.3g')} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    import sys
+
+    dirs = list(sys.argv[1:] if argv is None else argv)
+    files = [Path(d) / "best.yaml" for d in dirs]
+    missing = [str(p) for p in files if not p.is_file()]
+    if not dirs or missing:
+        print(f"vmsctl: error: ConfigError: DIR={' '.join(missing) or None} is invalid: "
+              "expected study directories holding a best.yaml (benchmarks.tune's tune.dir)",
+              file=sys.stderr)
+        return 2
+    print(summary_markdown(files))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

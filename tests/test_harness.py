@@ -183,28 +183,66 @@ def test_gain_set_switching(hydra_ctx):
         _compose(["controller.gain_set=nosuch"]).controller.kp  # noqa: B018
 
 
+def _plants() -> dict:
+    """plant name -> (its gain set, its tuned gain set) of conf/plant/*.yaml."""
+    from vmsctl.config import PlantConf
+
+    out = {}
+    for f in (CONF / "plant").glob("*.yaml"):
+        c = OmegaConf.load(f)
+        out[f.stem] = (c.get("gain_set", PlantConf.gain_set),
+                       c.get("tuned_gain_set", PlantConf.tuned_gain_set))
+    return out
+
+
 def test_gain_sets_are_the_papers_one_per_new_plant_and_tuned():
     # `paper` (Section 6) for the AIAUV, one set per further plant (conf/plant/*.yaml with its
-    # own `gain_set`, issue 12), and `tuned` (benchmarks.tune on the AIAUV, issue 14) for the four
-    # laws of Table 1: each tuned set is the best.yaml of its study, kept next to it in
-    # benchmarks/tuned/aiauv-<law>/. The baselines (issue 13) have AIAUV gains only (`paper`, and
-    # tpik's literature set `published`); on another plant they run with those until sets are added.
+    # own `gain_set`, issue 12), and `tuned_<plant>` (benchmarks.tune on that plant, issue 14)
+    # for the four laws of Table 1 on every plant: each tuned set is the best.yaml of its study,
+    # kept next to it in benchmarks/tuned/<plant>-<law>/; `tuned` selects the plant's one
+    # (plant.tuned_gain_set). The baselines (issue 13) have AIAUV gains (`paper`, tpik's
+    # literature set `published`) and tuned sets where a study ran.
     from vmsctl.baselines import BASELINE_LAWS
 
-    plant_sets = {OmegaConf.load(f).get("gain_set", "paper")
-                  for f in (CONF / "plant").glob("*.yaml")}
+    plants = _plants()
+    plant_sets = {gs for gs, _ in plants.values()}
+    tuned_sets = {ts for _, ts in plants.values()}
     assert plant_sets == {"paper", "uvms", "space"}
+    assert tuned_sets == {"tuned_aiauv", "tuned_uvms", "tuned_space"}
+    selector = "${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}"
     for f in (CONF / "controller").glob("*.yaml"):
         cfg = OmegaConf.load(f)
+        raw = OmegaConf.to_container(cfg)
+        sets = list(cfg.gain_sets)
         if f.stem in BASELINE_LAWS:
-            sets = list(cfg.gain_sets)
-            assert sets[0] == "paper" and set(sets) <= {"paper", "published"}, f.name
-            continue
-        assert set(cfg.gain_sets) == plant_sets | {"tuned"}, f.name
-        assert OmegaConf.to_container(cfg)["gain_set"] == "${plant.gain_set}", f.name
-        best = OmegaConf.load(ROOT / "benchmarks" / "tuned" / f"aiauv-{f.stem}" / "best.yaml")
-        assert best.controller == f.stem
-        assert dict(cfg.gain_sets.tuned) == dict(best.gain_sets.tuned), f.name
+            assert sets[0] == "paper", f.name
+            assert set(sets) <= {"paper", "published", "tuned"} | tuned_sets, f.name
+        else:
+            assert set(sets) == plant_sets | {"tuned"} | tuned_sets, f.name
+            assert raw["gain_set"] == "${plant.gain_set}", f.name
+        if "tuned" in sets:
+            assert raw["gain_sets"]["tuned"] == selector, f.name
+        for name in set(sets) & tuned_sets:
+            plant = name.removeprefix("tuned_")
+            best = OmegaConf.load(ROOT / "benchmarks" / "tuned" / f"{plant}-{f.stem}" /
+                                  "best.yaml")
+            assert best.controller == f.stem and best.plant == plant, (f.name, name)
+            assert raw["gain_sets"][name] == OmegaConf.to_container(best.gain_sets.tuned), \
+                (f.name, name)
+
+
+def test_tuned_selects_the_plants_tuned_set(hydra_ctx):
+    plants = _plants()
+    for law in ("standard", "csma", "gsta"):
+        for plant, (_, tuned) in plants.items():
+            cfg = _compose([f"controller={law}", f"plant={plant}", "controller.gain_set=tuned"])
+            sets = OmegaConf.to_container(cfg.controller.gain_sets, resolve=True)
+            if sets.get(tuned) is None:  # a law without a set for this plant: tuned is null
+                assert sets["tuned"] is None, (law, plant)
+                continue
+            assert sets["tuned"] == sets[tuned], (law, plant)
+            assert OmegaConf.to_container(cfg.controller, resolve=True)["kd"] == \
+                sets[tuned]["kd"], (law, plant)
 
 
 # ---------------------------------------------------------------------------- provenance

@@ -72,14 +72,59 @@ def test_pareto_front():
     ("tune.worker_offset=-1", "tune.worker_offset"),
     ("tune.nope=1", "tune.nope"),
     ("tune.reference=nosuch", "tune.reference"),
+    ("tune.space.k1=[1,2]", "tune.space.k1"),  # a super-twisting gain: not one of csma's
+    ("tune.space.kd_scale=[0.5,2]", "tune.space.kd_scale"),  # kd is searched as well
+    ("gsta:tune.space.ki=[1,2]", "tune.space.ki"),  # TPIK's, not gsta's
+    ("gsta:tune.space.k3=[2,1]", "tune.space.k3"),  # reversed
+    ("tpik:tune.space.dls_damping_scale=[0,1]", "tune.space.dls_damping_scale"),
 ])
 def test_bad_input_is_one_line_and_exit_2(override, key, tmp_path, capsys):
-    law = "standard" if "ks" in override else "csma"
+    law, _, override = override.rpartition(":")
+    law = law or ("standard" if "tune.space.ks" in override else "csma")
     rc = tune.main([f"controller={law}", override, f"tune.dir={tmp_path / 's'}"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2
     assert len(err) == 1 and err[0].startswith(f"vmsctl: error: ConfigError: {key}="), err
     assert not (tmp_path / "s").exists()  # nothing ran, nothing written
+
+
+# ---------------------------------------------------------------------------- spaces, gains
+def test_every_shipped_space_is_valid_on_every_plant_and_holds_the_configured_gains():
+    # conf/tune/<law>.yaml for the paper laws and the baselines, on each plant (plant_space
+    # where it has one): only the law's gains, and the composed config's gains (a factor 1 for
+    # a <gain>_scale) inside the range, so the study's first trial is the configured set
+    laws = sorted(p.stem for p in tune.TUNE_CONF_DIR.glob("*.yaml"))
+    assert {"standard", "hydrodynamic", "smc", "csma", "sta", "gsta", "osc", "osc_successive",
+            "tpik"} <= set(laws)
+    for law in laws:
+        for plant in ("aiauv", "uvms", "space"):
+            t = tune.load_tune_conf(law, [], plant)
+            assert set(t.space) <= {*tune.law_gains(law),
+                                    *(g + tune.SCALE for g in tune.law_gains(law))}, law
+            ctrl = tune.compose_experiment([f"controller={law}", f"plant={plant}"])["controller"]
+            for g, (lo, hi) in t.space.items():
+                v = 1.0 if g.endswith(tune.SCALE) else ctrl[g]
+                assert isinstance(v, (int, float)) and lo < v < hi, (law, plant, g, v)
+    assert set(tune.load_tune_conf("csma", [], "uvms").space) == {"kp", "kd_scale", "ks_scale"}
+    assert set(tune.load_tune_conf("csma", [], "aiauv").space) == {"kp", "kd", "ks"}
+    # an override edits the plant's space
+    assert tune.load_tune_conf("csma", ["tune.space.kp=[1,2]"], "uvms").space["kp"] == [1, 2]
+
+
+def test_scale_factors_keep_a_per_task_vector_and_the_gain_set_has_the_laws_keys():
+    ctrl = tune.compose_experiment(["controller=smc", "plant=uvms"])["controller"]
+    g = tune.resolve_gains(ctrl, {"kp": 2.5, "kd_scale": 2.0, "ks_scale": 0.5})
+    assert g["kp"] == 2.5
+    assert g["kd"][0] == [2 * v for v in ctrl["kd"][0]] and g["kd"][2] == 2 * ctrl["kd"][2]
+    assert g["ks"][1][0] == float(f"{0.5 * ctrl['ks'][1][0]:.4g}")
+    assert len(g["ks"]) == len(ctrl["ks"]) and len(g["ks"][1]) == 6
+    run = tune.with_gains(tune.compose_experiment(["controller=smc", "plant=uvms"]), g)
+    assert run["controller"]["kd"] == g["kd"] and run["controller"]["gain_set"] == "tuned"
+    assert tune.set_gains(ctrl) == ("kp", "kd", "ks")
+    gsta = tune.compose_experiment(["controller=gsta"])["controller"]
+    assert tune.set_gains(gsta) == ("kp", "kd", "ks", "k1", "k2", "k3")
+    tpik = tune.compose_experiment(["controller=tpik"])["controller"]
+    assert tune.set_gains(tpik) == ("kp", "kd", "ks", "ki", "dls_damping")
 
 
 def test_bad_experiment_override_is_one_line_and_exit_2(tmp_path, capsys):
@@ -176,3 +221,24 @@ def test_kill_then_the_same_command_completes_the_same_study(tiny_study, tmp_pat
     assert set(df["state"]) <= {"COMPLETE", "FAIL"}
     # one worker: the resumed study has the uninterrupted one's trials (same gains, in order)
     assert _complete_gains(out) == _complete_gains(tiny_study[0])
+
+
+def test_summary_table_of_the_shipped_studies():
+    from benchmarks.tune_report import summary_markdown, summary_rows
+
+    files = sorted((ROOT / "benchmarks" / "tuned").glob("*/best.yaml"))
+    assert len(files) >= 4
+    rows = summary_rows(files)
+    assert len(rows) == 2 * len(files)
+    for f in files:
+        best = yaml.safe_load(f.read_text())
+        mine = [r for r in rows if (r["plant"], r["controller"]) == (best["plant"],
+                                                                        best["controller"])]
+        assert [r["gains"] for r in mine] == [best["paper_gains"]["gain_set"], "tuned"], f
+        assert mine[1]["pos_mean_cm"] == best["metrics"]["pos_mean_cm"]
+        assert mine[1]["error"] == best["objective"]["error"]
+        assert mine[1]["feasible"] == best["feasible"]
+        if best["controller"] == "standard":  # its plant gains are the reference itself
+            assert mine[0]["energy_x_ref"] == (1.0, 1.0) and mine[0]["error"] == 1.0
+    text = summary_markdown(files)
+    assert text.count("\n") == 1 + len(rows) and "| aiauv | (12) standard | tuned |" in text
