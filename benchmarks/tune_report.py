@@ -309,9 +309,13 @@ def _gains_cell(gains: dict, searched: dict | None) -> str:
                 out.append(f"{g} {v:.4g}")
         elif searched and f"{g}_scale" in searched:
             out.append(f"{g} x{searched[g + '_scale']:.4g}")
-        else:
+        elif any(_flat(v)):  # a per-task vector as configured (a zero one is left out)
             out.append(f"{g} (set)")
     return ", ".join(out)
+
+
+def _flat(v) -> list:
+    return [x for item in v for x in _flat(item)] if isinstance(v, (list, tuple)) else [v]
 
 
 def summary_rows(best_files: list[Path]) -> list[dict]:

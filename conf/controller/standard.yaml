@@ -29,6 +29,12 @@ gain_sets:
     kp: 1.2
     kd: [[9200, 7130, 6960, 65.8, 4220, 3530], [259000, 260000, 261000, 14.4, 53.3, 3.84], 190000, 73100, 4320, 677000, 229, 16.4]
     ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0, 0, 0]
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 0.431 vs the uvms gains' 1; (12) uvms = 1); trial 14: kp=18.93, kd_scale=1.411
+    # provenance: benchmarks/tuned/uvms-standard/best.yaml
+    kp: 18.93
+    kd: [[598.3, 289.3, 366.9, 3.09, 128.8, 32.45], [1425, 1398, 1792, 282.2, 664.6, 636.4], 1.171, 4.106, 1.552, 0.7746]
+    ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0]
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
