@@ -138,3 +138,29 @@ def test_a_bad_task_stack_warns_end_to_end(tmp_path):
     assert list(df[df.source == "paper"].warnings) == [""]
     md = (tmp_path / "table2.md").read_text()
     assert "| warnings" in md and f"warning: {m['warnings'][0]}" in md
+
+
+def test_bandwidth_with_per_direction_gains_is_the_generalised_eigenvalue():
+    """Lambda s_dot = -G s: the fastest rate is max eig(G, Lambda), not max(G)/min(Lambda),
+    which pairs the largest gain with the lightest direction (an overstatement)."""
+    import types
+
+    import scipy.linalg
+
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(6, 6))
+    lam = A @ A.T + 0.05 * np.eye(6)
+    dec = types.SimpleNamespace(dims=[6], ranks=[6], Lambda=lam)
+    kd, ks = np.diag([3.0, 3, 3, 40, 40, 40]), np.diag([5.0, 5, 5, 1, 1, 1])
+    g = np.diag(kd) + np.diag(ks) / 0.01
+    bw = boundary_layer_bandwidth(dec, kd, ks, 0.01)[0]
+    assert bw == pytest.approx(scipy.linalg.eigh(np.diag(g), lam, eigvals_only=True).max(),
+                               rel=1e-9)
+    assert bw < 0.99 * g.max() / np.linalg.eigvalsh(lam).min()
+    # a cut direction (Lambda singular there) has no dynamics: only the range counts
+    U = np.linalg.qr(rng.normal(size=(6, 6)))[0]
+    lam2 = U @ np.diag([0, 0, 1.0, 2, 3, 4]) @ U.T
+    dec2 = types.SimpleNamespace(dims=[6], ranks=[4], Lambda=lam2)
+    W = U[:, 2:] / np.sqrt([1.0, 2, 3, 4])
+    expect = np.linalg.eigvalsh(W.T @ np.diag(g) @ W).max()
+    assert boundary_layer_bandwidth(dec2, kd, ks, 0.01)[0] == pytest.approx(expect, rel=1e-9)

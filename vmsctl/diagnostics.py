@@ -48,19 +48,27 @@ def task_margins(Jbar_pinv: np.ndarray, ks: np.ndarray, starts: np.ndarray,
 
 def boundary_layer_bandwidth(dec: Decomposition, Kd: np.ndarray, Ks: np.ndarray,
                              eps: float) -> np.ndarray:
-    """Per task i: (max diag K'_d_i + max diag K'_s_i / eps) / lambda_min(Lambda_i) (1/s), the
-    fastest rate of the s-dynamics Lambda_i s_dot = -(K'_d + K'_s/eps) s inside the boundary
-    layer of (15) (PLANTS.md §C); NaN for a task cut to zero (no Lambda_i)."""
-    kd, ks = np.diag(Kd), np.diag(Ks)
+    """Per task i: the fastest rate (1/s) of the s-dynamics Lambda_i s_dot = -G_i s inside the
+    boundary layer of (15), G_i = K'_d_i + K'_s_i / eps (PLANTS.md §C): the largest eigenvalue
+    of Lambda_i^{-1/2} G_i Lambda_i^{-1/2} on the range of Lambda_i (directions the hierarchy
+    cut have no dynamics). NaN for a task cut to zero (no Lambda_i).
+
+    With gains equal in every direction this is g / lambda_min(Lambda_i); with per-direction
+    gains (the UVMS and space sets) it is at most max(g) / lambda_min(Lambda_i), which pairs the
+    largest gain with the lightest direction whether or not they are the same direction."""
+    g = np.diag(Kd) + np.diag(Ks) / eps
     out = []
     for i, sl in enumerate(block_slices(dec.dims)):
         if dec.ranks[i] == 0:
             out.append(math.nan)
             continue
-        lam = np.linalg.eigvalsh(dec.Lambda[sl, sl])
-        lam = lam[lam > 1e-12 * max(1.0, float(lam.max()))]
-        out.append((float(kd[sl].max()) + float(ks[sl].max()) / eps) / float(lam.min())
-                   if len(lam) else math.nan)
+        lam, U = np.linalg.eigh(dec.Lambda[sl, sl])
+        keep = lam > 1e-12 * max(1.0, float(lam.max()))
+        if not keep.any():
+            out.append(math.nan)
+            continue
+        W = U[:, keep] / np.sqrt(lam[keep])  # Lambda^{-1/2} on its range
+        out.append(float(np.linalg.eigvalsh(W.T @ (g[sl, None] * W)).max()))
     return np.array(out)
 
 
