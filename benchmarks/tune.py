@@ -6,12 +6,17 @@ gives no procedure; this is one, stated and reproducible, with `Optuna <https://
 **Config.** The experiment is composed exactly like ``benchmarks.run`` (``conf/config.yaml``,
 schema :class:`vmsctl.config.ExperimentConf`, every override of ``benchmarks.run`` allowed);
 the ``tune.*`` keys have their own schema, :class:`TuneConf`, with the per-law search space in
-``conf/tune/<law>.yaml`` (``tune.space.kp=[0.1,100]`` overrides one range, ``~tune.space.ks``
-drops a gain from the search; gains not searched keep the composed config's values).
+``conf/tune/<law>.yaml`` (its ``plant_space.<plant>`` replaces ``space`` on that plant;
+``tune.space.kp=[0.1,100]`` overrides one range, ``~tune.space.ks`` drops a gain from the
+search; gains not searched keep the composed config's values). A space names the law's gains
+(:data:`LAW_GAINS`: the paper laws' K'_p, K'_d, K'_s and the baselines' k1-k3, k_i, DLS
+damping), each also as ``<gain>_scale``, a factor on the composed config's value that keeps a
+per-task vector's shape (the UVMS and space plants' lambda_rate sets).
 
 **Objective** (minimised; :func:`score`). On the same plant and conditions a *reference* law
-(``tune.reference``, default the standard law (12) with its ``paper`` gains, the paper's
-fairness reference) is run once and its metrics cached in ``tune.dir/reference.json``. With
+(``tune.reference``, default the standard law (12) with the plant's gains (``plant.gain_set``:
+``paper`` on the AIAUV), the paper's fairness reference) is run once and its metrics cached in
+``tune.dir/reference.json``. With
 ``w = tune.pos_weight`` (default 0.5) the steady-state end-effector error is
 
     error = w * pos_mean_cm / pos_mean_cm_ref + (1 - w) * ori_mean / ori_mean_ref
