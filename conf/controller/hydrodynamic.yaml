@@ -35,6 +35,12 @@ gain_sets:
     kp: 18.93
     kd: [[598.3, 289.3, 366.9, 3.09, 128.8, 32.45], [1425, 1398, 1792, 282.2, 664.6, 636.4], 1.171, 4.106, 1.552, 0.7746]
     ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0]
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: feasible
+    # (error 0.593 vs the space gains' 1; (12) space = 1); trial 24: kp=0.4641, kd_scale=2.271
+    # provenance: benchmarks/tuned/space-hydrodynamic/best.yaml
+    kp: 0.4641
+    kd: [[20890, 16190, 15810, 149.4, 9584, 8017], [588200, 590500, 592700, 32.7, 121, 8.721], 431500, 166000, 9811, 1.537e+06, 520.1, 37.24]
+    ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0, 0, 0]
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
