@@ -93,18 +93,25 @@ def test_every_shipped_space_is_valid_on_every_plant_and_holds_the_configured_ga
     # conf/tune/<law>.yaml for the paper laws and the baselines, on each plant (plant_space
     # where it has one): only the law's gains, and the composed config's gains (a factor 1 for
     # a <gain>_scale) inside the range, so the study's first trial is the configured set
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    import benchmarks
+
     laws = sorted(p.stem for p in tune.TUNE_CONF_DIR.glob("*.yaml"))
     assert {"standard", "hydrodynamic", "smc", "csma", "sta", "gsta", "osc", "osc_successive",
             "tpik"} <= set(laws)
-    for law in laws:
-        for plant in ("aiauv", "uvms", "space"):
-            t = tune.load_tune_conf(law, [], plant)
-            assert set(t.space) <= {*tune.law_gains(law),
-                                    *(g + tune.SCALE for g in tune.law_gains(law))}, law
-            ctrl = tune.compose_experiment([f"controller={law}", f"plant={plant}"])["controller"]
-            for g, (lo, hi) in t.space.items():
-                v = 1.0 if g.endswith(tune.SCALE) else ctrl[g]
-                assert isinstance(v, (int, float)) and lo < v < hi, (law, plant, g, v)
+    with initialize_config_dir(config_dir=str(benchmarks.CONF_DIR), version_base="1.3"):
+        ctrls = {(law, plant): OmegaConf.to_container(compose(
+            config_name="config", overrides=[f"controller={law}", f"plant={plant}"]).controller,
+            resolve=True) for law in laws for plant in ("aiauv", "uvms", "space")}
+    for (law, plant), ctrl in ctrls.items():
+        t = tune.load_tune_conf(law, [], plant)
+        assert set(t.space) <= {*tune.law_gains(law),
+                                *(g + tune.SCALE for g in tune.law_gains(law))}, law
+        for g, (lo, hi) in t.space.items():
+            v = 1.0 if g.endswith(tune.SCALE) else ctrl[g]
+            assert isinstance(v, (int, float)) and lo < v < hi, (law, plant, g, v)
     assert set(tune.load_tune_conf("csma", [], "uvms").space) == {"kp", "kd_scale", "ks_scale"}
     assert set(tune.load_tune_conf("csma", [], "aiauv").space) == {"kp", "kd", "ks"}
     # an override edits the plant's space
