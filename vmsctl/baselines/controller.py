@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from .. import kernels as K
 from ..controller import ControlOutput, HierarchicalController
 from .model_law import ModelInputs, TaskSpaceLaw
 
@@ -66,6 +67,30 @@ class TaskSpaceController(HierarchicalController):
         if hasattr(law, "backend"):  # the decomposition's backend (numba: compiled, equal)
             law.backend = self.backend
 
+    def _fast_path(self):
+        """The fused evaluation with this law compiled (:mod:`vmsctl.kernels.taskspace`, the
+        law's ``kernel_code``), its inputs written into the workspace; None where the fused
+        path does not cover the configuration (then the reference path runs)."""
+        law = self.law
+        fp = super()._fast_path()
+        if fp is None or not law.kernel_code or int(fp.dims.max(initial=1)) > fp.nv:
+            return None
+        if fp.py_law:  # a fresh fast path: the law runs in the kernel, not in Python
+            fp.py_law = False
+            fp.ip[K.IP_PY_LAW] = 0
+            ws, wl = fp.ws, fp.wlay
+            fp.ts_inputs = tuple(ws[wl[k, 0]:wl[k, 0] + wl[k, 1] * max(wl[k, 2], 1)]
+                                 for k in (K.W.tsp, K.W.tkp, K.W.tkd, K.W.tz))
+        tsp, kp, kd, z = fp.ts_inputs
+        tsp[0] = law.kernel_code
+        tsp[1:5] = law.kernel_scalars()
+        kp[:] = law.Kp
+        kd[:] = law.Kd
+        if law.stateful:  # the held state z_k (advanced by the loop, baselines.state)
+            z[:] = law.state.value(fp.nv)
+            law.kernel_state = z
+        return fp
+
     def model_inputs(self, data: mujoco.MjData, t: float) -> ModelInputs:
         """M_hat, C_hat, D_lin, g and the stacked task quantities at the state in ``data``
         (``backend=numba``: the model terms, J and x~ from one compiled call, the fused kernel
@@ -102,8 +127,15 @@ class TaskSpaceController(HierarchicalController):
                            xd_ddot=self.stack.desired_acceleration(t),
                            dims=list(self.stack.dims), sv_tol=self.gains.sv_tol)
 
-    def evaluate(self, data: mujoco.MjData, t: float | None = None) -> TaskSpaceOutput:
+    def evaluate(self, data: mujoco.MjData, t: float | None = None) -> ControlOutput:
+        """tau and the allocated commands: the compiled law (:meth:`_fast_path`; the fast
+        output's views, ``zeta_err`` etc. in its buffer) or the law's Python ``compute``
+        (``backend=numpy``: the reference)."""
         t = float(data.time if t is None else t)
+        fp = self._fast_path()
+        if fp is not None:
+            self.n_evaluations += 1
+            return fp.evaluate(data, t)
         x = self.model_inputs(data, t)
         r = self.law.compute(x)
         alloc = self.allocator(self.plant.actuator_map(data), r.tau)

@@ -68,6 +68,13 @@ class TaskSpaceLaw:
     stateful = False
     uses_ks = False
     task_space = True
+    #: the law's code in the compiled kernel (:mod:`vmsctl.kernels.taskspace`; 0: none, the
+    #: controller then runs :meth:`compute` in Python)
+    kernel_code = 0
+
+    def kernel_scalars(self) -> tuple[float, float, float, float]:
+        """The kernel's scalar parameters [k_v, k_i, lambda_max, dls_eps] (unused ones 0)."""
+        return (0.0, 0.0, 0.0, 0.0)
 
     def __init__(self, eps: float = 0.01, use_vr: bool = False):
         self.eps = float(eps)

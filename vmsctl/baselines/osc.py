@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..hierarchy import decompose, weighted_pinv
+from ..kernels.taskspace import TS_OSC, TS_OSC_SUCCESSIVE
 from .model_law import ModelInputs, TaskSpaceLaw, TaskSpaceTorque, register_task_space_law
 
 __all__ = ["OSCLaw", "OSCSuccessiveLaw", "osc_acceleration"]
@@ -76,6 +77,7 @@ class OSCLaw(TaskSpaceLaw):
     equation = "OSC (Khatib 1987; Dietrich et al. 2015), augmented"
     projector = "augmented"
     backend = "numpy"
+    kernel_code = TS_OSC
 
     def commanded_acceleration(self, x: ModelInputs) -> np.ndarray:
         """x_ddot* = x_d_ddot - K_D x~_dot - K_P x~."""
@@ -96,3 +98,4 @@ class OSCSuccessiveLaw(OSCLaw):
     name = "osc_successive"
     equation = "OSC (Dietrich et al. 2015), successive"
     projector = "successive"
+    kernel_code = TS_OSC_SUCCESSIVE

@@ -31,13 +31,15 @@ Dynamic layer (Antonelli 2018, Sec. 7.6; Trekel et al. 2025), with the controlle
 (gains on M-scaled velocity errors: ``controller.kd`` = k_v in 1/s, ``controller.ki`` = k_i
 in 1/s^2; ``controller.kp`` = the kinematic gains K_k in 1/s). z is controller state
 (:mod:`vmsctl.baselines.state`: held over a step, advanced at the step boundary, clamped under
-saturation). Recorded s = J (zeta - zeta_r), the task-space velocity tracking error.
+saturation). Recorded s = J (zeta - zeta_r), the task-space velocity tracking error, with
+v = J zeta and v_r = J zeta_r (task space, as every law's output).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..kernels.taskspace import TS_TPIK
 from .model_law import ModelInputs, TaskSpaceLaw, TaskSpaceTorque, register_task_space_law
 from .state import IntegralState
 
@@ -91,11 +93,21 @@ class TPIKLaw(TaskSpaceLaw):
     name = "tpik"
     equation = "TPIK (Chiaverini 1997; Antonelli 2018) + velocity PI"
     stateful = True
+    kernel_code = TS_TPIK
 
     def __init__(self, eps: float = 0.01, use_vr: bool = False):
         super().__init__(eps=eps, use_vr=use_vr)
         self.ki, self.lam_max, self.dls_eps = 0.0, 0.05, 0.1
         self.state = IntegralState()
+        self.kernel_state = None  # the compiled kernel's copy of z (set by the controller)
+
+    @property
+    def kv(self) -> float:
+        """k_v (``controller.kd``, a scalar)."""
+        return float(np.ravel(self.kd)[0]) if np.ndim(self.kd) else float(self.kd)
+
+    def kernel_scalars(self) -> tuple[float, float, float, float]:
+        return (self.kv, self.ki, self.lam_max, self.dls_eps)
 
     def configure(self, cc) -> None:
         super().configure(cc)
@@ -114,11 +126,16 @@ class TPIKLaw(TaskSpaceLaw):
         zr, zrd, ranks = tpik_velocity(x.J, xdot_star, x.dims, self.lam_max, self.dls_eps,
                                        x.sv_tol, xddot_star, x.Jdot_zeta)
         e = zr - x.zeta
-        kv = float(np.ravel(self.kd)[0]) if np.ndim(self.kd) else float(self.kd)
         z = self.state.value(len(zr))
-        tau = (x.M @ (zrd + kv * e + self.ki * z) + x.C @ zr + x.D @ zr + x.g)
-        return TaskSpaceTorque(tau, -(x.J @ e), x.zeta, zr, ranks, {"zeta_err": e})
+        tau = (x.M @ (zrd + self.kv * e + self.ki * z) + x.C @ zr + x.D @ zr + x.g)
+        v, v_r = x.J @ x.zeta, x.J @ zr
+        return TaskSpaceTorque(tau, v - v_r, v, v_r, ranks, {"zeta_err": e, "zeta_r": zr})
 
     def advance(self, out, dt: float) -> None:
-        """Advance z over one step from the stage-1 output ``out`` (state module's rule)."""
-        self.state.advance(out.extra["zeta_err"], dt, bool(np.any(out.allocation.saturated)))
+        """Advance z over one step from the stage-1 output ``out`` (state module's rule); the
+        compiled kernel's copy follows (held there over the next step's stages)."""
+        extra = getattr(out, "extra", None)
+        e = extra["zeta_err"] if extra is not None else out._fp.view(out._out, "zeta_err")
+        self.state.advance(e, dt, bool(np.any(out.allocation.saturated)))
+        if self.kernel_state is not None:
+            self.kernel_state[:] = self.state.z

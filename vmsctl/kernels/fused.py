@@ -6,6 +6,7 @@ MuJoCo's own position/velocity stages, in one compiled call, stage by stage:
     decomposition (7)-(10) and its rates along the flow       decompose.decompose_with_rates
     v_r and its rate (Section 3.3)                                       tasks.reference_velocity
     v, s; the law's task force and tau (12)-(16)                         laws
+      (or, for OSC / TPIK, instead of the hierarchy and the law       taskspace)
     B(q) and lsq_clip allocation                                         allocation
 
 The same mathematics as the numpy reference path of
@@ -24,6 +25,7 @@ from .jit import jit
 from .laws import law_inputs, task_force, torque, velocities
 from .layout import O, W, view1, view2
 from .tasks import reference_velocity, stack
+from .taskspace import task_space_law
 
 __all__ = ["OK", "ERR_M_NOT_PD", "ALLOC_FALLBACK", "IP", "fused_evaluate"]
 
@@ -69,6 +71,13 @@ def fused_evaluate(par, tab, st, t, buf):
 
     # hierarchy and rates
     stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl)
+    if view1(ws, wl, W.tsp)[0] != 0.0:  # a task-space baseline (taskspace.py): no hierarchy
+        if not task_space_law(par, st, buf.ranks, out, ol, ws, wl):
+            return ERR_M_NOT_PD
+        actuator_map(st, tab.actfp, view2(out, ol, O.B))
+        if not ip[IP_FAST_ALLOC]:
+            return OK
+        return OK if lsq_clip(tab.actfp, out, ol, ws, wl) else ALLOC_FALLBACK
     if not decompose_with_rates(J, Jd, par.dims, par.offs, Mh, Md, tol, Jp, Jpd, buf.ranks,
                                 ws, wl):
         return ERR_M_NOT_PD

@@ -32,6 +32,9 @@ OUT = (
     ("vr_dot", "m", 0), ("J", "m", "nv"), ("M", "nv", "nv"), ("B", "nv", "nu"),
     ("Jbar_pinv", "nv", "m"), ("Jp_dot", "nv", "m"), ("C", "nv", "nv"), ("D", "nv", "nv"),
     ("g", "nv", 0),
+    # the task-space baselines (taskspace.task_space_law): OSC's a / TPIK's zeta_r_dot, TPIK's
+    # zeta_r and zeta_r - zeta
+    ("ts_acc", "nv", 0), ("zeta_r", "nv", 0), ("zeta_err", "nv", 0),
 )
 
 WORK = (
@@ -67,6 +70,15 @@ WORK = (
     # LawInputs for a law in Python (laws.law_inputs; read by controller._FastPath)
     ("Jbar", "m", "nv"), ("Gamma_d", "m", "m"), ("Gamma_s", "m", "m"), ("Delta_d", "m", "m"),
     ("Delta_nd", "m", "m"), ("K_d", "m", "m"), ("K_s", "m", "m"), ("PK", "m", "m"),
+    # the task-space baselines (taskspace.task_space_law): inputs written by the controller
+    # (tsp = [law code, k_v, k_i, lambda_max, dls_eps, 0, 0, 0], per-element gains, TPIK's held
+    # state z), then scratch
+    ("tsp", 8, 0), ("tkp", "m", 0), ("tkd", "m", 0), ("tz", "nv", 0), ("tjz", "m", 0),
+    ("tL", "nv", "nv"), ("tLi", "nv", "nv"), ("tJL", "m", "nv"), ("tN", "nv", "nv"),
+    ("tNV", "nv", "nmax"), ("tA", "nmax", "nv"), ("tU", "nmax", "nmax"), ("tVt", "nmax", "nv"),
+    ("tG", "nmax", "nmax"), ("tT", "nmax", "nmax"), ("tUc", "nmax", "nmax"), ("tS", "nmax", 0),
+    ("tn", "nmax", 0), ("tr", "nmax", 0), ("trd", "nmax", 0), ("tb", "nv", 0), ("tq", "nv", 0),
+    ("tw", "nv", 0),
 )
 
 # the kernel's inputs as records (numba passes a namedtuple of arrays as one argument; its
