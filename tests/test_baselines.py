@@ -17,6 +17,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 import benchmarks  # noqa: F401  (registers the config schemas)
+from vmsctl import kernels as K
 from vmsctl.baselines import BASELINE_LAWS
 from vmsctl.baselines.osc import osc_acceleration
 from vmsctl.baselines.sta import GSTALaw, phi1, phi2
@@ -318,6 +319,53 @@ def test_osc_compiled_decomposition_equals_numpy():
     a_c, r_c = osc_acceleration(x.J, x.Jdot_zeta, xdd, x.dims, x.M, x.sv_tol, backend="numba")
     np.testing.assert_array_equal(r_n, r_c)
     np.testing.assert_allclose(a_c, a_n, rtol=0, atol=1e-9 * np.abs(a_n).max())
+
+
+@pytest.mark.parametrize("law", ["osc", "osc_successive", "tpik"])
+def test_task_space_compiled_law_equals_the_numpy_reference(law):
+    """The law compiled (kernels.taskspace, the fused evaluation's branch) = its numpy
+    reference: tau and u to 1e-10, the recorded s, v, v_r to 1e-9 (TPIK's zeta_r carries the
+    Gram SVD's round-off near the cut), the ranks exactly; TPIK with a non-zero held z."""
+    exp = Experiment(conf(law))
+    d = moved_state(exp)
+    ctl = exp.controller
+    if law == "tpik":
+        ctl.law.state.z = np.random.default_rng(2).normal(0.0, 1.0, exp.model.nv)
+    fast = ctl.evaluate(d)
+    fp = ctl._fast_path()
+    assert fp is not None and not fp.py_law and fp.ws[fp.wlay[K.W.tsp, 0]] == ctl.law.kernel_code
+    got = {k: np.array(getattr(fast, k)) for k in ("tau", "s", "v", "v_r", "error", "ranks")}
+    u = np.array(fast.allocation.u)
+    ctl.backend = "numpy"
+    ref = ctl.evaluate(d)
+    for k, tol in (("tau", 1e-10), ("s", 1e-9), ("v", 1e-10), ("v_r", 1e-9), ("error", 1e-10)):
+        b = getattr(ref, k)
+        assert np.abs(got[k] - b).max() <= tol * max(np.abs(b).max(), 1.0), k
+    np.testing.assert_array_equal(got["ranks"], ref.ranks)
+    np.testing.assert_allclose(u, ref.allocation.u, rtol=0,
+                               atol=1e-10 * np.abs(ref.allocation.u).max())
+    if law == "tpik":
+        np.testing.assert_allclose(fp.view(fast._out, "zeta_err"), ref.extra["zeta_err"],
+                                   rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("law", ["osc", "tpik"])
+def test_task_space_compiled_callback_is_bit_identical(law):
+    """The compiled callback (no Python per stage) = the Python callback bit for bit, TPIK's
+    integral state included (held in the kernel over a step, advanced by the loop)."""
+    runs = []
+    for compiled in ("true", "false"):
+        exp = Experiment(conf(law, "scenario.duration=0.2", "scenario.transient=0.1",
+                              "plant.actuator_limits=false", f"sim.compiled={compiled}"))
+        runs.append((exp, exp.run()))
+    (e1, r1), (e2, r2) = runs
+    assert (r1.metrics["callback"], r2.metrics["callback"]) == ("compiled", "python")
+    assert r1.timeseries.equals(r2.timeseries)
+    np.testing.assert_array_equal(e1.data.qpos, e2.data.qpos)
+    if law == "tpik":
+        z1, z2 = e1.controller.law.state.z, e2.controller.law.state.z
+        assert np.abs(z1).max() > 1e-4  # the state moved
+        np.testing.assert_array_equal(z1, z2)
 
 
 def test_weighted_pinv_is_the_dynamically_consistent_inverse():
