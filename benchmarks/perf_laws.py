@@ -4,9 +4,11 @@
 For each law, the paper's scenario (its shipped gains, 40 % model error, f = 1) in callback
 mode (the controller at every RK4 stage) for ``duration`` simulated seconds after one warm-up
 run: ``rtf_callback`` (simulated s per wall s, best of ``repeats``), ``eval_us`` (wall time per
-controller evaluation in that run, stepping included), ``callback`` (``compiled`` or
-``python``), ``meets_3x`` (rtf_callback >= 3, the baselines' target). The machine is shared:
-compare rows of one report.
+controller evaluation in that run, stepping included), ``rtf_cpu`` / ``eval_cpu_us`` (the same
+with the process' CPU time, ``time.process_time``, of that run: less inflated than wall time
+when other processes share the cores), ``callback`` (``compiled`` or ``python``),
+``meets_3x`` (rtf_callback >= 3, the baselines' target). The machine is shared: compare rows
+of one report.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 
 __all__ = ["law_rows", "main", "ALL_LAWS"]
 
@@ -41,16 +44,21 @@ def law_rows(laws=ALL_LAWS, duration: float = 1.0, repeats: int = 2) -> list[dic
     rows = []
     for law in laws:
         Experiment(_conf(law, min(duration, 0.05))).run()  # warm-up (compile / cache load)
-        best = None
+        best, cpu = None, None
         for _ in range(repeats):
-            r = Experiment(_conf(law, duration)).run()
-            m = r.metrics
+            exp = Experiment(_conf(law, duration))
+            c0 = time.process_time()
+            m = exp.run().metrics
+            c = time.process_time() - c0
             if best is None or m["rtf"] > best["rtf"]:
                 best = m
+            cpu = c if cpu is None else min(cpu, c)
         ev = max(int(best["controller_evaluations"]), 1)
         rows.append({"law": law, "status": best["status"], "callback": best["callback"],
                      "rtf_callback": float(best["rtf"]),
                      "eval_us": float(best["wall_time"]) / ev * 1e6,
+                     "rtf_cpu": float(best["sim_time"]) / cpu if cpu > 0 else float("nan"),
+                     "eval_cpu_us": cpu / ev * 1e6,
                      "meets_3x": bool(best["rtf"] >= 3.0)})
     return rows
 

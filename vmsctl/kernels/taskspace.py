@@ -22,6 +22,8 @@ tests/test_baselines.py); the order of operations differs:
 - TPIK's damped inverse as A^# = A^T U diag(1 / (S^2 + lambda^2)) U^T (= V diag(S / (S^2 +
   lambda^2)) U^T), which needs no accurate small singular vector; the projector
   N -= V_k V_k^T over the retained (S >= sv_tol) directions (= N - A^+ A).
+- Augmented OSC and TPIK skip the tasks below once d directions are retained (the projector
+  is 0: rank 0, no contribution; the reference gets the same from an SVD of a zero block).
 """
 
 from __future__ import annotations
@@ -90,8 +92,12 @@ def _osc(successive, par, rk, out, ol, ws, wl):
         for e in range(d):
             N[c, e] = 0.0
         N[c, c] = 1.0
+    removed = 0  # directions taken by the tasks above (augmented: Ptil = 0 once d)
     for i in range(dims.shape[0]):
         n, o = dims[i], offs[i]
+        if not successive and removed >= d:  # Jbar_i = 0: rank 0 (as decompose_with_rates)
+            rk[i] = 0
+            continue
         if successive:  # A = JL_k
             for e in range(n):
                 for c in range(d):
@@ -101,6 +107,7 @@ def _osc(successive, par, rk, out, ol, ws, wl):
         gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, False, T)
         k = retained(S, n, tol, False, 0)
         rk[i] = k
+        removed += k
         if k == 0:
             continue
         # r = x_ddot*_k - dJ_k/dt zeta - JL_k b, then q = V_k S_k^-1 U_k^T r (= A^+ r)
@@ -190,8 +197,12 @@ def _tpik(par, rk, out, ol, ws, wl):
         for e in range(d):
             N[c, e] = 0.0
         N[c, c] = 1.0
+    removed = 0  # directions retained by the tasks above: N = 0 once d, then A_k = 0
     for i in range(dims.shape[0]):
         n, o = dims[i], offs[i]
+        if removed >= d:
+            rk[i] = 0
+            continue
         np.dot(J[o:o + n], N, A[:n])  # A = J_k N_(k-1)
         gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, False, T)
         smin = S[n - 1]
@@ -208,6 +219,7 @@ def _tpik(par, rk, out, ol, ws, wl):
         _dls_apply(A, n, d, U, S, lam2, rd, zrd)
         k = retained(S, n, tol, False, 0)
         rk[i] = k
+        removed += k
         for c in range(d):  # N -= V_k V_k^T (= N - A^+ A)
             for e in range(d):
                 sacc = 0.0
