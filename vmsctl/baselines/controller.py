@@ -2,9 +2,16 @@
 allocation, with the same model error, allocation and limits as the paper's laws.
 
 It reuses :class:`vmsctl.controller.HierarchicalController`'s construction (model view, model
-error, gains, allocator) and replaces only :meth:`evaluate`; the evaluation is stateless
-(every RK4 stage sees only its own state; the laws' integral states are advanced by the
-simulation loop, :mod:`vmsctl.baselines.state`).
+error, gains, allocator) and replaces :meth:`evaluate` and :meth:`_fast_path`; the evaluation
+is stateless (every RK4 stage sees only its own state; the laws' integral states are held and
+advanced by the simulation loop, :mod:`vmsctl.baselines.state`).
+
+With ``backend=numba`` the whole evaluation (model terms, task stack, the law's recursion,
+tau, allocation) is one call of the fused kernel, the law being its task-space branch
+(:mod:`vmsctl.kernels.taskspace`, selected by the law's ``kernel_code`` written into the
+workspace with the law's gains and TPIK's held z), so the compiled control callback runs these
+laws too; ``backend=numpy`` is the reference (the law's ``compute`` on
+:meth:`TaskSpaceController.model_inputs_reference`), held equal by tests/test_baselines.py.
 """
 
 from __future__ import annotations
@@ -95,7 +102,8 @@ class TaskSpaceController(HierarchicalController):
         """M_hat, C_hat, D_lin, g and the stacked task quantities at the state in ``data``
         (``backend=numba``: the model terms, J and x~ from one compiled call, the fused kernel
         of :func:`shadow_fast_path`; ``numpy``: the reference, :meth:`model_inputs_reference`;
-        equal to 1e-9, tests/test_baselines.py)."""
+        equal to 1e-9, tests/test_baselines.py). What the property tests and a law without a
+        ``kernel_code`` use; :meth:`evaluate` with the compiled law does not need it."""
         fp = shadow_fast_path(self)
         if fp is None:
             return self.model_inputs_reference(data, t)

@@ -26,6 +26,9 @@ are not M-orthogonal, so task 3's command moves task 2's acceleration.
 
 Then tau = M_hat a_K + C_hat zeta + D_lin zeta + g (same model error as the paper's laws:
 40 % in M and C, only the linear part of D known). Recorded s = x~_dot (task velocity error).
+
+This module is the numpy reference; ``backend=numba`` runs the same recursion compiled
+(:mod:`vmsctl.kernels.taskspace`, ``kernel_code``), equal to 1e-10 (tests/test_baselines.py).
 """
 
 from __future__ import annotations

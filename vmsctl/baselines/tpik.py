@@ -33,6 +33,10 @@ in 1/s^2; ``controller.kp`` = the kinematic gains K_k in 1/s). z is controller s
 (:mod:`vmsctl.baselines.state`: held over a step, advanced at the step boundary, clamped under
 saturation). Recorded s = J (zeta - zeta_r), the task-space velocity tracking error, with
 v = J zeta and v_r = J zeta_r (task space, as every law's output).
+
+This module is the numpy reference; ``backend=numba`` runs the same law compiled
+(:mod:`vmsctl.kernels.taskspace`, ``kernel_code``; z copied into the kernel's workspace when
+it advances, ``kernel_state``), equal to 1e-10 in tau (tests/test_baselines.py).
 """
 
 from __future__ import annotations
