@@ -139,7 +139,12 @@ class TPIKLaw(TaskSpaceLaw):
         """Advance z over one step from the stage-1 output ``out`` (state module's rule); the
         compiled kernel's copy follows (held there over the next step's stages)."""
         extra = getattr(out, "extra", None)
-        e = extra["zeta_err"] if extra is not None else out._fp.view(out._out, "zeta_err")
-        self.state.advance(e, dt, bool(np.any(out.allocation.saturated)))
+        if extra is not None:  # the reference's output
+            e, sat = extra["zeta_err"], bool(np.any(out.allocation.saturated))
+        else:  # the fused kernel's buffer (its slots read directly: once per step)
+            buf, lay = out._out, out._fp.layout
+            (oe, ne), (osat, nsat) = lay["zeta_err"], lay["saturated"]
+            e, sat = buf[oe:oe + ne], bool(buf[osat:osat + nsat].any())
+        self.state.advance(e, dt, sat)
         if self.kernel_state is not None:
             self.kernel_state[:] = self.state.z
