@@ -347,6 +347,12 @@ def test_task_space_compiled_law_equals_the_numpy_reference(law):
     if law == "tpik":
         np.testing.assert_allclose(fp.view(fast._out, "zeta_err"), ref.extra["zeta_err"],
                                    rtol=0, atol=1e-9)
+    # law_inputs stays the hierarchy's (benchmarks.doctor), not the law branch's buffers
+    x_ref, dec_ref, _ = ctl.law_inputs(d, 0.0)
+    ctl.backend = "numba"
+    x, dec, _ = ctl.law_inputs(d, 0.0)
+    np.testing.assert_array_equal(dec.ranks, dec_ref.ranks)
+    assert np.abs(x.Lambda - x_ref.Lambda).max() <= 1e-10 * np.abs(x_ref.Lambda).max()
 
 
 @pytest.mark.parametrize("law", ["osc", "tpik"])

@@ -98,6 +98,14 @@ class TaskSpaceController(HierarchicalController):
             law.kernel_state = z
         return fp
 
+    def law_inputs(self, data: mujoco.MjData, t: float):
+        """The hierarchy's :class:`LawInputs` at the state (what the paper's laws would see,
+        e.g. for ``benchmarks.doctor``): those of :func:`shadow_fast_path`'s controller, not
+        of this law's fused branch (which computes no hierarchy)."""
+        if shadow_fast_path(self) is not None:
+            return self._shadow.law_inputs(data, t)
+        return super().law_inputs(data, t)  # backend=numpy: the reference
+
     def model_inputs(self, data: mujoco.MjData, t: float) -> ModelInputs:
         """M_hat, C_hat, D_lin, g and the stacked task quantities at the state in ``data``
         (``backend=numba``: the model terms, J and x~ from one compiled call, the fused kernel
