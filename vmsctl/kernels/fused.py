@@ -69,15 +69,17 @@ def fused_evaluate(par, tab, st, t, buf):
         for c in range(nv):
             Ch[a, c] *= s_C
 
-    # hierarchy and rates
-    stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl)
-    if view1(ws, wl, W.tsp)[0] != 0.0:  # a task-space baseline (taskspace.py): no hierarchy
+    if view1(ws, wl, W.tsp)[0] != 0.0:  # a task-space baseline (taskspace.py): the task
+        stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl)  # stack, the law, no hierarchy
         if not task_space_law(par, st, buf.ranks, out, ol, ws, wl):
             return ERR_M_NOT_PD
         actuator_map(st, tab.actfp, view2(out, ol, O.B))
         if not ip[IP_FAST_ALLOC]:
             return OK
         return OK if lsq_clip(tab.actfp, out, ol, ws, wl) else ALLOC_FALLBACK
+
+    # hierarchy and rates
+    stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl)
     if not decompose_with_rates(J, Jd, par.dims, par.offs, Mh, Md, tol, Jp, Jpd, buf.ranks,
                                 ws, wl):
         return ERR_M_NOT_PD
