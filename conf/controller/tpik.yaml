@@ -27,6 +27,17 @@ gain_sets:
     ks: 0.0
     ki: 25.0
     dls_damping: 0.005
+  # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
+  # this law has none for the plant)
+  tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
+  tuned_aiauv:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+    # (error 0.0431 vs the paper gains' 1.7; (12) paper = 1); trial 25: kp=3.661, kd=0.821, ki=32.64, dls_damping=0.01442
+    # provenance: benchmarks/tuned/aiauv-tpik/best.yaml
+    kp: 3.661
+    kd: 0.821
+    ks: 0
+    ki: 32.64
+    dls_damping: 0.01442
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
