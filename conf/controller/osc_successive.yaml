@@ -17,6 +17,15 @@ gain_sets:
     kp: 10.0
     kd: 6.3
     ks: 0.0
+  # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
+  # this law has none for the plant)
+  tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
+  tuned_aiauv:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+    # (error 0.291 vs the paper gains' 2.65; (12) paper = 1); trial 29: kp=99.06, kd=57.69
+    # provenance: benchmarks/tuned/aiauv-osc_successive/best.yaml
+    kp: 99.06
+    kd: 57.69
+    ks: 0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
