@@ -48,6 +48,7 @@ from .hierarchy import (
 from .laws import HierarchicalLaw, LawInputs
 from .plant import Plant
 from .references import Constant, Sinusoid
+from .spectral import RULE_CODES
 from .tasks import (
     JointTask,
     SiteOrientationTask,
@@ -87,8 +88,8 @@ class Gains:
     ks: object = 0.0
     eps: float = 0.01
     sv_tol: float = 0.01
-    #: :data:`vmsctl.hierarchy.RANK_RULES`; ``damped``/``smooth`` run the numpy reference
-    #: with central-difference derivatives (no compiled or analytic path for them)
+    #: :data:`vmsctl.hierarchy.RANK_RULES` (each runs the fused path and analytic rates;
+    #: ``rank_band``: the smooth rule's half-width relative to ``sv_tol``)
     rank_rule: str = "hard"
     rank_band: float = 0.5
 
@@ -169,9 +170,11 @@ class HierarchicalController:
     @property
     def analytic(self) -> bool:
         """Whether this controller takes the analytic derivatives (``derivatives=analytic``
-        and every task gives ``jacobian_dot``, under the hard rank rule)."""
+        and every task gives ``jacobian_dot``; a continuous rank rule also needs every task
+        block to have at most nv rows)."""
         return (self.derivatives == "analytic" and self.stack.has_jacobian_dot
-                and self.gains.rank_rule == "hard")
+                and (self.gains.rank_rule == "hard"
+                     or max(self.stack.dims, default=0) <= self.model.nv))
 
     def _rates(self, data, t, dec: Decomposition, ev: StackEvaluation, M, Mdot):
         """(d/dt Jbar^+, d/dt v_r) along the current flow, exactly, at the current ranks.
@@ -184,7 +187,8 @@ class HierarchicalController:
         J, e, xd = ev.J, ev.error, ev.xd_dot
         Jd = self.stack.jacobian_dot(m, data)
         rate = decomposition_rate(J, Jd, self.stack.dims, M, Mdot, self.gains.sv_tol,
-                                  dec.ranks)
+                                  dec.ranks, rule=self.gains.rank_rule,
+                                  band=self.gains.rank_band)
         Jp, Jp_dot = dec.Jbar_pinv, rate.Jbar_pinv
         lower = _block_masks(tuple(self.stack.dims))[0]
         T_dot = np.where(lower, Jd @ Jp + J @ Jp_dot, 0.0)
@@ -198,7 +202,7 @@ class HierarchicalController:
 
     def _fast_path(self) -> _FastPath | None:
         """The fused evaluation for the current configuration (None: the reference path)."""
-        if self.gains.rank_rule != "hard":
+        if self.gains.rank_rule != "hard" and not self.analytic:
             return None
         key = self._fast_key
         if (len(key) == 8 and key[0] is self.stack and key[1] is self.law
@@ -359,7 +363,7 @@ class _FastPath:
                             int(self.py_law)], dtype=np.int64)  # kernels.fused.IP_*
         me = ctl.model_error
         self.fsc = np.array([me.inertia_scale, me.coriolis_scale, ctl.h, ctl.gains.sv_tol,
-                             law.eps, 0.0, 0.0, 0.0], dtype=float)
+                             law.eps, 0.0, 0.0, 0.0, 0.0, 0.5], dtype=float)  # 8, 9: rank rule
         self.Kp, self.Kd, self.Ks = ctl.Kp, ctl.Kd, ctl.Ks  # live (block_gain: float, C order)
         bj, damp = ctl.view.bj, ctl.view.damping
         self.bodies = np.array([[b, _last_dof(model, int(b)), model.body_rootid[b]]
@@ -429,6 +433,8 @@ class _FastPath:
         fsc[4] = law.eps
         ip[2] = law.use_vr
         fsc[5:8] = self._gravity
+        fsc[8] = RULE_CODES[ctl.gains.rank_rule]  # the rank rule (kernels.weighted) and band
+        fsc[9] = ctl.gains.rank_band
         ip[3] = 0 if opt.disableflags & _DSBL_GRAVITY else 1
         par = self.par
         if par.Kp is not ctl.Kp or par.Kd is not ctl.Kd or par.Ks is not ctl.Ks:
@@ -503,7 +509,8 @@ class _FastPath:
         nv, m = self.nv, self.m
         return decompose(self.view(out, "J", (m, nv)), self.ctl.stack.dims,
                          self.view(out, "M", (nv, nv)), self.ctl.gains.sv_tol, ranks=ranks,
-                         backend="numba")
+                         backend="numba", rule=self.ctl.gains.rank_rule,
+                         band=self.ctl.gains.rank_band)
 
     def law_inputs(self, data: mujoco.MjData, t: float):
         out, ranks, _ = self.run(data, t)

@@ -67,6 +67,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
+from .spectral import (
+    RANK_RULES,
+    activation,
+    activation_slope,
+    chol_rate,
+    pinv_rate,
+    pinv_weight,
+    truncated_rate,
+    weighted_block_rate,
+)
 
 __all__ = [
     "RANK_RULES",
@@ -81,23 +91,6 @@ __all__ = [
     "projected_gain",
     "block_gain",
 ]
-
-
-#: ``controller.rank_rule`` options (see the module docstring)
-RANK_RULES = ("hard", "damped", "smooth")
-
-
-def activation(S: np.ndarray, tol: float, rule: str = "hard", band: float = 0.5) -> np.ndarray:
-    """The activation h in [0, 1] of singular values ``S`` under ``rule`` (module docstring)."""
-    S = np.asarray(S, dtype=float)
-    if rule == "hard":
-        return (S >= tol).astype(float)
-    if rule == "smooth":
-        x = np.clip((S - tol * (1.0 - band)) / (2.0 * band * tol), 0.0, 1.0)
-        return x * x * (3.0 - 2.0 * x)
-    if rule == "damped":
-        return S * S / (S * S + tol * tol)
-    raise ValueError(f"rank_rule={rule!r}: expected one of {list(RANK_RULES)}")
 
 
 def _chol(M: np.ndarray) -> np.ndarray:
@@ -226,11 +219,11 @@ def decompose(
     m, d = J.shape
     if sum(dims) != m:
         raise ValueError(f"task dimensions {dims} sum to {sum(dims)}, but J has {m} rows")
-    if rule != "hard":
-        return _decompose_weighted(J, dims, M, tol, rule, band)
-    if backend == "numba":
+    if rule not in RANK_RULES:
+        raise ValueError(f"rank_rule={rule!r}: expected one of {list(RANK_RULES)}")
+    if backend == "numba" and rule == "hard":
         return _decompose_compiled(J, dims, M, tol, ranks)
-    if backend != "numpy":
+    if backend not in ("numpy", "numba"):
         raise ValueError(f"backend={backend!r}: expected 'numpy' or 'numba'")
     L = _chol(M)
     Linv_T = np.linalg.inv(L).T  # L^{-T} (L lower-triangular, small: inv is cheapest here)
@@ -249,33 +242,18 @@ def decompose(
         o += n
         A = JL[s] @ Ptil
         Jbar_t[s] = A
-        if n == 1:  # scalar task: the SVD is the row norm (Corollary 10's tasks)
-            a = A[0]
-            sig = float(np.sqrt(a @ a))
-            svs.append(np.array([sig]))
-            k = int(sig >= tol) if ranks is None else int(ranks[i] and sig > 0)
-            rk[i] = k
-            if k == 0:
-                continue
-            vk = a / sig
-            Jtr_t[o - 1] = a
-            Ainv_t[:, o - 1] = vk / sig
-            Lam[o - 1, o - 1] = 1.0 / (sig * sig)
-            proj[o - 1, o - 1] = 1.0
-            Ptil -= np.outer(vk, vk)
-            continue
-        U, S, Vt = np.linalg.svd(A, full_matrices=False)
+        U, S, Vt = _block_svd(A)
         svs.append(S)
-        k = int(np.sum(S >= tol)) if ranks is None else int(ranks[i])
-        rk[i] = k
-        if k == 0:
+        rk[i], keep, h = _weights(S, tol, rule, band, None if ranks is None else ranks[i])
+        if not np.any(h[keep] > 0):
             continue
-        Uk, Sk, Vk = U[:, :k], S[:k], Vt[:k].T
-        Jtr_t[s] = (Uk * Sk) @ Vk.T
-        Ainv_t[:, s] = (Vk / Sk) @ Uk.T
-        Lam[s, s] = (Uk / Sk**2) @ Uk.T
-        proj[s, s] = Uk @ Uk.T
-        Ptil -= Vk @ Vk.T
+        Uk, Sk, Vk, hk = U[:, keep], S[keep], Vt[keep].T, h[keep]
+        # h = 1 exactly for the hard rule: the products below are its products bit for bit
+        Jtr_t[s] = A if n == 1 else (Uk * Sk) @ Vk.T
+        Ainv_t[:, s] = ((Vk * hk) / Sk) @ Uk.T  # V diag(h / s) U^T
+        Lam[s, s] = ((Uk * hk**2) / Sk**2) @ Uk.T  # U diag(h^2 / s^2) U^T
+        proj[s, s] = (Uk * hk) @ Uk.T  # U diag(h) U^T
+        Ptil -= (Vk * hk) @ Vk.T  # P~_i = P~_{i-1} - V diag(h) V^T
     Jbar_full = Jbar_t @ L.T
     Jbar = Jtr_t @ L.T
     Jbar_pinv = Linv_T @ Ainv_t
@@ -286,104 +264,53 @@ def decompose(
     return Decomposition(dims, Jbar, Jbar_pinv, rk, svs, proj, T, Lam, P_last, Jbar_full)
 
 
-def _decompose_weighted(J, dims, M, tol, rule, band) -> Decomposition:
-    """:func:`decompose` under a continuous rank rule (module docstring): each singular
-    direction weighted by its activation h."""
-    m, d = J.shape
-    L = _chol(M)
-    Linv_T = np.linalg.inv(L).T
-    JL = J @ Linv_T
-    Ptil = np.eye(d)
-    Jbar_t = np.empty((m, d))
-    Jtr_t = np.zeros((m, d))
-    Ainv_t = np.zeros((d, m))
-    Lam = np.zeros((m, m))
-    proj = np.zeros((m, m))
-    rk = np.zeros(len(dims), dtype=int)
-    svs: list[np.ndarray] = []
-    o = 0
-    for i, n in enumerate(dims):
-        s = slice(o, o + n)
-        o += n
-        A = JL[s] @ Ptil
-        Jbar_t[s] = A
-        U, S, Vt = np.linalg.svd(A, full_matrices=False)
-        svs.append(S)
-        rk[i] = int(np.sum(S >= tol))
-        h = activation(S, tol, rule, band)
-        keep = (h > 0) & (S > 0)
-        if not keep.any():
-            continue
-        Uk, Sk, Vk, hk = U[:, keep], S[keep], Vt[keep].T, h[keep]
-        Jtr_t[s] = (Uk * Sk) @ Vk.T
-        Ainv_t[:, s] = (Vk * (hk / Sk)) @ Uk.T
-        Lam[s, s] = (Uk * (hk / Sk) ** 2) @ Uk.T
-        proj[s, s] = (Uk * hk) @ Uk.T
-        Ptil = Ptil - (Vk * hk) @ Vk.T
-    lower, eye, _ = _block_masks(tuple(dims))
-    Jbar_pinv = Linv_T @ Ainv_t
-    T = np.where(lower, J @ Jbar_pinv, 0.0) + eye
-    return Decomposition(dims, Jtr_t @ L.T, Jbar_pinv, rk, svs, proj, T, Lam,
-                         Linv_T @ Ptil @ L.T, Jbar_t @ L.T)
+def _block_svd(A):
+    """(U, S, Vt) of a task block; a scalar task's is its row norm (Corollary 10's tasks)."""
+    if A.shape[0] == 1:
+        sig = float(np.sqrt(A[0] @ A[0]))
+        return np.ones((1, 1)), np.array([sig]), A / sig if sig > 0 else np.zeros_like(A)
+    return np.linalg.svd(A, full_matrices=False)
+
+
+def _weights(S, tol, rule, band, rank):
+    """(reported rank, the directions kept, their activations h) of a block's singular values
+    S (descending). ``hard``: the first k (k = #{s >= tol} or the frozen ``rank``; a frozen
+    scalar task needs s > 0), h = 1; otherwise every direction with h > 0 (and s > 0)."""
+    if rule == "hard":
+        if rank is None:
+            k = int(np.sum(S >= tol))
+        else:
+            k = int(rank and S[0] > 0) if S.shape[0] == 1 else int(rank)
+        return k, slice(0, k), np.ones(S.shape[0])  # h[:k] > 0 iff k > 0
+    h = activation(S, tol, rule, band)
+    return int(np.sum(S >= tol)), (S > 0) & (h > 0), h
 
 
 @dataclass
 class DecompositionRate:
-    """Time derivatives along the flow of the hierarchy at frozen ranks (see
-    :func:`decomposition_rate`)."""
+    """Time derivatives along the flow of the hierarchy (see :func:`decomposition_rate`)."""
 
     Jbar_pinv: np.ndarray  # (d, m), d/dt [Jbar_1^+ ... Jbar_r^+]
     proj: np.ndarray  # (m, m), d/dt Jbar Jbar^+ (block diagonal, symmetric)
+    Lambda: np.ndarray  # (m, m), d/dt Lambda (block diagonal)
+    P_last: np.ndarray  # (d, d), d/dt P_r
 
 
-def _chol_rate(L: np.ndarray, Mdot: np.ndarray) -> np.ndarray:
-    """Phi with L_dot = L Phi for M = L L^T (Phi lower triangular, half diagonal)."""
-    Linv = np.linalg.inv(L)
-    G = Linv @ Mdot @ Linv.T
-    return np.tril(G, -1) + 0.5 * np.diag(np.diag(G))
-
-
-def _truncated_rate(A, Adot, U, S, k):
-    """X_dot for the rank-k truncation X = U_k S_k V_k^T of A (n x d, n <= d).
-
-    In the SVD basis, with P_cr = u_c^T A_dot v_r, the retained left singular vectors turn
-    towards the cut ones at Y_rc = (s_r P_cr + u_r^T A_dot A^T u_c) / (s_r^2 - s_c^2)
-    (first-order perturbation of the eigenvectors of A A^T), and
-    X_dot = U_k (U_k^T A_dot + Y U_c^T A) + U_c Y^T S_k V_k^T.
-    Only retained-vs-cut pairs enter (s_r >= cut-off > s_c); s_c = 0 is fine."""
-    n = A.shape[0]
-    Uk, Uc, Sk = U[:, :k], U[:, k:], S[:k]
-    if k == n:
-        return Adot.copy()
-    Sc = S[k:n]
-    Vk = (Uk.T @ A).T / Sk  # d x k
-    Pcr = Uc.T @ Adot @ Vk  # (n-k) x k
-    Rrc = Uk.T @ Adot @ A.T @ Uc  # k x (n-k)
-    Y = (Sk[:, None] * Pcr.T + Rrc) / (Sk[:, None] ** 2 - Sc[None, :] ** 2)
-    return Uk @ (Uk.T @ Adot + Y @ (Uc.T @ A)) + Uc @ (Y.T * Sk[None, :]) @ Vk.T
-
-
-def _pinv_rate(X, Xp, Xdot):
-    """d/dt X^+ for X of constant rank (Golub and Pereyra 1973):
-    -X^+ X_dot X^+ + X^+ X^+T X_dot^T (I - X X^+) + (I - X^+ X) X_dot^T X^+T X^+."""
-    n, d = X.shape
-    PU = X @ Xp
-    PV = Xp @ X
-    return (-Xp @ Xdot @ Xp + Xp @ Xp.T @ Xdot.T @ (np.eye(n) - PU)
-            + (np.eye(d) - PV) @ Xdot.T @ Xp.T @ Xp)
-
-
-def decomposition_rate(J, Jdot, dims, M, Mdot, tol=0.01, ranks=None) -> DecompositionRate:
-    """The exact time derivatives of Jbar^+ and of Jbar Jbar^+ along the flow, at frozen ranks.
+def decomposition_rate(J, Jdot, dims, M, Mdot, tol=0.01, ranks=None, rule="hard",
+                       band=0.5) -> DecompositionRate:
+    """The exact time derivatives of Jbar^+, Jbar Jbar^+, Lambda and P_r along the flow.
 
     ``Jdot`` = dJ/dt and ``Mdot`` = dM/dt along the current flow (for the plant,
     Mdot = C + C^T, (4b)). The recursion (7)-(8) of :func:`decompose` is differentiated step by
     step in the coordinates y = L^T zeta: L_dot = L Phi (Cholesky), (L^{-T})_dot = -L^{-T}
-    Phi^T; per task, A_i = J_i L^{-T} P~_{i-1} and its rank-k_i truncation X_i
-    (:func:`_truncated_rate`), then the constant-rank derivative of X_i^+ and of the projectors
-    X_i^+ X_i (into P~_i) and X_i X_i^+ (the block of Jbar Jbar^+). With ``ranks`` (default:
-    the ranks :func:`decompose` retains at this state), this is the limit h -> 0 of the central
-    difference of :func:`decompose` at q (+) (+-h) zeta with those ranks frozen.
+    Phi^T; per task A_i = J_i L^{-T} P~_{i-1}. ``hard``: at frozen ranks (default: the ranks
+    :func:`decompose` retains at this state), the rank-k_i truncation X_i
+    (:func:`~.spectral.truncated_rate`), then the constant-rank derivative of X_i^+ and of
+    the projectors X_i^+ X_i (into P~_i) and X_i X_i^+ (the block of Jbar Jbar^+): the limit
+    h -> 0 of the central difference of :func:`decompose` at q (+) (+-h) zeta with those
+    ranks frozen. ``damped``/``smooth``: the weighted blocks' rates
+    (:func:`~.spectral.weighted_block_rate`), including dh/ds * s_dot per direction (no rank
+    is frozen: the limit of plain central differences of :func:`decompose`).
     """
     J = np.asarray(J, dtype=float)
     Jdot = np.asarray(Jdot, dtype=float)
@@ -391,7 +318,7 @@ def decomposition_rate(J, Jdot, dims, M, Mdot, tol=0.01, ranks=None) -> Decompos
     m, d = J.shape
     L = _chol(M)
     W = np.linalg.inv(L).T  # L^{-T}
-    Phi = _chol_rate(L, np.asarray(Mdot, dtype=float))
+    Phi = chol_rate(L, np.asarray(Mdot, dtype=float))
     Wdot = -W @ Phi.T
     JL = J @ W
     JLdot = Jdot @ W + J @ Wdot
@@ -400,12 +327,26 @@ def decomposition_rate(J, Jdot, dims, M, Mdot, tol=0.01, ranks=None) -> Decompos
     Ainv = np.zeros((d, m))
     Ainv_dot = np.zeros((d, m))
     proj_dot = np.zeros((m, m))
+    Lam_dot = np.zeros((m, m))
     o = 0
     for i, n in enumerate(dims):
         s = slice(o, o + n)
         o += n
         A = JL[s] @ Pt
         Adot = JLdot[s] @ Pt + JL[s] @ Ptdot
+        if rule != "hard":
+            if n > d:
+                raise ValueError(f"rank_rule={rule!r}: analytic rates need task blocks of at "
+                                 f"most d = {d} rows (block {i} has {n})")
+            U, S, Vt = _block_svd(A)
+            h = activation(S, tol, rule, band)
+            dh = activation_slope(S, tol, rule, band)
+            Xp, Ainv_dot[:, s], proj_dot[s, s], Lam_dot[s, s], PV, PVdot = \
+                weighted_block_rate(A, Adot, U, S, Vt, h, dh, pinv_weight(rule, tol))
+            Ainv[:, s] = Xp
+            Pt = Pt - PV
+            Ptdot = Ptdot - PVdot
+            continue
         if n == 1:
             sig = float(np.sqrt(A[0] @ A[0]))
             k = int(sig >= tol) if ranks is None else int(ranks[i] and sig > 0)
@@ -418,10 +359,11 @@ def decomposition_rate(J, Jdot, dims, M, Mdot, tol=0.01, ranks=None) -> Decompos
         Uk = U[:, :k]
         X = Uk @ (Uk.T @ A)  # U_k S_k V_k^T
         Xp = (A.T @ Uk / S[:k] ** 2) @ Uk.T  # V_k S_k^{-1} U_k^T
-        Xdot = _truncated_rate(A, Adot, U, S, k)
-        Xp_dot = _pinv_rate(X, Xp, Xdot)
+        Xdot = truncated_rate(A, Adot, U, S, k)
+        Xp_dot = pinv_rate(X, Xp, Xdot)
         Ainv[:, s] = Xp
         Ainv_dot[:, s] = Xp_dot
+        Lam_dot[s, s] = Xp_dot.T @ Xp + Xp.T @ Xp_dot  # Lambda_i = X^+T X^+
         PV = Xp @ X
         PVdot = Xp @ Xdot @ (np.eye(d) - PV)
         Pt = Pt - PV
@@ -429,7 +371,10 @@ def decomposition_rate(J, Jdot, dims, M, Mdot, tol=0.01, ranks=None) -> Decompos
         PU = X @ Xp
         PUdot = (np.eye(n) - PU) @ Xdot @ Xp
         proj_dot[s, s] = PUdot + PUdot.T
-    return DecompositionRate(Jbar_pinv=Wdot @ Ainv + W @ Ainv_dot, proj=proj_dot)
+    # P_r = L^{-T} P~ L^T: its rate Wd P~ L^T + L^{-T} (P~_dot L^T + P~ (L Phi)^T)
+    P_last_dot = Wdot @ Pt @ L.T + W @ (Ptdot @ L.T + Pt @ (L @ Phi).T)
+    return DecompositionRate(Jbar_pinv=Wdot @ Ainv + W @ Ainv_dot, proj=proj_dot,
+                             Lambda=Lam_dot, P_last=P_last_dot)
 
 
 def _decompose_compiled(J, dims, M, tol, ranks) -> Decomposition:

@@ -12,6 +12,7 @@ from .jit import HAVE_NUMBA, jit, numba
 from .layout import W, view1, view2
 from .linalg import chol, gram_svd, inv_lower_T, retained, retained_scalar
 from .rates import block_rate
+from .weighted import RULE_HARD, weighted_block
 
 __all__ = ["decompose_kernel", "decompose_with_rates"]
 
@@ -89,7 +90,7 @@ else:  # pragma: no cover
 
 
 @jit
-def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, Jp, Jpd, rk, ws, wl):
+def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk, ws, wl):
     """The recursion (7)-(8) as in :func:`vmsctl.hierarchy.decompose` and, along the flow,
     its exact derivative as in :func:`vmsctl.hierarchy.decomposition_rate` (Jd = dJ/dt,
     Md = dM/dt). Writes Jbar^+ (Jp, d x m) and its derivative Jpd, Jtr (the truncated Jbar in
@@ -101,6 +102,11 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, Jp, Jpd, rk, ws, wl):
     singular vectors, kept between calls as the next call's starting basis where uval (r) is
     1 (:func:`~.linalg.gram_svd`). Once d directions are retained, P = 0 and the remaining
     tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped.
+
+    ``rule`` (:data:`vmsctl.spectral.RULE_CODES`), ``band``: the rank rule. Under a
+    continuous rule (damped/smooth; blocks of at most d rows) each block is
+    :func:`~.weighted.weighted_block` (every direction weighted by its activation, rates
+    with dh/ds * s_dot), nothing is skipped and every column of Jbar^+ is computed.
     """
     m, d = J.shape
     r = dims.shape[0]
@@ -177,7 +183,7 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, Jp, Jpd, rk, ws, wl):
     for i in range(r):
         n = dims[i]
         o = offs[i]
-        if removed >= d:  # P_{i-1} = 0: Jbar_i = 0
+        if removed >= d and rule == RULE_HARD:  # P_{i-1} = 0: Jbar_i = 0
             rk[i] = 0
             for a in range(min(n, d)):
                 svs[o + a] = 0.0
@@ -207,6 +213,21 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, Jp, Jpd, rk, ws, wl):
                     for c in range(d):
                         A[a, c] += jk * Ptil[k, c]
                         Ad[a, c] += jdk * Ptil[k, c] + jk * Ptd[k, c]
+        if n == 1 and rule != RULE_HARD:  # one direction: u = 1, v = a / |a|
+            s = 0.0
+            for c in range(d):
+                s += A[0, c] * A[0, c]
+            sig = np.sqrt(s)
+            svs[o] = sig
+            rk[i] = retained_scalar(sig, tol, False, 0)
+            U[0, 0] = 1.0
+            S[0] = sig
+            for c in range(d):
+                Vt[0, c] = A[0, c] / sig if sig > 0.0 else 0.0
+            removed += weighted_block(A, Ad, U, S, Vt, 1, d, o, tol, rule, band, Jtr, Ainv,
+                                      Ainvd, proj, projd, Lam, Ptil, Ptd, ws, wl)
+            active_col[o] = 1
+            continue
         if n == 1:
             s = 0.0
             for c in range(d):
@@ -269,6 +290,12 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, Jp, Jpd, rk, ws, wl):
             svs[o + j] = S[j]
         k = retained(S, ns, tol, False, 0)
         rk[i] = k
+        if rule != RULE_HARD:
+            removed += weighted_block(A, Ad, U, S, Vt, n, d, o, tol, rule, band, Jtr, Ainv,
+                                      Ainvd, proj, projd, Lam, Ptil, Ptd, ws, wl)
+            for a in range(n):
+                active_col[o + a] = 1
+            continue
         if k == 0:
             continue
         for a in range(n):

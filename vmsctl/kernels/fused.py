@@ -69,8 +69,8 @@ def fused_evaluate(par, tab, st, t, buf):
 
     # hierarchy and rates
     stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl)
-    if not decompose_with_rates(J, Jd, par.dims, par.offs, Mh, Md, tol, Jp, Jpd, buf.ranks,
-                                ws, wl):
+    if not decompose_with_rates(J, Jd, par.dims, par.offs, Mh, Md, tol, int(fsc[8]), fsc[9],
+                                Jp, Jpd, buf.ranks, ws, wl):
         return ERR_M_NOT_PD
     reference_velocity(par, view2(ws, wl, W.proj), view2(ws, wl, W.projd), Jp, Jpd, J, Jd,
                        err, xd, xdd, st.qvel, vr, vrdot, ws, wl)

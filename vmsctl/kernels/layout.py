@@ -55,6 +55,9 @@ WORK = (
     ("Xp", "nv*nmax", 0), ("Xdc", "nv*nmax", 0), ("Qc", "nv*nmax", 0), ("Q2", "nv*nmax", 0),
     ("Xr", "nv*nmax", 0), ("Xpd", "nv*nmax", 0), ("Ec", "nv", "nv"), ("Zc", "nmax*nmax", 0),
     ("Lb", "nmax*nmax", 0), ("Hc", "nmax*nmax", 0), ("XQ", "nmax*nmax", 0),
+    # a block under a continuous rank rule (weighted.weighted_block): h, dh/ds, h/s, h/s^2
+    ("hq", "4*nmax", 0), ("Pw", "nmax", "nmax"), ("Cw", "nmax", "nmax"), ("Ew", "nmax", "nmax"),
+    ("Hr", "nmax", "nv"), ("Zr", "nmax", "nv"),
     # the reference velocity and its rate (tasks.reference_velocity)
     ("y", "m", 0), ("yd", "m", 0), ("pe", "m", 0), ("ped", "m", 0), ("kpe", "m", 0),
     ("kped", "m", 0), ("ed", "m", 0), ("z", "nv", 0), ("zd", "nv", 0),
