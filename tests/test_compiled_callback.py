@@ -69,6 +69,16 @@ def test_compiled_equals_python_callback_mode(law):
     assert_same_run(a, b)
 
 
+@pytest.mark.parametrize("rule", ["smooth", "damped"])
+def test_compiled_equals_python_callback_continuous_rank_rule(rule):
+    """controller.rank_rule=smooth|damped runs the compiled callback, bit for bit the Python
+    one (sv_tol = 0.02: the AIAUV's joint tasks start inside the smooth rule's band)."""
+    a, b = run_both(conf("hydrodynamic", **{"controller.rank_rule": rule,
+                                            "controller.sv_tol": 0.02}))
+    assert a.status == "ok"
+    assert_same_run(a, b)
+
+
 def test_compiled_equals_python_sampled_mode_250hz():
     a, b = run_both(conf(**{"sim.control": "sampled", "sim.control_rate": 250.0}))
     assert a.metrics["controller_evaluations"] == a.metrics["n_steps"] // 4

@@ -52,14 +52,14 @@ def rel(a, b) -> float:
 
 
 def _pair(plant: Plant, law: str = "csma", use_vr: bool = False,
-          me: ModelError | None = None, allocation: str = "lsq_clip"):
+          me: ModelError | None = None, allocation: str = "lsq_clip", **gains):
     data = plant.make_data()
     stack = build_stack(plant, data, ScenarioSpec())
     lo, hi = plant.ctrl_limits()
     out = []
     for backend in ("numba", "numpy"):
         out.append(HierarchicalController(
-            plant, stack, make_law(law, use_vr=use_vr), Gains(kp=3, kd=3, ks=5),
+            plant, stack, make_law(law, use_vr=use_vr), Gains(kp=3, kd=3, ks=5, **gains),
             model_error=me or ModelError(1.4, 1.4), allocator=Allocator(lo, hi, allocation),
             backend=backend))
     return out
@@ -104,6 +104,42 @@ def test_fused_equals_numpy_reference(pairs, aiauv, law, seed):
     res = _compare(fast, ref, d, 0.37 * seed)
     bad = {k: v for k, v in res.items() if not v <= TOL.get(k, RTOL)}
     assert not bad, bad
+
+
+# the continuous rank rules: sv_tol = 0.02 puts the AIAUV's joint tasks' weighted singular
+# values (0.01-0.04) inside the smooth rule's band [0.01, 0.03] at these states (checked).
+# Measured worst over the seeds: tau 2.5e-11 (smooth; 3.6e-12 damped), Jbar^+ 3.2e-13.
+RANK_RTOL = 1e-10
+
+
+@pytest.fixture(scope="module")
+def rule_pairs(aiauv):
+    return {(law, rule): _pair(aiauv, law, sv_tol=0.02, rank_rule=rule)
+            for law in ("hydrodynamic", "csma") for rule in ("damped", "smooth")}
+
+
+@pytest.mark.parametrize("seed", SEEDS[:4])
+@pytest.mark.parametrize("rule", ["damped", "smooth"])
+@pytest.mark.parametrize("law", ["hydrodynamic", "csma"])
+def test_fused_equals_numpy_reference_rank_rules(rule_pairs, aiauv, law, rule, seed):
+    fast, ref = rule_pairs[law, rule]
+    assert fast._fast_path() is not None and ref._fast_path() is None
+    assert fast.analytic and ref.analytic  # no finite differences in either
+    d = random_state(aiauv, seed)
+    res = _compare(fast, ref, d, 0.37 * seed)
+    bad = {k: v for k, v in res.items() if not v <= RANK_RTOL}
+    assert not bad, bad
+
+
+def test_rank_rule_states_reach_the_band(rule_pairs, aiauv):
+    """The states above put directions inside the smooth band (else smooth == hard there)."""
+    ref = rule_pairs["csma", "smooth"][1]
+    inside = 0
+    for seed in SEEDS[:4]:
+        d = random_state(aiauv, seed)
+        S = np.concatenate(ref.evaluate(d, 0.37 * seed).decomposition.singular_values)
+        inside += int(np.sum(np.abs(S / 0.02 - 1.0) < 0.5))
+    assert inside >= 3  # measured 4
 
 
 @pytest.mark.parametrize("seed", SEEDS[:3])

@@ -110,3 +110,41 @@ def test_block_rate_scalar_and_zero_singular_value():
     fd = (pinv(A + eps * Ad) - pinv(A - eps * Ad)) / (2 * eps)
     np.testing.assert_allclose(out[0], pinv(A), atol=1e-12)
     np.testing.assert_allclose(out[1], fd, rtol=0, atol=1e-7 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("rule", ["damped", "smooth"])
+def test_controller_analytic_rates_are_the_limit_of_its_fd_rates(aiauv, rule):
+    """On the AIAUV (dJ/dt, Mdot = C + C^T from the plant): derivatives=analytic under the
+    rule is the h -> 0 limit of derivatives=fd, the gap in Gamma_d and vr_dot falling as h^2.
+    sv_tol = 0.02 puts the joint tasks' singular values inside the smooth band."""
+    from conftest import random_state
+
+    from vmsctl.controller import Gains, HierarchicalController, ModelError
+    from vmsctl.laws import make_law
+    from vmsctl.scenario import ScenarioSpec, build_stack
+
+    d = random_state(aiauv, 2)  # three directions inside the band at this state
+    stack = build_stack(aiauv, aiauv.make_data(), ScenarioSpec())
+    ctl = HierarchicalController(aiauv, stack, make_law("csma"),
+                                 Gains(kp=3, kd=3, ks=5, sv_tol=0.02, rank_rule=rule),
+                                 model_error=ModelError(1.4, 1.4), backend="numpy")
+    assert ctl.analytic
+    xa, dec, _ = ctl.law_inputs(d, 0.37)
+    S = np.concatenate(dec.singular_values)
+    assert np.any(np.abs(S / 0.02 - 1.0) < 0.5)
+    gaps = []
+    for h in (1e-3, 1e-4):
+        ctl.derivatives, ctl.h = "fd", h
+        xf, _, _ = ctl.law_inputs(d, 0.37)
+        gaps.append((rel(xf.Gamma_d, xa.Gamma_d), rel(xf.vr_dot, xa.vr_dot)))
+        ctl.derivatives = "analytic"
+    # measured at h = 1e-4: damped 1.2e-6 / 1.5e-6, smooth 4.0e-4 / 9.9e-5 (the smoothstep's
+    # curvature 6 / (2 band tol)^2 makes the differences' h^2 error large); both fall as h^2
+    limit = 1e-5 if rule == "damped" else 2e-3
+    for k in range(2):
+        assert gaps[1][k] < limit, gaps
+        assert gaps[0][k] / gaps[1][k] == pytest.approx(100.0, rel=0.3), gaps
+
+
+def rel(a, b):
+    return float(np.linalg.norm(a - b) / np.linalg.norm(b))

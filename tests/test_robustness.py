@@ -213,7 +213,7 @@ def test_continuous_rank_rules(rule):
 
 def test_rank_rule_runs_in_closed_loop():
     r = run_experiment(_short(controller__rank_rule="smooth", duration=0.05))
-    assert r.status == "ok" and r.metrics["callback"] == "python"
+    assert r.status == "ok" and r.metrics["callback"] == "compiled"
 
 
 # ---------------------------------------------------------------------------- bad input
