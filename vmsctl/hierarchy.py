@@ -36,8 +36,9 @@ of a task block by an activation h_j in [0, 1] instead of 0 or 1:
 
 - ``smooth``: h = 3 x^2 - 2 x^3, x = (s - tol (1 - band)) / (2 band tol) clipped to [0, 1]
   (C^1; h = 0 below tol (1 - band), 1 above tol (1 + band), 1/2 at tol): the activation
-  matrices of continuous null-space projections (Dietrich, Albu-Schaeffer and Hirzinger 2012;
-  Mansard, Khatib and Kheddar 2009 smooth the activation the same way);
+  matrices of continuous null-space projections (Dietrich, Albu-Schaeffer and Hirzinger 2012),
+  here per singular direction; Mansard, Khatib and Kheddar's (2009) continuous inverse
+  reaches the same continuity by weighting task rows, not singular directions;
 - ``damped``: h = s^2 / (s^2 + tol^2), i.e. the damped least-squares inverse
   V diag(s / (s^2 + tol^2)) U^T (Nakamura and Hanafusa 1986; Wampler 1986).
 
@@ -55,8 +56,17 @@ proofs of Theorem 8 / Corollary 9 hold only up to those off-diagonal terms. What
 the proj block is symmetric with eigenvalues h in [0, 1], the highest-priority task is still
 solved with its own weighted inverse (J_1 Jbar_1^+ = U diag(h) U^T), and outside the band
 ``smooth`` equals ``hard``. ``ranks`` (reported) still counts the s >= tol, so the active set
-means the same; frozen ``ranks`` are ignored (nothing to freeze) and the controller takes its
-time derivatives by central differences.
+means the same; frozen ``ranks`` are ignored (nothing to freeze).
+
+**One loop, every rule.** :func:`decompose` runs the recursion once for all rules: per block
+the kept directions with their activations h (``hard``: the first k with h = 1, so its
+products are the paper's rank-k truncation bit for bit). :func:`decomposition_rate`
+differentiates it along the flow: at frozen ranks for ``hard``; for the continuous rules
+through :func:`vmsctl.spectral.weighted_block_rate`, which carries each activation's own
+change dh/ds * s_dot (s_dot = u^T A_dot v), so no rule needs finite differences (tested
+against central differences, tests/test_rank_rule_rates.py). The compiled twin is
+:mod:`vmsctl.kernels.weighted` (every rule runs the fused path and compiled callback; task
+blocks of at most nv rows).
 """
 
 from __future__ import annotations
@@ -209,8 +219,9 @@ def decompose(
     """Run the recursion (7)-(8) on the stacked Jacobian J (m x d) with inertia M.
 
     ``ranks``: if given, retain exactly that many singular values per task (see module doc).
-    ``rule``, ``band``: the rank rule (:data:`RANK_RULES`; ``damped``/``smooth`` always run
-    this numpy reference, and ignore ``ranks``).
+    ``rule``, ``band``: the rank rule (:data:`RANK_RULES`; ``damped``/``smooth`` ignore
+    ``ranks`` and run this numpy reference for either backend: the compiled fused path has
+    its own, :mod:`vmsctl.kernels.weighted`).
     ``backend``: ``numpy`` (this function, the reference) or ``numba`` (the same mathematics
     compiled, :func:`vmsctl.kernels.decompose_kernel`; equal to 1e-10).
     """

@@ -9,6 +9,7 @@ One stage of the pipeline per module (as MuJoCo's engine_*.c), read top to botto
 - :mod:`.tasks`: the task stack (x~, J, dJ/dt, x_d derivatives) and v_r with its rate;
 - :mod:`.decompose`: the decomposition (7)-(10), compiled as is (:func:`decompose_kernel`)
   and fused with its rates (:func:`decompose_with_rates`); :mod:`.rates`: one block's rates;
+  :mod:`.weighted`: one block under a continuous rank rule, with its rates;
 - :mod:`.laws`: the laws' task force and torque (12)-(16), :data:`COMPILED_LAWS`;
 - :mod:`.allocation`: B(q), lsq_clip and its lstsq fallback;
 - :mod:`.fused`: :func:`fused_evaluate`, the stages above in one call;

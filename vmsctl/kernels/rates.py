@@ -19,7 +19,7 @@ def block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd
     :func:`vmsctl.hierarchy.decomposition_rate`: X = U_k S_k V_k^T (Jtr rows), X^+ (Ainv
     columns), Pi_U = X X^+ (proj block), Lambda_i = X^+T X^+ (Lam block).
 
-    X_dot (:func:`vmsctl.hierarchy._truncated_rate`), Z = X_dot X^+ (n x n), Q = X_dot^T
+    X_dot (:func:`vmsctl.spectral.truncated_rate`), Z = X_dot X^+ (n x n), Q = X_dot^T
     Lambda_i (d x n); then X^+_dot = X^+ (Z^T (I - Pi_U) - Z - X Q) + Q,
     Pi_U_dot = (I - Pi_U) Z + its transpose, and Ptd -= E + E^T with E = X^+ (X_dot - Z X)
     (= X^+ X_dot (I - Pi_V))."""
