@@ -26,6 +26,9 @@ are not M-orthogonal, so task 3's command moves task 2's acceleration.
 
 Then tau = M_hat a_K + C_hat zeta + D_lin zeta + g (same model error as the paper's laws:
 40 % in M and C, only the linear part of D known). Recorded s = x~_dot (task velocity error).
+
+This module is the numpy reference; ``backend=numba`` runs the same recursion compiled
+(:mod:`vmsctl.kernels.taskspace`, ``kernel_code``), equal to 1e-10 (tests/test_baselines.py).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..hierarchy import decompose, weighted_pinv
+from ..kernels.taskspace import TS_OSC, TS_OSC_SUCCESSIVE
 from .model_law import ModelInputs, TaskSpaceLaw, TaskSpaceTorque, register_task_space_law
 
 __all__ = ["OSCLaw", "OSCSuccessiveLaw", "osc_acceleration"]
@@ -76,6 +80,7 @@ class OSCLaw(TaskSpaceLaw):
     equation = "OSC (Khatib 1987; Dietrich et al. 2015), augmented"
     projector = "augmented"
     backend = "numpy"
+    kernel_code = TS_OSC
 
     def commanded_acceleration(self, x: ModelInputs) -> np.ndarray:
         """x_ddot* = x_d_ddot - K_D x~_dot - K_P x~."""
@@ -96,3 +101,4 @@ class OSCSuccessiveLaw(OSCLaw):
     name = "osc_successive"
     equation = "OSC (Dietrich et al. 2015), successive"
     projector = "successive"
+    kernel_code = TS_OSC_SUCCESSIVE
