@@ -20,6 +20,18 @@ gain_sets:
     k1: 8.0
     k2: 4.0
     k3: 0.0  # STA: k3 = 0 (fixed)
+  # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
+  # this law has none for the plant)
+  tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
+  tuned_aiauv:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+    # (error 0.0133 vs the paper gains' 0.019; (12) paper = 1); trial 14: k1=37.19, k2=1.316
+    # provenance: benchmarks/tuned/aiauv-sta/best.yaml
+    kp: 3
+    kd: 3
+    ks: 0
+    k1: 37.19
+    k2: 1.316
+    k3: 0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
