@@ -37,13 +37,15 @@ import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from vmsctl.diagnostics import warning_tags
+
+if TYPE_CHECKING:  # pandas is imported where tables are built: every job imports this
+    import pandas as pd  # module (the Hydra callback), and most never aggregate
 
 __all__ = ["aggregate", "load_jobs", "build_table", "AggregateCallback", "PAPER_TABLE2",
            "experiment_keys", "display_value", "FIG1_PANELS", "warning_notes",
@@ -236,6 +238,8 @@ def build_table(jobs: list[Job], with_paper: bool = True,
             row.update(zip(METRIC_COLUMNS[:6], PAPER_TABLE2[law], strict=True))
             row.update(energy_thrusters=math.nan, energy_joints=math.nan, pos_rate=math.nan)
             rows.append(row)
+    import pandas as pd
+
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -332,6 +336,8 @@ def _labels(jobs: list[Job]) -> dict[Path, str]:
 
 
 def _timeseries(jobs: list[Job]) -> list[tuple[Job, pd.DataFrame]]:
+    import pandas as pd
+
     out = []
     for j in sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num)):
         f = j.dir / "timeseries.csv.gz"

@@ -51,6 +51,7 @@ sweep. Switch it off with the override ``+resume=false`` or the environment vari
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import difflib
 import json
@@ -133,11 +134,13 @@ def write_json_atomic(path: Path, obj: dict) -> None:
     write_atomic(path, text.encode("utf-8"))
 
 
-def _write_timeseries(path: Path, df) -> None:
-    data = df.to_csv(index=False).encode("utf-8")
+def _write_timeseries(path: Path, series) -> None:
+    """``timeseries.csv.gz``: ``series`` (a :class:`vmsctl.timeseries.TimeSeries`, or a
+    DataFrame) as ``DataFrame.to_csv(index=False)`` text, gzip-compressed."""
     import gzip
 
-    write_atomic(path, gzip.compress(data, compresslevel=6, mtime=0))
+    text = series.to_csv() if hasattr(series, "rows") else series.to_csv(index=False)
+    write_atomic(path, gzip.compress(text.encode("utf-8"), compresslevel=6, mtime=0))
 
 
 def _write_frames(path: Path, frames: dict | None) -> None:
@@ -470,7 +473,7 @@ def run_job(cfg: DictConfig) -> dict:
     if result is not None:
         metrics = dict(result.metrics)
         metrics.setdefault("message", result.message)
-        _write_timeseries(out_dir / "timeseries.csv.gz", result.timeseries)
+        _write_timeseries(out_dir / "timeseries.csv.gz", result.series)
         _write_frames(out_dir / "frames.npz", result.frames)
         if result.status == "failed":
             exit_code = 1
@@ -535,12 +538,14 @@ def cli(app=None) -> None:
     set ``HYDRA_FULL_ERROR=1``, everything is re-raised with its traceback."""
     app = main if app is None else app
     if _user_full_error():
-        app()
+        with _compose_once(sys.argv[1:]):
+            app()
         return
     os.environ["HYDRA_FULL_ERROR"] = "1"
     os.environ[_IMPLIED_FULL_ERROR] = "1"
     try:
-        app()
+        with _compose_once(sys.argv[1:]):
+            app()
     except _COMPOSE_ERRORS as exc:
         print(f"vmsctl: error: {describe_hydra_error(exc, sys.argv[1:])}", file=sys.stderr,
               flush=True)
@@ -551,6 +556,68 @@ def cli(app=None) -> None:
         print(f"vmsctl: error: {mode_conflict_message(sys.argv[1:])}", file=sys.stderr,
               flush=True)
         sys.exit(2)
+
+
+#: what in the command line may set ``hydra.mode`` or bring configs from outside ``conf/``
+_MODE_SOURCES = ("hydra.mode", "hydra.searchpath", "--config-dir", "-cd", "--config-path",
+                 "-cp")
+
+
+def _config_may_set_mode(argv: list[str]) -> bool:
+    """Whether ``hydra.mode`` can come from anywhere but Hydra's own run/multirun flag: an
+    override or another config dir in ``argv``, or a config file of ``conf/`` with a ``mode:``
+    key (none today; any such key counts, to be safe)."""
+    if any(a.lstrip("+~").startswith(_MODE_SOURCES) for a in argv):
+        return True
+    for f in benchmarks.CONF_DIR.rglob("*.yaml"):
+        try:
+            text = f.read_text()
+        except OSError:
+            return True
+        if "mode:" in text and any(line.split("#", 1)[0].strip().startswith("mode:")
+                                   for line in text.splitlines()):
+            return True
+    return False
+
+
+@contextlib.contextmanager
+def _compose_once(argv: list[str]):
+    """Hydra composes the whole config twice per command: once (``Hydra.get_mode``) only to
+    read ``hydra.mode``, then for the run. Nothing of vmsctl sets ``hydra.mode``, so where
+    :func:`_config_may_set_mode` says nothing else can, ``get_mode`` answers None without
+    composing, which is the answer it would give (the run or multirun flag then decides, as
+    before). One composition saved (~0.2 s quiet)."""
+    try:
+        from hydra._internal.hydra import Hydra
+    except ImportError:  # pragma: no cover - another Hydra layout: compose twice
+        yield
+        return
+    if _config_may_set_mode(argv) or not hasattr(Hydra, "get_mode"):
+        yield
+        return
+    original = Hydra.get_mode
+    Hydra.get_mode = lambda self, config_name, overrides: None
+    try:
+        yield
+    finally:
+        Hydra.get_mode = original
+
+
+def _import_mujoco_without_gl() -> None:
+    """Import MuJoCo without its OpenGL backend (GLFW: ~0.1 s) in the process of ``python -m
+    benchmarks.run``, where nothing renders (``benchmarks.render`` is its own process and sets
+    ``MUJOCO_GL=egl`` itself). ``MUJOCO_GL=disable`` is MuJoCo's own switch
+    (``mujoco/rendering/classic/gl_context.py``); it is set for the import only and never where
+    the user set ``MUJOCO_GL``."""
+    if "mujoco" in sys.modules or "MUJOCO_GL" in os.environ:
+        return
+    os.environ["MUJOCO_GL"] = "disable"
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:  # pragma: no cover - reported where vmsctl imports it
+        pass
+    finally:
+        os.environ.pop("MUJOCO_GL", None)
 
 
 _ONE_MODE = "Only one of --run, --multirun, --cfg"
@@ -569,4 +636,5 @@ def mode_conflict_message(argv: list[str]) -> str:
 
 
 if __name__ == "__main__":
+    _import_mujoco_without_gl()
     cli()

@@ -123,10 +123,18 @@ def _git(*args: str) -> str | None:
 
 def git_info() -> dict | None:
     """``{commit, dirty, untracked}`` of the checkout this vmsctl was imported from, or None if
-    it is not a git checkout (e.g. installed from a wheel) or git is unavailable.
+    it is not a git checkout (e.g. installed from a wheel) or git is unavailable. Asked once
+    per process (four git commands), like :func:`code_hash`: the jobs of a basic-launcher
+    sweep share it.
 
     ``dirty``: tracked files differ from ``commit``; ``untracked``: number of untracked,
     non-ignored files (they may matter too, e.g. a new config file)."""
+    info = _git_info()
+    return None if info is None else dict(info)
+
+
+@functools.lru_cache(maxsize=1)
+def _git_info() -> dict | None:
     # only if this very file is tracked: a wheel inside some other repo's .venv is no checkout
     marker = PROJECT_ROOT / "vmsctl" / "__init__.py"
     if _git("ls-files", "--error-unmatch", "--", str(marker)) is None:
@@ -158,20 +166,21 @@ def _version(dist: str, module: str | None = None) -> str | None:
     return None
 
 
-def versions() -> dict:
-    """Versions of vmsctl and of what its results depend on (None where not installed)."""
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple:
     import mujoco
     import numpy
 
-    return {
-        "vmsctl": _version("vmsctl"),
-        "mujoco": mujoco.__version__,
-        "numpy": numpy.__version__,
-        "scipy": _version("scipy", "scipy"),
-        "python": platform.python_version(),
-        "hydra": _version("hydra-core", "hydra"),
-        "omegaconf": _version("omegaconf", "omegaconf"),
-    }
+    return (("vmsctl", _version("vmsctl")), ("mujoco", mujoco.__version__),
+            ("numpy", numpy.__version__), ("scipy", _version("scipy", "scipy")),
+            ("python", platform.python_version()), ("hydra", _version("hydra-core", "hydra")),
+            ("omegaconf", _version("omegaconf", "omegaconf")))
+
+
+def versions() -> dict:
+    """Versions of vmsctl and of what its results depend on (None where not installed); looked
+    up once per process."""
+    return dict(_versions())
 
 
 def collect(cfg_container: dict, seed: int | None, wall_time: float | None) -> dict:

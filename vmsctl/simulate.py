@@ -35,7 +35,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import pandas as pd
 
 from . import kernels as K
 from ._callback import CompiledCallback
@@ -50,6 +49,7 @@ from .plant import Plant
 from .recording import FrameRecorder
 from .scenario import ScenarioSpec, build_stack
 from .tasks import JointTask
+from .timeseries import TimeSeries
 from .uncertainty import SensedController, perturb_damping, perturb_model
 from .validate import validate
 
@@ -113,11 +113,19 @@ def _nonzero(value) -> bool:
 # ---------------------------------------------------------------------------- results
 @dataclass
 class RunResult:
+    """What a run gives: status, message, metrics, the recorded rows (``series``; as a
+    DataFrame: :attr:`timeseries`) and, with ``sim.video_fps > 0``, the frames."""
+
     status: str  # ok | diverged | failed
     message: str
     metrics: dict
-    timeseries: pd.DataFrame = field(repr=False)
+    series: TimeSeries = field(repr=False)  # the recorded rows (vmsctl.timeseries)
     frames: dict | None = field(default=None, repr=False)  # sim.video_fps > 0 (vmsctl.recording)
+
+    @property
+    def timeseries(self):
+        """The recorded time series as a ``pandas.DataFrame`` (built on first access)."""
+        return self.series.frame
 
 
 # ---------------------------------------------------------------------------- experiment
@@ -389,7 +397,7 @@ class _ClosedLoop:
             exp.controller.n_evaluations += cb.evaluations
         if status == "failed" and self.error is not None:
             message = f"controller raised {type(self.error).__name__}: {self.error}"
-        ts = pd.DataFrame(rows)
+        ts = TimeSeries(rows)
         metrics = compute_metrics(
             t_arr[:k_done], ee_pos[:k_done], ee_ori[:k_done], u_arr[:k_done], thr, mot,
             plant.ctrl_limits(), dt, c.scenario.transient, status,
