@@ -1,0 +1,85 @@
+"""Issue 17's start-up work: what it shares and skips must not change a result.
+
+- The jobs of a basic-launcher multirun share one process (imports, the compiled callback,
+  provenance's git/version look-ups): their files equal those of separate processes, bit for
+  bit (the time series) and key for key (metrics.json but for timings and where it ran).
+- Hydra composes once: ``Hydra.get_mode`` is answered without composing only where nothing can
+  set ``hydra.mode``, and restored after.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+ARGS = ["scenario.duration=0.3", "scenario.transient=0.1", "quiet=true"]
+#: keys of metrics.json that name the run's timing or place, not its result
+_PLACE = ("wall_time", "rtf", "provenance", "output_dir", "overrides")
+
+
+def _cli(args):
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("HYDRA_FULL_ERROR", "VMSCTL_NO_RESUME", "MUJOCO_GL")}
+    env.update(PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    r = subprocess.run([sys.executable, "-m", "benchmarks.run", *args], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return r
+
+
+def _result(d: Path) -> tuple[dict, bytes]:
+    m = json.loads((d / "metrics.json").read_text())
+    with gzip.open(d / "timeseries.csv.gz") as fh:
+        return {k: v for k, v in m.items() if k not in _PLACE}, fh.read()
+
+
+def test_multirun_jobs_equal_separate_processes(tmp_path):
+    laws = ("smc", "csma")
+    _cli(["-m", f"controller={','.join(laws)}", *ARGS, f"hydra.sweep.dir={tmp_path / 'sweep'}",
+          "+hydra.callbacks.aggregate.figures=false"])
+    for i, law in enumerate(laws):
+        _cli([f"controller={law}", *ARGS, f"hydra.run.dir={tmp_path / law}"])
+        swept, alone = _result(tmp_path / "sweep" / str(i)), _result(tmp_path / law)
+        assert swept[0]["controller"] == law and swept[0]["callback"] == "compiled"
+        assert swept[0] == alone[0]
+        assert swept[1] == alone[1] and len(swept[1]) > 1000
+
+
+def test_compose_once_only_where_nothing_sets_the_mode(monkeypatch):
+    from hydra._internal.hydra import Hydra
+
+    import benchmarks.run as run
+
+    original = Hydra.get_mode
+    assert not run._config_may_set_mode(["controller=csma", "-m"])
+    for argv in (["hydra.mode=MULTIRUN"], ["+hydra.searchpath=[file:///x]"], ["-cd", "/x"],
+                 ["--config-dir=/x"]):
+        assert run._config_may_set_mode(argv), argv
+        with run._compose_once(argv):
+            assert Hydra.get_mode is original
+    with run._compose_once(["controller=csma"]):
+        assert Hydra.get_mode is not original
+        assert Hydra.get_mode(None, "config", ["controller=csma"]) is None
+    assert Hydra.get_mode is original
+    with pytest.raises(RuntimeError), run._compose_once([]):
+        raise RuntimeError
+    assert Hydra.get_mode is original
+
+
+def test_a_mode_key_in_a_config_file_means_compose_twice(tmp_path, monkeypatch):
+    import benchmarks
+    import benchmarks.run as run
+
+    (tmp_path / "experiment").mkdir()
+    (tmp_path / "experiment" / "x.yaml").write_text("# mode: a comment\nseed: 1\n")
+    monkeypatch.setattr(benchmarks, "CONF_DIR", tmp_path)
+    assert not run._config_may_set_mode([])
+    (tmp_path / "experiment" / "y.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
+    assert run._config_may_set_mode([])
