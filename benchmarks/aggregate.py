@@ -437,11 +437,8 @@ def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
         ("thrust_l1", "thruster forces,\n1-norm (N)", False),
         ("torque_l1", "joint torques,\n1-norm (N m)", False),
     ], 2, "Control inputs (cf. Dyrhaug et al. 2023, Fig. 2)" + sub, transient, row_height=3.6)
-    for fig, stem in ((fig1, "fig1"), (fig2, "fig2")):
-        for ext in ("png", "pdf"):
-            _save_fig(fig, out_dir / f"{stem}.{ext}")
-            written.append(out_dir / f"{stem}.{ext}")
-        plt.close(fig)
+    saves = [(fig, out_dir / f"{stem}.{ext}") for fig, stem in ((fig1, "fig1"), (fig2, "fig2"))
+             for ext in ("png", "pdf")]
     # energy bar chart, ours only (the paper gives no numbers)
     ordered = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
@@ -458,10 +455,50 @@ def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
         ax.grid(True, axis="y", alpha=0.3)
     fig.suptitle("Energy proxy sum_k u[k]^2 dt" + sub)
     fig.tight_layout()
-    _save_fig(fig, out_dir / "energy.png")
-    written.append(out_dir / "energy.png")
-    plt.close(fig)
+    saves.append((fig, out_dir / "energy.png"))
+    _save_figs(saves)
+    for fig in {id(f): f for f, _ in saves}.values():
+        plt.close(fig)
+    written += [path for _, path in saves]
     return written
+
+
+def _save_figs(saves: list) -> None:
+    """Save each ``(figure, path)`` of ``saves``; the PDFs in a forked child process while this
+    one writes the PNGs (the two formats draw the same figure independently, so on two cores
+    the figures take about the PNGs' time instead of the sum). The files are the ones
+    :func:`_save_fig` writes one by one. Where ``os.fork`` is missing (or unsafe: macOS), or
+    the child fails, this process writes what the child did not."""
+    pdfs = [(f, p) for f, p in saves if p.suffix == ".pdf"]
+    pid = -1
+    if pdfs and hasattr(os, "fork") and sys.platform.startswith("linux"):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        try:
+            pid = os.fork()
+        except OSError:
+            pid = -1
+        if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
+            code = 0
+            try:
+                for fig, path in pdfs:
+                    _save_fig(fig, path)
+            except BaseException as exc:  # the parent writes them instead
+                print(f"vmsctl: PDF figures in a child process failed ({exc!r}); the parent "
+                      "writes them", file=sys.stderr, flush=True)
+                code = 1
+            os._exit(code)
+    if pid < 0:
+        for fig, path in saves:
+            _save_fig(fig, path)
+        return
+    for fig, path in saves:
+        if path.suffix != ".pdf":
+            _save_fig(fig, path)
+    _, status = os.waitpid(pid, 0)
+    if status != 0 or not all(p.is_file() for _, p in pdfs):
+        for fig, path in pdfs:
+            _save_fig(fig, path)
 
 
 def aggregate(directory: str | Path, figures: bool = True, quiet: bool = False) -> pd.DataFrame:
