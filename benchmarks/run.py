@@ -592,15 +592,74 @@ def _compose_once(argv: list[str]):
     except ImportError:  # pragma: no cover - another Hydra layout: compose twice
         yield
         return
-    if _config_may_set_mode(argv) or not hasattr(Hydra, "get_mode"):
+    with _sweep_configs_composed_once():
+        if _config_may_set_mode(argv) or not hasattr(Hydra, "get_mode"):
+            yield
+            return
+        original = Hydra.get_mode
+        Hydra.get_mode = lambda self, config_name, overrides: None
+        try:
+            yield
+        finally:
+            Hydra.get_mode = original
+
+
+#: at most this many jobs' configs are kept between Hydra's check of a batch and their launch
+_SWEEP_CONFIG_CACHE = 256
+
+
+@contextlib.contextmanager
+def _sweep_configs_composed_once():
+    """In a multirun Hydra composes every job's config twice in this process: the sweeper
+    composes each job of a batch to check it (``Sweeper.validate_batch_is_legal``, which
+    drops the result), then the basic launcher composes it again to run it. Here each
+    composition made for the check is kept and handed, once and unchanged, to the next
+    launcher call with the same loader, master config and overrides; every other call composes
+    as before. The check still runs first, so a bad override still stops the sweep before any
+    job runs. One composition per job saved."""
+    try:
+        from hydra._internal.config_loader_impl import ConfigLoaderImpl
+        from hydra.plugins.sweeper import Sweeper
+    except ImportError:  # pragma: no cover - another Hydra layout
         yield
         return
-    original = Hydra.get_mode
-    Hydra.get_mode = lambda self, config_name, overrides: None
+    load, check = ConfigLoaderImpl.load_sweep_config, Sweeper.validate_batch_is_legal
+    kept: dict[tuple, list] = {}
+    state = {"checking": False, "n": 0}
+
+    def key(loader, master, overrides) -> tuple:
+        return (id(loader), id(master), tuple(overrides),
+                tuple(master.hydra.overrides.hydra), master.hydra.job.config_name)
+
+    def validate_batch_is_legal(self, batch):
+        state["checking"] = True
+        try:
+            return check(self, batch)
+        finally:
+            state["checking"] = False
+
+    def load_sweep_config(self, master_config, sweep_overrides):
+        k = key(self, master_config, sweep_overrides)
+        if state["checking"]:
+            cfg = load(self, master_config, sweep_overrides)
+            if state["n"] < _SWEEP_CONFIG_CACHE:
+                kept.setdefault(k, []).append((master_config, cfg))
+                state["n"] += 1
+            return cfg
+        for i, (master, cfg) in enumerate(kept.get(k, ())):
+            if master is master_config:
+                del kept[k][i]
+                state["n"] -= 1
+                return cfg
+        return load(self, master_config, sweep_overrides)
+
+    ConfigLoaderImpl.load_sweep_config = load_sweep_config
+    Sweeper.validate_batch_is_legal = validate_batch_is_legal
     try:
         yield
     finally:
-        Hydra.get_mode = original
+        ConfigLoaderImpl.load_sweep_config = load
+        Sweeper.validate_batch_is_legal = check
 
 
 def _import_mujoco_without_gl() -> None:
