@@ -19,7 +19,8 @@ Measures, in one run on this machine (one process, one core unless stated):
 - ``cli_job_wall_s``: ``python -m benchmarks.run controller=csma`` (the 20 s paper job) timed
   as a user runs it, process start to exit, best of 3; ``cli_job_rtf`` = 20 s / that;
   ``cli_startup_s``: the same command for a 0.1 s job (start-up, composition, model, compiled
-  path, outputs), best of 3;
+  path, outputs), best of 3; ``cli_startup_phases``: ms per phase of that start-up (wall and
+  CPU; :mod:`benchmarks.startup_phases`), one run;
 - ``rtf_user_law``: the closed loop (callback mode) with a law the kernels do not have (the
   README's tanh law, :class:`examples.my_controller.TanhSlidingLaw`): its Python ``torque``
   on the compiled hierarchy;
@@ -166,6 +167,25 @@ def cli_wall(duration: float, repeats: int = CLI_REPEATS, *extra: str) -> float:
     return best
 
 
+def cli_startup_phases() -> dict:
+    """ms per phase (wall and CPU) of one 0.1 s job's start-up, from
+    ``benchmarks/startup_phases.py`` (the same command as ``cli_startup_s``, with a clock
+    around each phase); ``interpreter``: the process's wall time outside that script's clock
+    (Python's start, site, exit)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, str(ROOT / "benchmarks" / "startup_phases.py"), "controller=csma",
+               "scenario.duration=0.1", "scenario.transient=0.05", "quiet=true",
+               f"hydra.run.dir={tmp}/phases"]
+        t0 = time.perf_counter()
+        r = subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True)
+        wall_ms = (time.perf_counter() - t0) * 1e3
+    line = [ln for ln in r.stdout.splitlines() if ln.startswith("STARTUP_PHASES ")][-1]
+    phases = json.loads(line.split(" ", 1)[1])
+    phases["interpreter"] = {"wall_ms": round(wall_ms - phases["total"]["wall_ms"], 1)}
+    phases["process"] = {"wall_ms": round(wall_ms, 1)}
+    return phases
+
+
 def rtf_user_law(duration: float) -> float:
     """rtf of the closed loop (callback mode) with the example's tanh law (Python law on the
     compiled hierarchy; the Python callback), best of :data:`RTF_REPEATS`."""
@@ -268,6 +288,7 @@ def main(argv: list[str] | None = None) -> dict:
         rep["cli_job_wall_s"] = cli_wall(20.0)
         rep["cli_job_rtf"] = 20.0 / rep["cli_job_wall_s"]
         rep["cli_startup_s"] = cli_wall(0.1)
+        rep["cli_startup_phases"] = cli_startup_phases()
     if a.sweep_duration > 0:
         rep["sweep_duration_s"] = a.sweep_duration
         rep["sweep_wall_s_basic"] = sweep_wall("basic", a.sweep_duration)

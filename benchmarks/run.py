@@ -59,6 +59,7 @@ import math
 import os
 import sys
 import tempfile
+import threading
 import time
 import traceback
 import typing
@@ -694,6 +695,31 @@ def mode_conflict_message(argv: list[str]) -> str:
             "drop -m: `--cfg job` with the same overrides prints one job's config)")
 
 
+def _exit_now(code: int | None) -> None:
+    """End the process of ``python -m benchmarks.run`` with ``code`` without the interpreter's
+    teardown: every result is on disk (written atomically and fsynced) and the atexit
+    handlers (logging's flush, finalizers) have run, but tearing down the modules and freeing
+    numba's and LLVM's objects one by one takes ~0.4-1 s, a third of a short job. Only where no
+    other thread runs (a launcher's pool, a user's thread: then Python's own exit joins them)
+    and ``code`` is an exit status; otherwise this returns and Python exits as usual."""
+    if not (code is None or isinstance(code, int)) or threading.active_count() > 1:
+        return
+    import atexit
+
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code or 0)
+
+
 if __name__ == "__main__":
     _import_mujoco_without_gl()
-    cli()
+    try:
+        cli()
+    except SystemExit as exc:
+        _exit_now(exc.code)
+        raise
+    _exit_now(0)

@@ -1,13 +1,15 @@
-"""Where a job's start-up goes: ``python -m benchmarks.startup_phases [overrides]``.
+"""Where a job's start-up goes: ``python benchmarks/startup_phases.py [overrides]``.
 
-Runs ``python -m benchmarks.run`` in this process (as its ``__main__`` does) with a clock
-around each phase and prints one JSON object, ms per phase (wall and CPU), for
-``benchmarks.perf``'s ``cli_startup_phases``:
+Runs ``python -m benchmarks.run [overrides]`` in this process (as its ``__main__`` does) with
+a clock around each phase and prints one line ``STARTUP_PHASES {json}``, ms per phase (wall
+and CPU), for ``benchmarks.perf``'s ``cli_startup_phases`` (which adds ``interpreter``: the
+process's wall time before and after this script's clock, i.e. Python's own start and exit).
+Run it as a script (not with ``-m``) so that the ``benchmarks`` package is imported under the
+clock:
 
-- ``python``: the interpreter up to this module (measured by the caller as process start to
-  first line; here 0);
-- ``import_numpy``, ``import_mujoco``, ``import_hydra`` (Hydra + OmegaConf), ``import_harness``
-  (``benchmarks.run`` and what it imports);
+- ``import_numpy``, ``import_mujoco`` (without GLFW, as ``benchmarks.run``), ``import_hydra``
+  (Hydra + OmegaConf), ``import_harness`` (the ``benchmarks`` package: the config schemas in
+  Hydra's ConfigStore and Hydra's plugin scan; ``benchmarks.run``);
 - ``compose``: Hydra's composition up to the job function (incl. its output dir, logging, the
   callbacks' instantiation);
 - ``import_vmsctl``: the modules a job imports on top (``vmsctl.simulate``: numba, the
@@ -30,9 +32,13 @@ import json
 import os
 import sys
 import time
+from pathlib import Path
 
 _T0 = time.perf_counter()
 _C0 = time.process_time()
+_ROOT = str(Path(__file__).resolve().parent.parent)
+if sys.path and Path(sys.path[0] or ".").resolve() == Path(__file__).resolve().parent:
+    sys.path[0] = _ROOT  # run as a script: the project root, as ``python -m`` from it has
 _PH: dict[str, list[float]] = {}
 
 

@@ -83,3 +83,42 @@ def test_a_mode_key_in_a_config_file_means_compose_twice(tmp_path, monkeypatch):
     assert not run._config_may_set_mode([])
     (tmp_path / "experiment" / "y.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
     assert run._config_may_set_mode([])
+
+
+def test_a_checked_sweep_config_is_handed_to_the_launcher_once(monkeypatch):
+    """The sweeper's check composes each job; the launcher's next call for the same job gets
+    that composition (unchanged, once: duplicates each get their own); any other composes."""
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra.plugins.sweeper import Sweeper
+    from omegaconf import OmegaConf
+
+    import benchmarks.run as run
+
+    calls = []
+
+    def fake_load(self, master_config, sweep_overrides):
+        calls.append(tuple(sweep_overrides))
+        return {"overrides": tuple(sweep_overrides), "n": len(calls)}
+
+    monkeypatch.setattr(ConfigLoaderImpl, "load_sweep_config", fake_load)
+    master = OmegaConf.create({"hydra": {"overrides": {"hydra": []},
+                                         "job": {"config_name": "config"}}})
+    loader = object.__new__(ConfigLoaderImpl)
+
+    class _Sweeper:
+        hydra_context = None
+        config_loader = loader
+        config = master
+
+    batch = [["a=1"], ["a=2"], ["a=1"]]
+    with run._sweep_configs_composed_once():
+        Sweeper.validate_batch_is_legal(_Sweeper(), batch)
+        assert len(calls) == 3
+        got = [ConfigLoaderImpl.load_sweep_config(loader, master, list(o))
+               for o in [*batch, ["a=1"]]]
+        other = OmegaConf.create({"hydra": {"overrides": {"hydra": []},
+                                            "job": {"config_name": "config"}}})
+        ConfigLoaderImpl.load_sweep_config(loader, other, ["a=2"])  # another master: composes
+    assert [g["n"] for g in got] == [1, 2, 3, 4] and len(calls) == 5
+    assert ConfigLoaderImpl.load_sweep_config is fake_load
+    assert Sweeper.validate_batch_is_legal.__module__ == "hydra.plugins.sweeper"
