@@ -122,3 +122,25 @@ def test_a_checked_sweep_config_is_handed_to_the_launcher_once(monkeypatch):
     assert [g["n"] for g in got] == [1, 2, 3, 4] and len(calls) == 5
     assert ConfigLoaderImpl.load_sweep_config is fake_load
     assert Sweeper.validate_batch_is_legal.__module__ == "hydra.plugins.sweeper"
+
+
+def test_the_light_cache_load_runs_the_cached_stage_bit_for_bit(tmp_path):
+    """In a fresh process the compiled stage comes from numba's cache without numba's context
+    refresh (vmsctl._callback._cached_cfunc), and its run equals the Python callback's bit
+    for bit (the same check as tests/test_compiled_callback.py, here on the light load)."""
+    code = (
+        "import sys, json\n"
+        "from vmsctl import _callback\n"
+        "st = _callback._stage_cfunc()\n"
+        "print(json.dumps([type(st).__name__, st._cache_hits, bool(st.address),\n"
+        "                  'numba.typed.typedlist' in sys.modules]))\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == ["CFunc", 1, True, False]
+    for compiled in ("true", "false"):
+        _cli(["controller=csma", *ARGS, f"sim.compiled={compiled}",
+              f"hydra.run.dir={tmp_path / compiled}"])
+    (mc, tc), (mp, tp) = _result(tmp_path / "true"), _result(tmp_path / "false")
+    assert (mc.pop("callback"), mp.pop("callback")) == ("compiled", "python")
+    assert mc == mp and tc == tp
