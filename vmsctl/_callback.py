@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from . import kernels as K
+from ._numba_cache import cached_cfunc
 
 __all__ = ["CompiledCallback", "time_offset"]
 
@@ -46,51 +47,8 @@ def _stage_cfunc():
         import numba
 
         sig = numba.types.void(numba.types.int64, numba.types.int64, numba.types.int64)
-        _STAGE = _cached_cfunc(K.cb_stage, sig)
+        _STAGE = cached_cfunc(K.cb_stage, sig)
     return _STAGE
-
-
-def _cached_cfunc(pyfunc, sig):
-    """``numba.cfunc(sig, cache=True)(pyfunc)``, loaded from numba's on-disk cache without
-    first refreshing numba's target context where the cache has it.
-
-    numba's own cache load (``FunctionCache.load_overload``) refreshes the target context
-    first: it imports and installs every lowering registry numba has (numba.np.*, typed
-    containers, ...; ~0.3-0.5 s of a job's start-up), which only *compiling* needs. Rebuilding
-    the cached object code needs the context's code generator, its C helpers and math symbols
-    (set up when the context is created) and the runtime (``rtsys.initialize``); this does just
-    that, then reads the cache entry as numba does (``FunctionCache._load_overload``: same
-    index key, same rebuild). The loaded machine code is the cached code numba itself would
-    load. On a cache miss, or if any of numba's internals used here differ, it falls back to
-    ``numba.cfunc(sig, cache=True)`` (refresh, load or compile, save). Consequence: numba's
-    check that scipy's BLAS integer width matches its own (run when ``numba.np.linalg`` is
-    imported) runs only in processes that compile; BLAS itself is looked up by numba's C
-    helpers at the first call, as always."""
-    import numba
-
-    try:
-        from numba.core import sigutils
-        from numba.core.ccallback import CFunc
-        from numba.core.compiler_lock import global_compiler_lock
-        from numba.core.runtime import nrt
-
-        sig = sigutils.normalize_signature(sig)
-        cf = CFunc(pyfunc, sig, locals={}, options={})
-        cf.enable_caching()
-        with global_compiler_lock:
-            ctx = cf._targetdescr.target_context
-            nrt.rtsys.initialize(ctx)
-            cres = cf._cache._load_overload(cf._sig, ctx)
-            if cres is not None:
-                cf._library = cres.library
-                cf._wrapper_name = cres.fndesc.llvm_cfunc_wrapper_name
-                cf._wrapper_address = cf._library.get_pointer_to_function(cf._wrapper_name)
-                cf._cache_hits += 1
-                if cf.address:
-                    return cf
-    except Exception:  # noqa: BLE001 - any drift of numba's internals: the public way
-        pass
-    return numba.cfunc(sig, cache=True)(pyfunc)
 
 
 class _Forwarder:

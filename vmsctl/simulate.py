@@ -503,6 +503,21 @@ class _Diagnostics:
         self.starts = np.cumsum([0, *exp.stack.dims[:-1]]).astype(np.intp)
         self.qfrc = np.zeros(exp.model.nv)
         self.nv, self.m = exp.model.nv, exp.stack.m
+        if self.active and isinstance(ctl.law, CSMALaw) and K.HAVE_NUMBA \
+                and ctl._fast_path() is not None:
+            self._preload_decomposition(len(exp.stack.dims))
+
+    def _preload_decomposition(self, n: int) -> None:
+        """The bandwidth's decomposition on the fused path runs numba's decomposition kernel
+        (``vmsctl.hierarchy._decompose_compiled``): load it from numba's cache the light way
+        (:mod:`vmsctl._numba_cache`; same code, ~0.3 s less than numba's own first-call load).
+        Arguments of the types that call passes; a miss leaves the first call to numba."""
+        from ._numba_cache import load_cached_overload
+
+        ints = np.zeros(n, dtype=np.int64)
+        load_cached_overload(K.decompose_kernel, (np.zeros((self.m, self.nv)), ints,
+                                                  np.zeros((self.nv, self.nv)), 0.0, ints,
+                                                  True))
 
     def _jbar_pinv(self, out: ControlOutput) -> np.ndarray:
         """Jbar^+ of the evaluation ``out``: a view of the fused kernel's output where it has
