@@ -35,6 +35,7 @@ import json
 import math
 import os
 import sys
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -467,11 +468,15 @@ def _save_figs(saves: list) -> None:
     """Save each ``(figure, path)`` of ``saves``; the PDFs in a forked child process while this
     one writes the PNGs (the two formats draw the same figure independently, so on two cores
     the figures take about the PNGs' time instead of the sum). The files are the ones
-    :func:`_save_fig` writes one by one. Where ``os.fork`` is missing (or unsafe: macOS), or
-    the child fails, this process writes what the child did not."""
+    :func:`_save_fig` writes one by one. Where ``os.fork`` is missing (or unsafe: macOS, other
+    threads running), or the child fails, this process writes them itself."""
     pdfs = [(f, p) for f, p in saves if p.suffix == ".pdf"]
     pid = -1
-    if pdfs and hasattr(os, "fork") and sys.platform.startswith("linux"):
+    # only without other threads (a lock one of them holds would stay held in the child)
+    if pdfs and hasattr(os, "fork") and sys.platform.startswith("linux") \
+            and threading.active_count() == 1:
+        import matplotlib.backends.backend_pdf  # noqa: F401 - imported before the fork
+
         sys.stdout.flush()
         sys.stderr.flush()
         try:
