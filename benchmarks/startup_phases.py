@@ -16,9 +16,12 @@ clock:
   kernels' modules);
 - ``experiment``: :class:`vmsctl.simulate.Experiment` (validation, MJCF compile, task stack,
   controller);
-- ``compiled_callback``: :meth:`vmsctl._callback.CompiledCallback.build` (numba's target
-  context and the cached stage cfunc, the forwarder, the probes);
-- ``run``: the closed loop minus the callback build;
+- ``numba_cache``: :mod:`vmsctl._numba_cache` (numba's target context, the cached stage
+  cfunc and, for CSMA, the decomposition kernel; the first load imports what the cached code's
+  environments name: numba.np.*, hence scipy.linalg for BLAS/LAPACK);
+- ``compiled_callback``: the rest of :meth:`vmsctl._callback.CompiledCallback.build` (the
+  forwarder, the probes, the context);
+- ``run``: the closed loop minus the above;
 - ``outputs``: the time series, metrics.json and provenance;
 - ``other``: the rest of the job function and Hydra after it.
 
@@ -96,14 +99,18 @@ def main() -> None:
     with _Clock("import_vmsctl"):
         import vmsctl._callback as cbm
         import vmsctl.simulate as sim
+    import vmsctl._numba_cache as nc
+
+    _wrap(nc, "load_cached_overload", "numba_cache")
+    _wrap(cbm, "cached_cfunc", "numba_cache")
     _wrap(sim.Experiment, "__init__", "experiment")
-    _wrap(cbm.CompiledCallback, "build", "compiled_callback")
-    _wrap(sim.Experiment, "run", "run", exclusive_of=("compiled_callback",))
+    _wrap(cbm.CompiledCallback, "build", "compiled_callback", exclusive_of=("numba_cache",))
+    _wrap(sim.Experiment, "run", "run", exclusive_of=("compiled_callback", "numba_cache"))
     _wrap(run, "_write_timeseries", "outputs")
     _wrap(run, "write_json_atomic", "outputs")
     _wrap(run.provenance, "collect", "outputs")
-    _wrap(run, "run_job", "job", exclusive_of=("experiment", "compiled_callback", "run",
-                                               "outputs"))
+    _wrap(run, "run_job", "job", exclusive_of=("experiment", "compiled_callback", "numba_cache",
+                                               "run", "outputs"))
     sys.argv = ["benchmarks.run", *sys.argv[1:]]
     w, c = time.perf_counter(), time.process_time()
     try:
@@ -111,7 +118,8 @@ def main() -> None:
     except SystemExit:
         pass
     dw, dc = time.perf_counter() - w, time.process_time() - c
-    inner = [k for k in ("experiment", "compiled_callback", "run", "outputs", "job") if k in _PH]
+    inner = [k for k in ("experiment", "compiled_callback", "numba_cache", "run", "outputs", "job")
+             if k in _PH]
     jw = sum(_PH[k][0] for k in inner)
     jc = sum(_PH[k][1] for k in inner)
     job = _PH.pop("job", [0.0, 0.0])
