@@ -144,3 +144,30 @@ def test_the_light_cache_load_runs_the_cached_stage_bit_for_bit(tmp_path):
     (mc, tc), (mp, tp) = _result(tmp_path / "true"), _result(tmp_path / "false")
     assert (mc.pop("callback"), mp.pop("callback")) == ("compiled", "python")
     assert mc == mp and tc == tp
+
+
+def test_cached_cfunc_compiles_on_a_miss_then_loads_light(tmp_path):
+    """A cache miss (a fresh function: as after any kernel edit) compiles and saves through
+    numba's decorator; the next process-equivalent load is the light one; both run."""
+    import ctypes
+    import importlib.util
+
+    import numba
+
+    from vmsctl._numba_cache import cached_cfunc
+
+    src = tmp_path / "tiny_cfunc.py"
+    src.write_text("def f(a, b):\n    return a * b + 1.0\n")
+
+    def load():
+        spec = importlib.util.spec_from_file_location("tiny_cfunc", src)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        sig = numba.types.float64(numba.types.float64, numba.types.float64)
+        return cached_cfunc(mod.f, sig)
+
+    first, second = load(), load()
+    assert first._cache_hits == 0 and second._cache_hits == 1
+    assert list((tmp_path / "__pycache__").glob("tiny_cfunc.f-*.nbi"))
+    proto = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_double, ctypes.c_double)
+    assert proto(first.address)(2.0, 3.0) == proto(second.address)(2.0, 3.0) == 7.0

@@ -30,8 +30,7 @@ def cached_cfunc(pyfunc, sig):
         from numba.core.compiler_lock import global_compiler_lock
         from numba.core.runtime import nrt
 
-        sig = sigutils.normalize_signature(sig)
-        cf = CFunc(pyfunc, sig, locals={}, options={})
+        cf = CFunc(pyfunc, sigutils.normalize_signature(sig), locals={}, options={})
         cf.enable_caching()
         with global_compiler_lock:
             ctx = cf._targetdescr.target_context
