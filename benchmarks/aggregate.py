@@ -35,15 +35,18 @@ import json
 import math
 import os
 import sys
+import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from vmsctl.diagnostics import warning_tags
+
+if TYPE_CHECKING:  # pandas is imported where tables are built: every job imports this
+    import pandas as pd  # module (the Hydra callback), and most never aggregate
 
 __all__ = ["aggregate", "load_jobs", "build_table", "AggregateCallback", "PAPER_TABLE2",
            "experiment_keys", "display_value", "FIG1_PANELS", "warning_notes",
@@ -236,6 +239,8 @@ def build_table(jobs: list[Job], with_paper: bool = True,
             row.update(zip(METRIC_COLUMNS[:6], PAPER_TABLE2[law], strict=True))
             row.update(energy_thrusters=math.nan, energy_joints=math.nan, pos_rate=math.nan)
             rows.append(row)
+    import pandas as pd
+
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -332,6 +337,8 @@ def _labels(jobs: list[Job]) -> dict[Path, str]:
 
 
 def _timeseries(jobs: list[Job]) -> list[tuple[Job, pd.DataFrame]]:
+    import pandas as pd
+
     out = []
     for j in sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num)):
         f = j.dir / "timeseries.csv.gz"
@@ -431,11 +438,8 @@ def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
         ("thrust_l1", "thruster forces,\n1-norm (N)", False),
         ("torque_l1", "joint torques,\n1-norm (N m)", False),
     ], 2, "Control inputs (cf. Dyrhaug et al. 2023, Fig. 2)" + sub, transient, row_height=3.6)
-    for fig, stem in ((fig1, "fig1"), (fig2, "fig2")):
-        for ext in ("png", "pdf"):
-            _save_fig(fig, out_dir / f"{stem}.{ext}")
-            written.append(out_dir / f"{stem}.{ext}")
-        plt.close(fig)
+    saves = [(fig, out_dir / f"{stem}.{ext}") for fig, stem in ((fig1, "fig1"), (fig2, "fig2"))
+             for ext in ("png", "pdf")]
     # energy bar chart, ours only (the paper gives no numbers)
     ordered = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
@@ -452,10 +456,54 @@ def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
         ax.grid(True, axis="y", alpha=0.3)
     fig.suptitle("Energy proxy sum_k u[k]^2 dt" + sub)
     fig.tight_layout()
-    _save_fig(fig, out_dir / "energy.png")
-    written.append(out_dir / "energy.png")
-    plt.close(fig)
+    saves.append((fig, out_dir / "energy.png"))
+    _save_figs(saves)
+    for fig in {id(f): f for f, _ in saves}.values():
+        plt.close(fig)
+    written += [path for _, path in saves]
     return written
+
+
+def _save_figs(saves: list) -> None:
+    """Save each ``(figure, path)`` of ``saves``; the PDFs in a forked child process while this
+    one writes the PNGs (the two formats draw the same figure independently, so on two cores
+    the figures take about the PNGs' time instead of the sum). The files are the ones
+    :func:`_save_fig` writes one by one. Where ``os.fork`` is missing (or unsafe: macOS, other
+    threads running), or the child fails, this process writes them itself."""
+    pdfs = [(f, p) for f, p in saves if p.suffix == ".pdf"]
+    pid = -1
+    # only without other threads (a lock one of them holds would stay held in the child)
+    if pdfs and hasattr(os, "fork") and sys.platform.startswith("linux") \
+            and threading.active_count() == 1:
+        import matplotlib.backends.backend_pdf  # noqa: F401 - imported before the fork
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        try:
+            pid = os.fork()
+        except OSError:
+            pid = -1
+        if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
+            code = 0
+            try:
+                for fig, path in pdfs:
+                    _save_fig(fig, path)
+            except BaseException as exc:  # the parent writes them instead
+                print(f"vmsctl: PDF figures in a child process failed ({exc!r}); the parent "
+                      "writes them", file=sys.stderr, flush=True)
+                code = 1
+            os._exit(code)
+    if pid < 0:
+        for fig, path in saves:
+            _save_fig(fig, path)
+        return
+    for fig, path in saves:
+        if path.suffix != ".pdf":
+            _save_fig(fig, path)
+    _, status = os.waitpid(pid, 0)
+    if status != 0 or not all(p.is_file() for _, p in pdfs):
+        for fig, path in pdfs:
+            _save_fig(fig, path)
 
 
 def aggregate(directory: str | Path, figures: bool = True, quiet: bool = False) -> pd.DataFrame:

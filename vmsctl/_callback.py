@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from . import kernels as K
+from ._numba_cache import cached_cfunc
 
 __all__ = ["CompiledCallback", "time_offset"]
 
@@ -46,7 +47,7 @@ def _stage_cfunc():
         import numba
 
         sig = numba.types.void(numba.types.int64, numba.types.int64, numba.types.int64)
-        _STAGE = numba.cfunc(sig, cache=True)(K.cb_stage)
+        _STAGE = cached_cfunc(K.cb_stage, sig)
     return _STAGE
 
 

@@ -35,7 +35,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import pandas as pd
 
 from . import kernels as K
 from ._callback import CompiledCallback
@@ -50,6 +49,7 @@ from .plant import Plant
 from .recording import FrameRecorder
 from .scenario import ScenarioSpec, build_stack
 from .tasks import JointTask
+from .timeseries import TimeSeries
 from .uncertainty import SensedController, perturb_damping, perturb_model
 from .validate import validate
 
@@ -113,11 +113,19 @@ def _nonzero(value) -> bool:
 # ---------------------------------------------------------------------------- results
 @dataclass
 class RunResult:
+    """What a run gives: status, message, metrics, the recorded rows (``series``; as a
+    DataFrame: :attr:`timeseries`) and, with ``sim.video_fps > 0``, the frames."""
+
     status: str  # ok | diverged | failed
     message: str
     metrics: dict
-    timeseries: pd.DataFrame = field(repr=False)
+    series: TimeSeries = field(repr=False)  # the recorded rows (vmsctl.timeseries)
     frames: dict | None = field(default=None, repr=False)  # sim.video_fps > 0 (vmsctl.recording)
+
+    @property
+    def timeseries(self):
+        """The recorded time series as a ``pandas.DataFrame`` (built on first access)."""
+        return self.series.frame
 
 
 # ---------------------------------------------------------------------------- experiment
@@ -389,7 +397,7 @@ class _ClosedLoop:
             exp.controller.n_evaluations += cb.evaluations
         if status == "failed" and self.error is not None:
             message = f"controller raised {type(self.error).__name__}: {self.error}"
-        ts = pd.DataFrame(rows)
+        ts = TimeSeries(rows)
         metrics = compute_metrics(
             t_arr[:k_done], ee_pos[:k_done], ee_ori[:k_done], u_arr[:k_done], thr, mot,
             plant.ctrl_limits(), dt, c.scenario.transient, status,
@@ -495,6 +503,21 @@ class _Diagnostics:
         self.starts = np.cumsum([0, *exp.stack.dims[:-1]]).astype(np.intp)
         self.qfrc = np.zeros(exp.model.nv)
         self.nv, self.m = exp.model.nv, exp.stack.m
+        if self.active and isinstance(ctl.law, CSMALaw) and K.HAVE_NUMBA \
+                and ctl._fast_path() is not None:
+            self._preload_decomposition(len(exp.stack.dims))
+
+    def _preload_decomposition(self, n: int) -> None:
+        """The bandwidth's decomposition on the fused path runs numba's decomposition kernel
+        (``vmsctl.hierarchy._decompose_compiled``): load it from numba's cache the light way
+        (:mod:`vmsctl._numba_cache`; same code, ~0.3 s less than numba's own first-call load).
+        Arguments of the types that call passes; a miss leaves the first call to numba."""
+        from ._numba_cache import load_cached_overload
+
+        ints = np.zeros(n, dtype=np.int64)
+        load_cached_overload(K.decompose_kernel, (np.zeros((self.m, self.nv)), ints,
+                                                  np.zeros((self.nv, self.nv)), 0.0, ints,
+                                                  True))
 
     def _jbar_pinv(self, out: ControlOutput) -> np.ndarray:
         """Jbar^+ of the evaluation ``out``: a view of the fused kernel's output where it has

@@ -1,0 +1,173 @@
+"""Issue 17's start-up work: what it shares and skips must not change a result.
+
+- The jobs of a basic-launcher multirun share one process (imports, the compiled callback,
+  provenance's git/version look-ups): their files equal those of separate processes, bit for
+  bit (the time series) and key for key (metrics.json but for timings and where it ran).
+- Hydra composes once: ``Hydra.get_mode`` is answered without composing only where nothing can
+  set ``hydra.mode``, and restored after.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+ARGS = ["scenario.duration=0.3", "scenario.transient=0.1", "quiet=true"]
+#: keys of metrics.json that name the run's timing or place, not its result
+_PLACE = ("wall_time", "rtf", "provenance", "output_dir", "overrides")
+
+
+def _cli(args):
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("HYDRA_FULL_ERROR", "VMSCTL_NO_RESUME", "MUJOCO_GL")}
+    env.update(PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    r = subprocess.run([sys.executable, "-m", "benchmarks.run", *args], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return r
+
+
+def _result(d: Path) -> tuple[dict, bytes]:
+    m = json.loads((d / "metrics.json").read_text())
+    with gzip.open(d / "timeseries.csv.gz") as fh:
+        return {k: v for k, v in m.items() if k not in _PLACE}, fh.read()
+
+
+def test_multirun_jobs_equal_separate_processes(tmp_path):
+    laws = ("smc", "csma")
+    _cli(["-m", f"controller={','.join(laws)}", *ARGS, f"hydra.sweep.dir={tmp_path / 'sweep'}",
+          "+hydra.callbacks.aggregate.figures=false"])
+    for i, law in enumerate(laws):
+        _cli([f"controller={law}", *ARGS, f"hydra.run.dir={tmp_path / law}"])
+        swept, alone = _result(tmp_path / "sweep" / str(i)), _result(tmp_path / law)
+        assert swept[0]["controller"] == law and swept[0]["callback"] == "compiled"
+        assert swept[0] == alone[0]
+        assert swept[1] == alone[1] and len(swept[1]) > 1000
+
+
+def test_compose_once_only_where_nothing_sets_the_mode(monkeypatch):
+    from hydra._internal.hydra import Hydra
+
+    import benchmarks.run as run
+
+    original = Hydra.get_mode
+    assert not run._config_may_set_mode(["controller=csma", "-m"])
+    for argv in (["hydra.mode=MULTIRUN"], ["+hydra.searchpath=[file:///x]"], ["-cd", "/x"],
+                 ["--config-dir=/x"]):
+        assert run._config_may_set_mode(argv), argv
+        with run._compose_once(argv):
+            assert Hydra.get_mode is original
+    with run._compose_once(["controller=csma"]):
+        assert Hydra.get_mode is not original
+        assert Hydra.get_mode(None, "config", ["controller=csma"]) is None
+    assert Hydra.get_mode is original
+    with pytest.raises(RuntimeError), run._compose_once([]):
+        raise RuntimeError
+    assert Hydra.get_mode is original
+
+
+def test_a_mode_key_in_a_config_file_means_compose_twice(tmp_path, monkeypatch):
+    import benchmarks
+    import benchmarks.run as run
+
+    (tmp_path / "experiment").mkdir()
+    (tmp_path / "experiment" / "x.yaml").write_text("# mode: a comment\nseed: 1\n")
+    monkeypatch.setattr(benchmarks, "CONF_DIR", tmp_path)
+    assert not run._config_may_set_mode([])
+    (tmp_path / "experiment" / "y.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
+    assert run._config_may_set_mode([])
+
+
+def test_a_checked_sweep_config_is_handed_to_the_launcher_once(monkeypatch):
+    """The sweeper's check composes each job; the launcher's next call for the same job gets
+    that composition (unchanged, once: duplicates each get their own); any other composes."""
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra.plugins.sweeper import Sweeper
+    from omegaconf import OmegaConf
+
+    import benchmarks.run as run
+
+    calls = []
+
+    def fake_load(self, master_config, sweep_overrides):
+        calls.append(tuple(sweep_overrides))
+        return {"overrides": tuple(sweep_overrides), "n": len(calls)}
+
+    monkeypatch.setattr(ConfigLoaderImpl, "load_sweep_config", fake_load)
+    master = OmegaConf.create({"hydra": {"overrides": {"hydra": []},
+                                         "job": {"config_name": "config"}}})
+    loader = object.__new__(ConfigLoaderImpl)
+
+    class _Sweeper:
+        hydra_context = None
+        config_loader = loader
+        config = master
+
+    batch = [["a=1"], ["a=2"], ["a=1"]]
+    with run._sweep_configs_composed_once():
+        Sweeper.validate_batch_is_legal(_Sweeper(), batch)
+        assert len(calls) == 3
+        got = [ConfigLoaderImpl.load_sweep_config(loader, master, list(o))
+               for o in [*batch, ["a=1"]]]
+        other = OmegaConf.create({"hydra": {"overrides": {"hydra": []},
+                                            "job": {"config_name": "config"}}})
+        ConfigLoaderImpl.load_sweep_config(loader, other, ["a=2"])  # another master: composes
+    assert [g["n"] for g in got] == [1, 2, 3, 4] and len(calls) == 5
+    assert ConfigLoaderImpl.load_sweep_config is fake_load
+    assert Sweeper.validate_batch_is_legal.__module__ == "hydra.plugins.sweeper"
+
+
+def test_the_light_cache_load_runs_the_cached_stage_bit_for_bit(tmp_path):
+    """In a fresh process the compiled stage comes from numba's cache without numba's context
+    refresh (vmsctl._callback._cached_cfunc), and its run equals the Python callback's bit
+    for bit (the same check as tests/test_compiled_callback.py, here on the light load)."""
+    code = (
+        "import sys, json\n"
+        "from vmsctl import _callback\n"
+        "st = _callback._stage_cfunc()\n"
+        "print(json.dumps([type(st).__name__, st._cache_hits, bool(st.address),\n"
+        "                  'numba.typed.typedlist' in sys.modules]))\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == ["CFunc", 1, True, False]
+    for compiled in ("true", "false"):
+        _cli(["controller=csma", *ARGS, f"sim.compiled={compiled}",
+              f"hydra.run.dir={tmp_path / compiled}"])
+    (mc, tc), (mp, tp) = _result(tmp_path / "true"), _result(tmp_path / "false")
+    assert (mc.pop("callback"), mp.pop("callback")) == ("compiled", "python")
+    assert mc == mp and tc == tp
+
+
+def test_cached_cfunc_compiles_on_a_miss_then_loads_light(tmp_path):
+    """A cache miss (a fresh function: as after any kernel edit) compiles and saves through
+    numba's decorator; the next process-equivalent load is the light one; both run."""
+    import ctypes
+    import importlib.util
+
+    import numba
+
+    from vmsctl._numba_cache import cached_cfunc
+
+    src = tmp_path / "tiny_cfunc.py"
+    src.write_text("def f(a, b):\n    return a * b + 1.0\n")
+
+    def load():
+        spec = importlib.util.spec_from_file_location("tiny_cfunc", src)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        sig = numba.types.float64(numba.types.float64, numba.types.float64)
+        return cached_cfunc(mod.f, sig)
+
+    first, second = load(), load()
+    assert first._cache_hits == 0 and second._cache_hits == 1
+    assert list((tmp_path / "__pycache__").glob("tiny_cfunc.f-*.nbi"))
+    proto = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_double, ctypes.c_double)
+    assert proto(first.address)(2.0, 3.0) == proto(second.address)(2.0, 3.0) == 7.0
