@@ -296,6 +296,15 @@ def _validate(container: dict) -> None:
         raise ConfigError("controller.name", name, f"one of {sorted(LAWS)} (vmsctl.laws.LAWS)")
 
 
+def _resolves_to_none(sets: DictConfig, name: str) -> bool:
+    """Whether ``controller.gain_sets.<name>`` is null once resolved (unresolvable counts as
+    not null: the resolution below reports it)."""
+    try:
+        return OmegaConf.select(sets, name, default=None) is None
+    except OmegaConfBaseException:
+        return False
+
+
 def _resolve(cfg: DictConfig) -> dict:
     """The resolved config as plain containers; ConfigError where it does not resolve."""
     gain_set = OmegaConf.select(cfg, "controller.gain_set", default=None)
@@ -303,6 +312,15 @@ def _resolve(cfg: DictConfig) -> dict:
     if isinstance(sets, DictConfig) and len(sets) and gain_set not in sets:
         raise ConfigError("controller.gain_set", gain_set,
                           f"one of the gain sets {sorted(sets)} (controller.gain_sets)")
+    if isinstance(sets, DictConfig) and gain_set in sets and _resolves_to_none(sets, gain_set):
+        # `tuned` points at the plant's tuned set (plant.tuned_gain_set); a law with none
+        # for this plant has `tuned: null`
+        have = [k for k in sorted(sets) if not _resolves_to_none(sets, k)]
+        plant = OmegaConf.select(cfg, "plant.name", default=None)
+        raise ConfigError("controller.gain_set", gain_set,
+                          f"a gain set this law has on plant {plant!r}: one of {have} (no "
+                          f"{OmegaConf.select(cfg, 'plant.tuned_gain_set', default='?')!r} "
+                          "set in its conf/controller file; benchmarks.tune makes one)")
     try:
         return OmegaConf.to_container(cfg, resolve=True)
     except OmegaConfBaseException as exc:
