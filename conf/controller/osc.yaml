@@ -26,6 +26,12 @@ gain_sets:
     kp: 55.03
     kd: 58.88
     ks: 0
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 1.13 vs the paper gains' 1.14; (12) uvms = 1); trial 22: kp=8.48, kd=5.277
+    # provenance: benchmarks/tuned/uvms-osc/best.yaml
+    kp: 8.48
+    kd: 5.277
+    ks: 0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
