@@ -222,6 +222,11 @@ def test_gain_sets_are_the_papers_one_per_new_plant_and_tuned():
             assert raw["gain_set"] == "${plant.gain_set}", f.name
         if "tuned" in sets:
             assert raw["gain_sets"]["tuned"] == selector, f.name
+        # a study shipped in benchmarks/tuned/<plant>-<law>/ <=> the law's tuned_<plant> set
+        studied = {f"tuned_{d.name.split('-', 1)[0]}"
+                   for d in (ROOT / "benchmarks" / "tuned").glob(f"*-{f.stem}")
+                   if d.name.split("-", 1)[1] == f.stem and (d / "best.yaml").exists()}
+        assert set(sets) & tuned_sets == studied, f.name
         for name in set(sets) & tuned_sets:
             plant = name.removeprefix("tuned_")
             best = OmegaConf.load(ROOT / "benchmarks" / "tuned" / f"{plant}-{f.stem}" /
