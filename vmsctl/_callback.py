@@ -205,7 +205,24 @@ class CompiledCallback:
         self._last_err = fp.view(arrays["last_out"], "error")
         self.state = st
         self.nv, self.nu = nv, nu
+        # a law with an integral state: the stage advances it (kernels.callback, "Law state")
+        self.law_state = fp.ctl.law.state if fp.sta else None
         return self
+
+    @property
+    def advances_state(self) -> bool:
+        """Whether the compiled stage advances the law's integral state itself (then the
+        simulation loop must not call the law's ``advance``)."""
+        return self.law_state is not None
+
+    def finish_state(self) -> None:
+        """The run's last state update (still due after the last step) and the clamp count
+        into the law's :class:`~vmsctl.baselines.state.IntegralState`."""
+        if self.law_state is None:
+            return
+        K.advance_pending(self.ctx)
+        self.law_state.n_clamped += int(self.state[K.CB_W_CLAMPED])
+        self.state[K.CB_W_CLAMPED] = 0
 
     @contextmanager
     def installed(self):
@@ -222,6 +239,7 @@ class CompiledCallback:
             mujoco.set_mjcb_control(prev)
             _SLOT[0] = 0
             _SLOT[1] = 0
+            self.finish_state()
 
     def set_summary(self, ee_row: int | None, pose: bool) -> None:
         """Which rows of x~ the per-step summary's end-effector norms take: a pose task at

@@ -394,8 +394,11 @@ class _FastPath:
         self.olay, _ = K.layout(K.OUT, **dims)
         self.wlay, wsize = K.layout(K.WORK, **dims)
         self.ws = np.zeros(wsize)  # zeroed: no SVD warm start yet (kernels.decompose)
+        # a super-twisting law's held state and gains (zeros for the others; kernels.laws)
+        self.sta = slide == K.SLIDE_GSTA
         self.par = K.Params(self.ip, self.fsc, self.dims, self.offs, self.tasks, self.tfp,
-                            self.Kp, self.Kd, self.Ks)
+                            self.Kp, self.Kd, self.Ks,
+                            *K.sta_records(law, self.m, model.opt.timestep))
         self.tab = K.Tables(self.bodies, self.bfp, self.dof_parent, self.dof_quat,
                             self.dof_body, self.geoms, self.gfp, self.boxes, self.bxfp,
                             self.actfp)
@@ -434,6 +437,8 @@ class _FastPath:
         if par.Kp is not ctl.Kp or par.Kd is not ctl.Kd or par.Ks is not ctl.Ks:
             self.par = par._replace(**{k: np.ascontiguousarray(x, dtype=float) for k, x in (
                 ("Kp", ctl.Kp), ("Kd", ctl.Kd), ("Ks", ctl.Ks))})
+        if self.sta:  # the law's state array and gains (replaced only when changed)
+            self.par = K.sta_records(law, self.m, self.model.opt.timestep, self.par)
 
     def run(self, data: mujoco.MjData, t: float):
         """The fused kernel at the state in ``data``; (out buffer, ranks, status)."""

@@ -302,6 +302,8 @@ class _ClosedLoop:
         # a law with integral state advances it at each step boundary from the step's
         # stage-1 output (held over the RK4 stages; vmsctl.baselines.state)
         advance_state = getattr(exp.controller.law, "advance", None)
+        if cb is not None and cb.advances_state:  # the compiled stage advances it itself
+            advance_state = None
         frames = FrameRecorder.create(exp)  # None unless sim.video_fps > 0
         with installed:
             for k in range(n_steps):

@@ -19,6 +19,14 @@ channel by channel. Measured on the AIAUV (paper scenario, 3 s): ``inertia`` is 
 (29 cm mean position error vs 3.3 cm), because Lambda_i = 1/sigma_i^2 reaches 1/sv_tol^2 = 1e4
 in the nearly singular directions the hierarchy keeps, and the square-root term is then huge
 there; it stays as the ablation.
+
+**Compiled.** With ``backend=numba`` the whole law runs in the fused kernel
+(``kernels.laws.SLIDE_GSTA``, a row of ``COMPILED_LAWS``): the kernel reads w from
+``Params.sta_w``, which *is* this law's ``state.z`` (one array, never copied), and the gains
+from :meth:`GSTALaw.kernel_gains`. The state's step-boundary update runs where the stepping
+runs: :meth:`GSTALaw.advance` (numpy) after each ``mj_step`` with the Python callback, the
+compiled callback's own :func:`vmsctl.kernels.laws.sta_advance` (the same operations, bit for
+bit) with the compiled one (:mod:`.state` has the rule).
 """
 
 from __future__ import annotations
@@ -60,6 +68,7 @@ class GSTALaw(HierarchicalLaw):
         self.k1, self.k2, self.k3 = 1.0, 1.0, 1.0
         self.state = IntegralState()
         self._gains: tuple | None = None  # (dims, k1, k2, k3) as per-element vectors
+        self._kmat: tuple | None = None  # (the _gains it was stacked from, [k1; k2; k3])
         self.scale = "force"
 
     #: S of the module doc: ``inertia`` (S = Lambda) or ``force`` (S = I)
@@ -81,6 +90,15 @@ class GSTALaw(HierarchicalLaw):
             self._gains = (m, *(_diag_gain(k, dims, f"controller.{n}") for k, n in
                                 ((self.k1, "k1"), (self.k2, "k2"), (self.k3, "k3"))))
         return self._gains[1:]
+
+    def kernel_gains(self, m: int) -> np.ndarray:
+        """[k1; k2; k3] per element (3 x m, C order) for the compiled kernel; the same array
+        while the gains are unchanged (the kernel's records are rebuilt when it changes)."""
+        self._vectors(m)
+        if self._kmat is None or self._kmat[0] is not self._gains:
+            self._kmat = (self._gains, np.ascontiguousarray(np.vstack(self._gains[1:]),
+                                                            dtype=float))
+        return self._kmat[1]
 
     def bind(self, dims) -> None:
         """Size the gains and the state for a task stack of block sizes ``dims``."""

@@ -23,6 +23,15 @@ the stage-1 allocation of the step, the components of zdot that would not decrea
 (z_i zdot_i >= 0) are set to zero (z_i is held; it may still decrease towards 0), and
 |z_i| <= ``z_max`` always (element-wise clip; default: no bound).
 ``anti_windup=false`` integrates regardless (the ablation).
+
+**One array.** :attr:`IntegralState.z` is updated in place (:meth:`advance`, :meth:`reset` at
+an unchanged size), so the compiled kernels can read the very array (``kernels.layout.Params``
+``sta_w`` for STA/GSTA). With the compiled control callback the update above runs inside the
+callback (``kernels.laws.sta_advance``, the same floating-point operations in the same order,
+so the Python and compiled callbacks stay bit-identical): at the first stage of step k+1,
+before its evaluation, from step k's stage-1 output, and once more when the callback is
+uninstalled at the run's end (so z after a run is z_N either way); :attr:`n_clamped` counts the
+clamped steps of both.
 """
 
 from __future__ import annotations
@@ -43,7 +52,12 @@ class IntegralState:
 
     def reset(self, n: int | None = None) -> None:
         """z = 0 (of size n, or lazily at the first evaluation)."""
-        self.z = None if n is None else np.zeros(n)
+        if n is None:
+            self.z = None
+        elif self.z is not None and self.z.shape == (n,):
+            self.z[:] = 0.0  # in place: the compiled kernels may hold this array
+        else:
+            self.z = np.zeros(n)
         self.n_clamped = 0
 
     def value(self, n: int) -> np.ndarray:
@@ -61,7 +75,6 @@ class IntegralState:
             if grow.any():
                 r = np.where(grow, 0.0, r)
                 self.n_clamped += 1
-        z = z + dt * r
+        z[:] = z + dt * r  # in place (module doc)
         if np.isfinite(self.z_max):
-            z = np.clip(z, -self.z_max, self.z_max)
-        self.z = z
+            np.clip(z, -self.z_max, self.z_max, out=z)

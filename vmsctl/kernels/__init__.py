@@ -69,6 +69,8 @@ from .callback import (  # noqa: E402
     CB_SAMPLE_DUE,
     CB_STAGE,
     CB_STATUS,
+    CB_W_CLAMPED,
+    CB_W_PENDING,
 )
 from .decompose import decompose_kernel, decompose_with_rates  # noqa: E402
 from .fused import (  # noqa: E402
@@ -81,7 +83,15 @@ from .fused import (  # noqa: E402
 )
 from .jacobians import _model_terms, jac_point, jacdot_point  # noqa: E402
 from .jit import HAVE_NUMBA  # noqa: E402
-from .laws import COMPILED_LAWS, SLIDE_NONE, SLIDE_SAT, SLIDE_SGN  # noqa: E402
+from .laws import (  # noqa: E402
+    COMPILED_LAWS,
+    SLIDE_GSTA,
+    SLIDE_NONE,
+    SLIDE_SAT,
+    SLIDE_SGN,
+    sta_advance,
+    sta_records,
+)
 from .layout import (  # noqa: E402
     CB,
     CONTEXT,
@@ -106,6 +116,7 @@ if HAVE_NUMBA:
         _cb_full_m,
         _i2p,
         _p2i,
+        advance_pending,
         cb_stage,
         evaluate_context,
     )
@@ -129,4 +140,5 @@ __all__ = [
     "CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE", "CB_EE_ROW",
     "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS", "CB_ERR_M_NOT_PD",
     "CB_ERR_WRONG_DATA", "_model_terms",
+    "SLIDE_GSTA", "sta_advance", "sta_records", "CB_W_PENDING", "CB_W_CLAMPED",
 ]

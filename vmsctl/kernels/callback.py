@@ -1,11 +1,19 @@
 """The compiled control callback's stage (vmsctl._callback): one RK4 stage of the closed loop
 — disturbance, M from MuJoCo's sparse inertia, the fused evaluation, the allocation fallback,
-ctrl, stage-1 bookkeeping — with no Python in between.
+ctrl, stage-1 bookkeeping — with no Python in between; for a law with an integral state
+(super-twisting, ``SLIDE_GSTA``) also the state's step-boundary update (below).
 
 MuJoCo calls a C function pointer (a small numba cfunc built by vmsctl._callback) that
 forwards to :func:`cb_stage`, compiled as a cached cfunc, with the address of a *context*: an
 int64 array ``[mjData*, offsetof(mjData, time), then (address, n0, n1) per array of
 layout.CONTEXT]``; :data:`~.layout.CB` names each array's index.
+
+**Law state** (vmsctl.baselines.state's rule): the held w (``sta_w``) is advanced at the
+first stage of step k+1, before that stage's evaluation, from step k's stage-1 output
+(``last_out``: in sampled mode the last sample's) by :func:`~.laws.sta_advance`;
+``CB_W_PENDING`` says that a step's update is due, and :func:`advance_pending` (called by
+vmsctl._callback when the callback is uninstalled) applies the last step's, so that w after a
+run is the Python loop's z_N. ``CB_W_CLAMPED`` counts the steps the anti-windup clamp held.
 """
 
 from __future__ import annotations
@@ -13,18 +21,21 @@ from __future__ import annotations
 import numpy as np
 
 from .allocation import lstsq_clip
-from .fused import ALLOC_FALLBACK, ERR_M_NOT_PD, fused_evaluate
+from .fused import ALLOC_FALLBACK, ERR_M_NOT_PD, IP_SLIDE, fused_evaluate
 from .jit import HAVE_NUMBA, jit, numba
+from .laws import SLIDE_GSTA, sta_advance
 from .layout import CB, Buffers, O, Params, State, Tables, view1
 from .tasks import _stack
 
 __all__ = ["CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE",
            "CB_EE_ROW", "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS",
-           "CB_ERR_M_NOT_PD", "CB_ERR_WRONG_DATA", "cb_stage", "evaluate_context"]
+           "CB_ERR_M_NOT_PD", "CB_ERR_WRONG_DATA", "CB_W_PENDING", "CB_W_CLAMPED", "cb_stage",
+           "evaluate_context", "advance_pending"]
 
 # the callback's int64 state array
 CB_STAGE, CB_STATUS, CB_NEVAL, CB_CALLS, CB_SAMPLE_DUE, CB_MODE, CB_EE_ROW, CB_EE_KIND = range(8)
-CB_NSTATE = 8
+CB_W_PENDING, CB_W_CLAMPED = 8, 9  # the law state's update is due; steps clamped (docstring)
+CB_NSTATE = 10
 # CB_EE_KIND: which end-effector norms the summary holds (none, pose: position and
 # orientation, position only); summary = [|x~_ee,pos|, |x~_ee,ori|, max_i |x~_i|] at stage 1
 CB_EE_NONE, CB_EE_POSE, CB_EE_POS = 0, 1, 2
@@ -80,7 +91,7 @@ if HAVE_NUMBA:
     def _params(c):
         return Params(_ci1(c, CB.ip), _cf1(c, CB.fsc), _ci1(c, CB.dims), _ci1(c, CB.offs),
                       _ci2(c, CB.tasks), _cf2(c, CB.tfp), _cf2(c, CB.Kp), _cf2(c, CB.Kd),
-                      _cf2(c, CB.Ks))
+                      _cf2(c, CB.Ks), _cf1(c, CB.sta_w), _cf2(c, CB.sta_k), _cf1(c, CB.sta_p))
 
     @jit
     def _tables(c):
@@ -123,6 +134,8 @@ if HAVE_NUMBA:
             for a in range(ctrl.shape[0]):
                 ctrl[a] = 0.0
             return
+        if first and st[CB_W_PENDING] != 0:  # the step boundary: the law's state (docstring)
+            _cb_advance_state(c, st)
         # the disturbance f of (3b), body-fixed base part: qfrc = [R f_lin, f_ang, f_joints]
         _cb_disturbance(t, _cf2(c, CB.dist), _cf1(c, CB.dsc), _cf2(c, CB.xmat),
                         _cf1(c, CB.qfrc_applied))
@@ -166,6 +179,24 @@ if HAVE_NUMBA:
                 _cb_summary(st, _cf1(c, CB.err_buf), _cf1(c, CB.summary))
             for a in range(ctrl.shape[0]):
                 ctrl[a] = u_hold[a]
+        if first and _ci1(c, CB.ip)[IP_SLIDE] == SLIDE_GSTA:
+            st[CB_W_PENDING] = 1  # this step's update, from last_out, at the next boundary
+
+    @jit
+    def _cb_advance_state(c, st):
+        """w <- the step-boundary update from last_out's s and saturation (sta_advance)."""
+        last, ol = _cf1(c, CB.last_out), _ci2(c, CB.olay)
+        st[CB_W_CLAMPED] += sta_advance(_cf1(c, CB.sta_w), view1(last, ol, O.s),
+                                        view1(last, ol, O.saturated), _cf2(c, CB.sta_k),
+                                        _cf1(c, CB.sta_p))
+        st[CB_W_PENDING] = 0
+
+    @jit
+    def advance_pending(c):
+        """The last step's state update if it is still due (at the end of a run)."""
+        st = _ci1(c, CB.state)
+        if st[CB_W_PENDING] != 0:
+            _cb_advance_state(c, st)
 
     @jit
     def _cb_task_error(c, t):

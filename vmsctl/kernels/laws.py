@@ -11,22 +11,32 @@ Jtr (L^T zeta) and L (Jtr^T F).
 A compiled law is a row of :data:`COMPILED_LAWS` (the law class -> whether it compensates
 damping, which switching function phi it uses); a new switching function is one more code and
 one more branch of :func:`switching` (see the package README).
+
+The super-twisting baselines (``SLIDE_GSTA``, :mod:`vmsctl.baselines.sta`) replace -K_s phi(s)
+by S F_sta, F_sta = -k1 phi1(s) + w element-wise, with the integral state w read from the
+``Params`` record (``sta_w``: the law's :class:`~vmsctl.baselines.state.IntegralState` array
+itself, held over the RK4 stages); :func:`sta_advance` is the state's step-boundary update
+(the compiled callback's, bit for bit :meth:`IntegralState.advance`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..baselines.sta import GSTALaw, STALaw
 from ..laws import CSMALaw, HydrodynamicLaw, SlidingModeLaw, StandardLaw
 from .jit import jit
 from .layout import O, W, view1, view2
 from .linalg import matvec
 
-__all__ = ["SLIDE_NONE", "SLIDE_SGN", "SLIDE_SAT", "COMPILED_LAWS", "switching", "velocities",
-           "task_force", "torque", "law_inputs"]
+__all__ = ["SLIDE_NONE", "SLIDE_SGN", "SLIDE_SAT", "SLIDE_GSTA", "COMPILED_LAWS", "switching",
+           "velocities", "task_force", "torque", "law_inputs", "sta_force", "sta_advance",
+           "sta_records", "STA_ANTI_WINDUP", "STA_W_MAX", "STA_DT", "STA_INERTIA"]
 
-# switching functions phi of the sliding term
-SLIDE_NONE, SLIDE_SGN, SLIDE_SAT = 0, 1, 2
+# switching functions phi of the sliding term (SLIDE_GSTA: the super-twisting term instead)
+SLIDE_NONE, SLIDE_SGN, SLIDE_SAT, SLIDE_GSTA = 0, 1, 2, 3
+# the slots of Params.sta_p: anti-windup on, |w_i| bound, the step dt, S = Lambda (else I)
+STA_ANTI_WINDUP, STA_W_MAX, STA_DT, STA_INERTIA = range(4)
 
 #: law class -> (hydrodynamic: 0/1, switching function code); laws not listed run in Python
 #: on the compiled hierarchy (controller._FastPath, ``law_in_python``)
@@ -35,6 +45,8 @@ COMPILED_LAWS = {
     HydrodynamicLaw: (1, SLIDE_NONE),
     SlidingModeLaw: (1, SLIDE_SGN),
     CSMALaw: (1, SLIDE_SAT),
+    GSTALaw: (1, SLIDE_GSTA),  # (14) with the generalized super-twisting term
+    STALaw: (1, SLIDE_GSTA),  # its k3 = 0 case (the gains' k3 row is zero)
 }
 
 
@@ -133,7 +145,7 @@ def task_force(par, rk, out, ol, ws, wl):
             F[o + a] += s1
             ps[o + a] = s2
     matvec(Kd, ps, kds)
-    if slide != SLIDE_NONE:
+    if slide == SLIDE_SGN or slide == SLIDE_SAT:
         for a in range(m):
             phi[a] = switching(slide, s_[a], eps)
         for i in range(r):
@@ -153,6 +165,106 @@ def task_force(par, rk, out, ol, ws, wl):
             for b in range(n):
                 s1 += proj[o + a, o + b] * kds[o + b]
             F[o + a] -= s1
+    if slide == SLIDE_GSTA:
+        sta_force(par, s_, Lam, phi, F)
+
+
+@jit
+def _sgn(x):
+    """np.sign of a float: 1, -1, 0.0 for +-0, NaN for NaN."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0 if x == 0.0 else x
+
+
+@jit
+def sta_phi1(x, k3):
+    """phi1(x) = |x|^(1/2) sgn(x) + k3 x (baselines.sta.phi1, the same operations)."""
+    return np.sqrt(abs(x)) * _sgn(x) + k3 * x
+
+
+@jit
+def sta_phi2(x, k3):
+    """phi2(x) = 1/2 sgn(x) + 3/2 k3 |x|^(1/2) sgn(x) + k3^2 x (baselines.sta.phi2, the same
+    operations in the same order: the compiled state update equals numpy's bit for bit)."""
+    sq = np.sqrt(abs(x))
+    sg = _sgn(x)
+    return 0.5 * sg + 1.5 * k3 * sq * sg + k3 * k3 * x
+
+
+@jit
+def sta_force(par, s_, Lam, fs, F):
+    """F += S F_sta with F_sta = -k1 phi1(s) + w element-wise (into fs), S = I or the task
+    blocks of Lambda (``sta_p[STA_INERTIA]``); GSTALaw.scaled_sta_force."""
+    k, w, p = par.sta_k, par.sta_w, par.sta_p
+    m = s_.shape[0]
+    for a in range(m):
+        fs[a] = -k[0, a] * sta_phi1(s_[a], k[2, a]) + w[a]
+    if p[STA_INERTIA] == 0.0:
+        for a in range(m):
+            F[a] += fs[a]
+        return
+    dims, offs = par.dims, par.offs
+    for i in range(dims.shape[0]):
+        o, n = offs[i], dims[i]
+        for a in range(n):
+            s1 = 0.0
+            for b in range(n):
+                s1 += Lam[o + a, o + b] * fs[o + b]
+            F[o + a] += s1
+
+
+@jit
+def sta_advance(w, s_, saturated, k, p):
+    """The step-boundary update of the held state (vmsctl.baselines.state, bit for bit
+    IntegralState.advance): w <- clip(w + dt w_dot', +-w_max) with w_dot = -k2 phi2(s) of the
+    step's stage-1 s; while an actuator saturated at that stage (and anti-windup is on), the
+    components with w_i w_dot_i >= 0 are held. Returns 1 if the clamp held one, else 0."""
+    sat = False
+    if p[STA_ANTI_WINDUP] != 0.0:
+        for a in range(saturated.shape[0]):
+            if saturated[a] != 0.0:
+                sat = True
+                break
+    dt, wmax = p[STA_DT], p[STA_W_MAX]
+    bounded = wmax - wmax == 0.0  # finite (inf - inf and NaN are NaN)
+    clamped = 0
+    for a in range(w.shape[0]):
+        r = -k[1, a] * sta_phi2(s_[a], k[2, a])
+        if sat and w[a] * r >= 0.0:
+            r = 0.0
+            clamped = 1
+        z = w[a] + dt * r
+        if bounded:
+            if z < -wmax:
+                z = -wmax
+            elif z > wmax:
+                z = wmax
+        w[a] = z
+    return clamped
+
+
+def sta_records(law, m: int, dt: float, par=None):
+    """(sta_w, sta_k, sta_p) of the :class:`~.layout.Params` record: for a super-twisting law
+    its state's own array (shared, never copied: what the kernel reads is the state the
+    simulation loop or the compiled callback advances), its cached gains (3 x m) and the
+    switches, refreshed in place; zeros for any other law. With ``par`` given: ``par`` with
+    these fields, replaced only when an array changed (the callers rebuild contexts then)."""
+    p = np.zeros(4) if par is None else par.sta_p
+    if not isinstance(law, GSTALaw):
+        return (np.zeros(m), np.zeros((3, m)), p) if par is None else par
+    w, k = law.state.value(m), law.kernel_gains(m)
+    p[STA_ANTI_WINDUP] = 1.0 if law.state.anti_windup else 0.0
+    p[STA_W_MAX] = law.state.z_max
+    p[STA_DT] = dt
+    p[STA_INERTIA] = 1.0 if law.scale == "inertia" else 0.0
+    if par is None:
+        return w, k, p
+    if par.sta_w is not w or par.sta_k is not k:
+        par = par._replace(sta_w=w, sta_k=k)
+    return par
 
 
 @jit

@@ -71,7 +71,10 @@ WORK = (
 
 # the kernel's inputs as records (numba passes a namedtuple of arrays as one argument; its
 # fields are the callback context's names below)
-Params = namedtuple("Params", "ip fsc dims offs tasks tfp Kp Kd Ks")  # the controller's
+# the controller's; sta_w, sta_k, sta_p: the super-twisting law's held state w (m), gains
+# [k1; k2; k3] per element (3 x m) and [anti_windup, w_max, dt, S = Lambda] (kernels.laws;
+# zeros for the other laws)
+Params = namedtuple("Params", "ip fsc dims offs tasks tfp Kp Kd Ks sta_w sta_k sta_p")
 Tables = namedtuple("Tables", "bodies bfp dof_parent dof_quat dof_body geoms gfp boxes bxfp "
                     "actfp")  # the model's static tables
 State = namedtuple("State", "qpos qvel M0 xipos ximat cdof cdof_dot cvel subtree_com "
@@ -84,6 +87,7 @@ _F, _I, _J = "f8", "i8", "i4"
 CONTEXT = (
     ("ip", _I, 1), ("fsc", _F, 1), ("dims", _I, 1), ("offs", _I, 1), ("tasks", _I, 2),
     ("tfp", _F, 2), ("Kp", _F, 2), ("Kd", _F, 2), ("Ks", _F, 2),
+    ("sta_w", _F, 1), ("sta_k", _F, 2), ("sta_p", _F, 1),
     ("bodies", _I, 2), ("bfp", _F, 2), ("dof_parent", _I, 1), ("dof_quat", _I, 1),
     ("dof_body", _I, 1), ("geoms", _I, 2), ("gfp", _F, 2), ("boxes", _I, 2), ("bxfp", _F, 2),
     ("actfp", _F, 2),
