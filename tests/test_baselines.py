@@ -236,6 +236,35 @@ def test_integral_state_anti_windup_clamps_under_saturation():
     assert bounded.z[0] == 0.25
 
 
+@pytest.mark.parametrize("anti_windup,w_max", [(True, np.inf), (True, 0.3), (False, np.inf)])
+def test_compiled_state_update_is_integral_state_advance_bit_for_bit(anti_windup, w_max):
+    """kernels.laws.sta_advance (the compiled callback's step-boundary update) against
+    GSTALaw.advance / IntegralState.advance: the same bits, the same clamp count, over
+    seeded steps with and without saturation (so the clamp and the bound both act)."""
+    from vmsctl import kernels as K
+
+    law = GSTALaw()
+    law.k1, law.k2, law.k3 = 8.0, [4.0, 2.0], [0.2, 0.0]
+    law.state = IntegralState(anti_windup, w_max)
+    law.bind([3, 2])
+    p = np.array([float(anti_windup), w_max, 1e-3, 0.0])
+    k = law.kernel_gains(5)
+    w = np.zeros(5)
+    rng = np.random.default_rng(9)
+    clamped = 0
+    for step in range(300):
+        s = rng.normal(0.5, 1.0, 5) * 10.0 ** rng.uniform(-6, 1)  # drifts: w grows
+        sat = rng.uniform() < 0.5
+        out = type("Out", (), {"s": s, "allocation": type("A", (), {
+            "saturated": np.array([False, sat, False])})()})()
+        law.advance(out, 1e-3)
+        clamped += K.sta_advance(w, s, np.array([0.0, float(sat), 0.0]), k, p)
+        assert w.tobytes() == law.state.z.tobytes(), step
+    assert clamped == law.state.n_clamped
+    assert (clamped > 0) == anti_windup
+    assert np.abs(w).max() > 0.05 and np.abs(w).max() <= w_max
+
+
 # ----------------------------------------------------------------------------- closed loop
 def test_sta_input_total_variation_10x_below_smc_on_the_paper_scenario():
     """The paper's scenario (40 % model error, f = 1, limits), first 1.5 s: the input's total
@@ -284,7 +313,7 @@ def test_gsta_fast_path_equals_the_numpy_reference():
     law = ctl.law
     law.state.z[:] = np.random.default_rng(2).normal(0.0, 1.0, law.state.z.shape)
     fast = ctl.evaluate(d)
-    assert ctl._fast_path() is not None and ctl._fast_path().py_law  # the compiled hierarchy
+    assert ctl._fast_path() is not None and not ctl._fast_path().py_law  # the law compiled
     ctl.backend = "numpy"
     ref = ctl.evaluate(d)
     for k in ("tau", "s", "v", "v_r", "error"):

@@ -69,6 +69,41 @@ def test_compiled_equals_python_callback_mode(law):
     assert_same_run(a, b)
 
 
+# the super-twisting laws' gains (conf/controller/gsta.yaml; ExperimentConf's default is 0)
+STA_GAINS = {"controller.k1": 8.0, "controller.k2": 4.0, "controller.k3": 0.2}
+
+
+def run_both_with_state(c: ExperimentConf):
+    """run_both, and each run's law state after it (z, clamped steps)."""
+    out = {}
+    for compiled in (True, False):
+        c.sim.compiled = compiled
+        exp = Experiment(c)
+        r = exp.run()
+        out[compiled] = (r, exp.controller.law.state.z.copy(), exp.controller.law.state.n_clamped)
+    assert out[True][0].metrics["callback"] == "compiled"
+    assert out[False][0].metrics["callback"] == "python"
+    return out[True], out[False]
+
+
+@pytest.mark.parametrize("law,mode", [("sta", "callback"), ("gsta", "callback"),
+                                      ("gsta", "sampled")])
+def test_compiled_equals_python_for_the_super_twisting_state(law, mode):
+    """STA/GSTA: the held state w is advanced inside the compiled stage (kernels.callback)
+    and by the loop with the Python callback; runs, w after the run (z_N) and the anti-windup
+    clamp count are bit-identical, in callback and sampled mode (w advances every step)."""
+    rate = {"sim.control_rate": 250.0} if mode == "sampled" else {}
+    c = conf(law, duration=0.2, **STA_GAINS, **{"sim.control": mode}, **rate)
+    (a, wa, na), (b, wb, nb) = run_both_with_state(c)
+    assert a.status == "ok"
+    assert_same_run(a, b)
+    np.testing.assert_array_equal(wa, wb)
+    assert na == nb > 0  # the paper's start saturates: the clamp held w in some steps
+    assert np.abs(wa).max() > 0.1  # w moved (a frozen state would also be "equal")
+    if mode == "sampled":
+        assert a.metrics["controller_evaluations"] == a.metrics["n_steps"] // 4
+
+
 def test_compiled_equals_python_sampled_mode_250hz():
     a, b = run_both(conf(**{"sim.control": "sampled", "sim.control_rate": 250.0}))
     assert a.metrics["controller_evaluations"] == a.metrics["n_steps"] // 4

@@ -89,17 +89,36 @@ def _compare(fast: HierarchicalController, ref: HierarchicalController, d, t) ->
     }
 
 
+FUSED_LAWS = ("standard", "hydrodynamic", "smc", "csma", "sta", "gsta")
+
+
+def _set_sta(ctls, seed: int, scale: str = "force") -> None:
+    """The super-twisting laws' gains (per task, k3 = 0 for sta) and a seeded nonzero held
+    state w, the same on each controller's law (the kernel reads w from its records)."""
+    w = np.random.default_rng(50 + seed).normal(0.0, 2.0, ctls[0].stack.m)
+    for c in ctls:
+        law = c.law
+        law.k1, law.k2 = np.linspace(8.0, 1.0, len(c.stack.dims)).tolist(), 4.0
+        if law.name == "gsta":
+            law.k3 = 0.2
+        law.scale = scale
+        law.bind(c.stack.dims)
+        law.state.z[:] = w
+
+
 @pytest.fixture(scope="module")
 def pairs(aiauv):
-    return {name: _pair(aiauv, name) for name in LAWS if name in
-            ("standard", "hydrodynamic", "smc", "csma")}
+    return {name: _pair(aiauv, name) for name in LAWS if name in FUSED_LAWS}
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("law", ["standard", "hydrodynamic", "smc", "csma"])
+@pytest.mark.parametrize("law", FUSED_LAWS)
 def test_fused_equals_numpy_reference(pairs, aiauv, law, seed):
     fast, ref = pairs[law]
+    if law in ("sta", "gsta"):  # (14) with the super-twisting term: gains and state w
+        _set_sta((fast, ref), seed, scale="inertia" if seed == SEEDS[-1] else "force")
     assert fast._fast_path() is not None and ref._fast_path() is None
+    assert not fast._fast_path().py_law  # the law itself in the kernel
     d = random_state(aiauv, seed)
     res = _compare(fast, ref, d, 0.37 * seed)
     bad = {k: v for k, v in res.items() if not v <= TOL.get(k, RTOL)}
