@@ -114,10 +114,10 @@ class TaskSpaceController(HierarchicalController):
 
 class SuperTwistingController(HierarchicalController):
     """The hierarchy's controller for gsta/sta: :class:`HierarchicalController` whose law has
-    state (sized here). With ``backend=numba`` the hierarchy runs compiled and the law's
-    Python ``torque`` runs on its :class:`LawInputs` (the "user law" fast path of
-    :class:`vmsctl.controller._FastPath`, compiled allocation); ``backend=numpy`` is the
-    reference. ``tests/test_baselines.py`` holds the two equal to 1e-9.
+    state (sized here). With ``backend=numba`` the whole evaluation runs in the fused kernel
+    (``kernels.laws.SLIDE_GSTA``; the held state w in its records) and the compiled callback
+    also advances w; ``backend=numpy`` is the reference. ``tests/test_fast_path.py`` and
+    ``tests/test_baselines.py`` hold the two equal (1e-10, 1e-9).
     """
 
     def __init__(self, plant, stack, law, gains, *args, **kwargs):
