@@ -2,9 +2,16 @@
 allocation, with the same model error, allocation and limits as the paper's laws.
 
 It reuses :class:`vmsctl.controller.HierarchicalController`'s construction (model view, model
-error, gains, allocator) and replaces only :meth:`evaluate`; the evaluation is stateless
-(every RK4 stage sees only its own state; the laws' integral states are advanced by the
-simulation loop, :mod:`vmsctl.baselines.state`).
+error, gains, allocator) and replaces :meth:`evaluate` and :meth:`_fast_path`; the evaluation
+is stateless (every RK4 stage sees only its own state; the laws' integral states are held and
+advanced by the simulation loop, :mod:`vmsctl.baselines.state`).
+
+With ``backend=numba`` the whole evaluation (model terms, task stack, the law's recursion,
+tau, allocation) is one call of the fused kernel, the law being its task-space branch
+(:mod:`vmsctl.kernels.taskspace`, selected by the law's ``kernel_code`` written into the
+workspace with the law's gains and TPIK's held z), so the compiled control callback runs these
+laws too; ``backend=numpy`` is the reference (the law's ``compute`` on
+:meth:`TaskSpaceController.model_inputs_reference`), held equal by tests/test_baselines.py.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from .. import kernels as K
 from ..controller import ControlOutput, HierarchicalController
 from .model_law import ModelInputs, TaskSpaceLaw
 
@@ -66,11 +74,44 @@ class TaskSpaceController(HierarchicalController):
         if hasattr(law, "backend"):  # the decomposition's backend (numba: compiled, equal)
             law.backend = self.backend
 
+    def _fast_path(self):
+        """The fused evaluation with this law compiled (:mod:`vmsctl.kernels.taskspace`, the
+        law's ``kernel_code``), its inputs written into the workspace; None where the fused
+        path does not cover the configuration (then the reference path runs)."""
+        law = self.law
+        fp = super()._fast_path()
+        if fp is None or not law.kernel_code or int(fp.dims.max(initial=1)) > fp.nv:
+            return None
+        if fp.py_law:  # a fresh fast path: the law runs in the kernel, not in Python
+            fp.py_law = False
+            fp.ip[K.IP_PY_LAW] = 0
+            ws, wl = fp.ws, fp.wlay
+            fp.ts_inputs = tuple(ws[wl[k, 0]:wl[k, 0] + wl[k, 1] * max(wl[k, 2], 1)]
+                                 for k in (K.W.tsp, K.W.tkp, K.W.tkd, K.W.tz))
+        tsp, kp, kd, z = fp.ts_inputs
+        tsp[0] = law.kernel_code
+        tsp[1:5] = law.kernel_scalars()
+        kp[:] = law.Kp
+        kd[:] = law.Kd
+        if law.stateful:  # the held state z_k (advanced by the loop, baselines.state)
+            z[:] = law.state.value(fp.nv)
+            law.kernel_state = z
+        return fp
+
+    def law_inputs(self, data: mujoco.MjData, t: float):
+        """The hierarchy's :class:`LawInputs` at the state (what the paper's laws would see,
+        e.g. for ``benchmarks.doctor``): those of :func:`shadow_fast_path`'s controller, not
+        of this law's fused branch (which computes no hierarchy)."""
+        if shadow_fast_path(self) is not None:
+            return self._shadow.law_inputs(data, t)
+        return super().law_inputs(data, t)  # backend=numpy: the reference
+
     def model_inputs(self, data: mujoco.MjData, t: float) -> ModelInputs:
         """M_hat, C_hat, D_lin, g and the stacked task quantities at the state in ``data``
         (``backend=numba``: the model terms, J and x~ from one compiled call, the fused kernel
         of :func:`shadow_fast_path`; ``numpy``: the reference, :meth:`model_inputs_reference`;
-        equal to 1e-9, tests/test_baselines.py)."""
+        equal to 1e-9, tests/test_baselines.py). What the property tests and a law without a
+        ``kernel_code`` use; :meth:`evaluate` with the compiled law does not need it."""
         fp = shadow_fast_path(self)
         if fp is None:
             return self.model_inputs_reference(data, t)
@@ -102,8 +143,15 @@ class TaskSpaceController(HierarchicalController):
                            xd_ddot=self.stack.desired_acceleration(t),
                            dims=list(self.stack.dims), sv_tol=self.gains.sv_tol)
 
-    def evaluate(self, data: mujoco.MjData, t: float | None = None) -> TaskSpaceOutput:
+    def evaluate(self, data: mujoco.MjData, t: float | None = None) -> ControlOutput:
+        """tau and the allocated commands: the compiled law (:meth:`_fast_path`; the fast
+        output's views, ``zeta_err`` etc. in its buffer) or the law's Python ``compute``
+        (``backend=numpy``: the reference)."""
         t = float(data.time if t is None else t)
+        fp = self._fast_path()
+        if fp is not None:
+            self.n_evaluations += 1
+            return fp.evaluate(data, t)
         x = self.model_inputs(data, t)
         r = self.law.compute(x)
         alloc = self.allocator(self.plant.actuator_map(data), r.tau)
