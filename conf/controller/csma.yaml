@@ -13,7 +13,10 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
-  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+  # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
+  # this law has none for the plant)
+  tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
+  tuned_aiauv:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
     # (error 0.186 vs the paper gains' 0.186; (12) paper = 1); provenance: benchmarks/tuned/aiauv-csma/best.yaml
     kp: 3.0
     kd: 3.0
@@ -26,6 +29,18 @@ gain_sets:
     kp: 3
     kd: [[138, 107, 104, 0.986, 63.3, 53], [3890, 3910, 3910, 0.216, 0.799, 0.0576], 2850, 1100, 64.7, 10100, 3.44, 0.247]
     ks: [[230, 178, 174, 1.64, 106, 88.3], [6480, 6510, 6520, 0.359, 1.33, 0.096], 4760, 1830, 108, 16900, 5.73, 0.411]
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 0.41 vs the uvms gains' 0.707; (12) uvms = 1); trial 22: kp=18.3, kd_scale=0.3785, ks_scale=1.42
+    # provenance: benchmarks/tuned/uvms-csma/best.yaml
+    kp: 18.3
+    kd: [[2.403, 1.166, 1.476, 0.01245, 0.5185, 0.1306], [5.715, 5.64, 7.192, 1.132, 2.676, 2.562], 0.004731, 0.01654, 0.006245, 0.003115]
+    ks: [[15.05, 7.285, 9.23, 0.07782, 3.238, 0.8151], [35.78, 35.22, 44.87, 7.086, 16.76, 16.05], 0.02954, 0.1035, 0.03905, 0.01945]
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: feasible
+    # (error 1.38 vs the space gains' 2.85; (12) space = 1); trial 22: kp=20.94, kd_scale=1.467, ks_scale=0.1056
+    # provenance: benchmarks/tuned/space-csma/best.yaml
+    kp: 20.94
+    kd: [[202.4, 157, 152.6, 1.446, 92.86, 77.75], [5707, 5736, 5736, 0.3169, 1.172, 0.0845], 4181, 1614, 94.91, 14820, 5.046, 0.3623]
+    ks: [[24.29, 18.8, 18.37, 0.1732, 11.19, 9.324], [684.3, 687.5, 688.5, 0.03791, 0.1404, 0.01014], 502.7, 193.2, 11.4, 1785, 0.6051, 0.0434]
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}

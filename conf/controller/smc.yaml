@@ -13,7 +13,10 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
-  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: NO feasible trial: the least infeasible one
+  # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
+  # this law has none for the plant)
+  tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
+  tuned_aiauv:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: NO feasible trial: the least infeasible one
     # (error 0.56 vs the paper gains' 0.189; (12) paper = 1); provenance: benchmarks/tuned/aiauv-smc/best.yaml
     kp: 2.151
     kd: 14.93
@@ -26,6 +29,18 @@ gain_sets:
     kp: 3
     kd: [[138, 107, 104, 0.986, 63.3, 53], [3890, 3910, 3910, 0.216, 0.799, 0.0576], 2850, 1100, 64.7, 10100, 3.44, 0.247]
     ks: [[230, 178, 174, 1.64, 106, 88.3], [6480, 6510, 6520, 0.359, 1.33, 0.096], 4760, 1830, 108, 16900, 5.73, 0.411]
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 0.479 vs the uvms gains' 0.714; (12) uvms = 1); trial 23: kp=28.73, kd_scale=2.784, ks_scale=0.881
+    # provenance: benchmarks/tuned/uvms-smc/best.yaml
+    kp: 28.73
+    kd: [[17.68, 8.575, 10.86, 0.09159, 3.814, 0.9605], [42.04, 41.48, 52.9, 8.324, 19.68, 18.85], 0.0348, 0.1217, 0.04594, 0.02291]
+    ks: [[9.339, 4.52, 5.726, 0.04828, 2.009, 0.5057], [22.2, 21.85, 27.84, 4.396, 10.4, 9.955], 0.01832, 0.06422, 0.02423, 0.01207]
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: NO feasible trial: the least infeasible one
+    # (error 1.52 vs the space gains' 6.25; (12) space = 1); trial 28: kp=27.91, kd_scale=0.589, ks_scale=0.1025
+    # provenance: benchmarks/tuned/space-smc/best.yaml
+    kp: 27.91
+    kd: [[81.28, 63.02, 61.26, 0.5808, 37.28, 31.22], [2291, 2303, 2303, 0.1272, 0.4706, 0.03393], 1679, 647.9, 38.11, 5949, 2.026, 0.1455]
+    ks: [[23.57, 18.24, 17.83, 0.1681, 10.87, 9.051], [664.2, 667.3, 668.3, 0.0368, 0.1363, 0.00984], 487.9, 187.6, 11.07, 1732, 0.5873, 0.04213]
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}

@@ -13,7 +13,10 @@ gain_sets:
     kp: 1.2
     kd: 200.0
     ks: 0.0
-  tuned:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
+  # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
+  # this law has none for the plant)
+  tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
+  tuned_aiauv:  # benchmarks.tune on aiauv, scenario=paper, 30 trials, seed 0: feasible
     # (error 0.254 vs the paper gains' 1; (12) paper = 1); provenance: benchmarks/tuned/aiauv-standard/best.yaml
     kp: 2.883
     kd: 374.1
@@ -25,6 +28,18 @@ gain_sets:
   space:  # lambda_rate procedure (benchmarks/doctor.py: lambda_rate_gains; mjcf/space/README.md)
     kp: 1.2
     kd: [[9200, 7130, 6960, 65.8, 4220, 3530], [259000, 260000, 261000, 14.4, 53.3, 3.84], 190000, 73100, 4320, 677000, 229, 16.4]
+    ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0, 0, 0]
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 0.431 vs the uvms gains' 1; (12) uvms = 1); trial 14: kp=18.93, kd_scale=1.411
+    # provenance: benchmarks/tuned/uvms-standard/best.yaml
+    kp: 18.93
+    kd: [[598.3, 289.3, 366.9, 3.09, 128.8, 32.45], [1425, 1398, 1792, 282.2, 664.6, 636.4], 1.171, 4.106, 1.552, 0.7746]
+    ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0]
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: feasible
+    # (error 0.593 vs the space gains' 1; (12) space = 1); trial 24: kp=0.4641, kd_scale=2.271
+    # provenance: benchmarks/tuned/space-standard/best.yaml
+    kp: 0.4641
+    kd: [[20890, 16190, 15810, 149.4, 9584, 8017], [588200, 590500, 592700, 32.7, 121, 8.721], 431500, 166000, 9811, 1.537e+06, 520.1, 37.24]
     ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0, 0, 0]
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
