@@ -26,6 +26,12 @@ gain_sets:
     kp: 99.06
     kd: 57.69
     ks: 0
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 2 vs the paper gains' 3.19; (12) uvms = 1); trial 13: kp=98.19, kd=54.85
+    # provenance: benchmarks/tuned/uvms-osc_successive/best.yaml
+    kp: 98.19
+    kd: 54.85
+    ks: 0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
