@@ -38,6 +38,14 @@ gain_sets:
     ks: 0
     ki: 32.64
     dls_damping: 0.01442
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 0.584 vs the paper gains' 3.99; (12) uvms = 1); trial 23: kp=1.306, kd=1.349, ki=4, dls_damping=0.1172
+    # provenance: benchmarks/tuned/uvms-tpik/best.yaml
+    kp: 1.306
+    kd: 1.349
+    ks: 0
+    ki: 4
+    dls_damping: 0.1172
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
