@@ -32,6 +32,12 @@ gain_sets:
     kp: 8.48
     kd: 5.277
     ks: 0
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: feasible
+    # (error 0.872 vs the paper gains' 3.09; (12) space = 1); trial 20: kp=79.83, kd=59.45
+    # provenance: benchmarks/tuned/space-osc/best.yaml
+    kp: 79.83
+    kd: 59.45
+    ks: 0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
