@@ -32,6 +32,12 @@ gain_sets:
     kp: 98.19
     kd: 54.85
     ks: 0
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: feasible
+    # (error 0.497 vs the paper gains' 2.84; (12) space = 1); trial 26: kp=60.3, kd=62.66
+    # provenance: benchmarks/tuned/space-osc_successive/best.yaml
+    kp: 60.3
+    kd: 62.66
+    ks: 0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
