@@ -46,6 +46,14 @@ gain_sets:
     ks: 0
     ki: 4
     dls_damping: 0.1172
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: feasible
+    # (error 0.00694 vs the paper gains' 0.0665; (12) space = 1); trial 25: kp=1.915, kd=4.937, ki=48.54, dls_damping=0.006604
+    # provenance: benchmarks/tuned/space-tpik/best.yaml
+    kp: 1.915
+    kd: 4.937
+    ks: 0
+    ki: 48.54
+    dls_damping: 0.006604
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
