@@ -32,6 +32,15 @@ gain_sets:
     k1: 37.19
     k2: 1.316
     k3: 0
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 0.191 vs the paper gains' 0.642; (12) uvms = 1); trial 4: k1=4.434, k2=33.31
+    # provenance: benchmarks/tuned/uvms-sta/best.yaml
+    kp: 3
+    kd: 3
+    ks: 0
+    k1: 4.434
+    k2: 33.31
+    k3: 0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
