@@ -32,6 +32,15 @@ gain_sets:
     k1: 7.568
     k2: 2.137
     k3: 1.991
+  tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
+    # (error 0.161 vs the paper gains' 0.54; (12) uvms = 1); trial 26: k1=7.46, k2=20.06, k3=0.1136
+    # provenance: benchmarks/tuned/uvms-gsta/best.yaml
+    kp: 3
+    kd: 3
+    ks: 0
+    k1: 7.46
+    k2: 20.06
+    k3: 0.1136
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
