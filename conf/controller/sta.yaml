@@ -41,6 +41,15 @@ gain_sets:
     k1: 4.434
     k2: 33.31
     k3: 0
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: feasible
+    # (error 0.003 vs the paper gains' 0.34; (12) space = 1); trial 29: k1=49.75, k2=26.8
+    # provenance: benchmarks/tuned/space-sta/best.yaml
+    kp: 3
+    kd: 3
+    ks: 0
+    k1: 49.75
+    k2: 26.8
+    k3: 0
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
