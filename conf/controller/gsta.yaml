@@ -41,6 +41,15 @@ gain_sets:
     k1: 7.46
     k2: 20.06
     k3: 0.1136
+  tuned_space:  # benchmarks.tune on space, scenario=space, 30 trials, seed 0: feasible
+    # (error 0.00292 vs the paper gains' 0.289; (12) space = 1); trial 20: k1=56.83, k2=28.3, k3=0.262
+    # provenance: benchmarks/tuned/space-gsta/best.yaml
+    kp: 3
+    kd: 3
+    ks: 0
+    k1: 56.83
+    k2: 28.3
+    k3: 0.262
 kp: ${.gain_sets.${.gain_set}.kp}
 kd: ${.gain_sets.${.gain_set}.kd}
 ks: ${.gain_sets.${.gain_set}.ks}
