@@ -79,6 +79,19 @@ def test_laws_without_a_sliding_term_record_no_margin():
     assert isinstance(m["warnings"], list)
 
 
+@pytest.mark.parametrize("law", ["osc", "gsta"])
+def test_a_ks_given_to_a_law_without_one_records_no_margin(law):
+    """OSC has no K'_s and GSTA replaces it by k1, k2, k3: a K'_s given anyway is unused, so
+    no sliding margin (of a condition the law does not have) is recorded."""
+    c = _conf()
+    c.controller.name, c.controller.ks = law, 5.0
+    if law == "gsta":
+        c.controller.k1, c.controller.k2, c.controller.k3 = 8.0, 4.0, 0.2
+    m = Experiment(c).run().metrics
+    assert m["status"] == "ok"
+    assert not [k for k in m if k.startswith(("sliding_margin_", "bandwidth_"))]
+
+
 def test_each_threshold_fires_above_and_not_below():
     th = WarningsConf()
     quiet = {"saturated_fraction_thrusters": 0.2, "saturated_fraction_joints": 0.0,

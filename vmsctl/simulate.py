@@ -491,12 +491,14 @@ class _ClosedLoop:
 class _Diagnostics:
     """The sliding-condition margin (at the recorder's sample points) and the boundary-layer
     bandwidth (at the first sample) of :mod:`vmsctl.diagnostics`, for laws with a sliding
-    term (K'_s != 0); nothing for the others, so their per-step cost is unchanged."""
+    term (K'_s != 0 in a law that uses it: a K'_s given to a law without one, e.g. OSC, TPIK or
+    the super-twisting laws, means nothing there); nothing for the others, so their per-step
+    cost is unchanged."""
 
     def __init__(self, exp: Experiment):
         self.exp = exp
         ctl = exp.controller
-        self.active = bool(np.any(ctl.Ks))
+        self.active = bool(np.any(ctl.Ks)) and getattr(ctl.law, "uses_ks", True)
         self.names = exp.stack.names
         self.margin = np.full(len(self.names), np.inf)
         self.margin_t = np.full(len(self.names), np.nan)
