@@ -171,9 +171,12 @@ BAD_INPUT_IN_PROCESS = [
      ["ConfigError: controller.ks=inf is invalid: expected a finite number >= 0"]),
     ("eps_nan", ["controller.eps=nan"],
      ["ConfigError: controller.eps=nan is invalid: expected a finite number > 0"]),
-    ("gain_set_none_for_plant", ["controller=sta", "plant=uvms", "controller.gain_set=tuned"],
+    # every shipped law has a tuned set on every shipped plant: a plant naming a set no law has
+    ("gain_set_none_for_plant", ["controller=sta", "plant.tuned_gain_set=tuned_mars",
+                                 "controller.gain_set=tuned"],
      ["ConfigError: controller.gain_set='tuned' is invalid: expected a gain set this law has "
-      "on plant 'uvms': one of ['paper', 'tuned_aiauv'] (no 'tuned_uvms' set"]),
+      "on plant 'aiauv': one of ['paper', 'tuned_aiauv', 'tuned_space', 'tuned_uvms'] (no "
+      "'tuned_mars' set"]),
     ("sv_tol_inf", ["controller.sv_tol=inf"],
      ["ConfigError: controller.sv_tol=inf is invalid: expected a finite number > 0"]),
     ("timestep_negative", ["sim.timestep=-0.001"],
