@@ -32,21 +32,11 @@ import numpy as np
 
 from .jit import jit
 from .layout import O, W, view1, view2
-from .linalg import chol, gram_svd, inv_lower_T, retained
+from .linalg import chol, gram_svd, inv_lower_T, matvec, retained
 
 __all__ = ["TS_NONE", "TS_OSC", "TS_OSC_SUCCESSIVE", "TS_TPIK", "task_space_law"]
 
 TS_NONE, TS_OSC, TS_OSC_SUCCESSIVE, TS_TPIK = 0, 1, 2, 3
-
-
-@jit
-def _matvec_rows(A, o, n, x, y):
-    """y[:n] = A[o:o+n] x."""
-    for a in range(n):
-        sacc = 0.0
-        for c in range(A.shape[1]):
-            sacc += A[o + a, c] * x[c]
-        y[a] = sacc
 
 
 @jit
@@ -58,8 +48,8 @@ def _common(st, out, ol, ws, wl):
     jz = view1(ws, wl, W.tjz)
     zeta = st.qvel
     m = J.shape[0]
-    _matvec_rows(J, 0, m, zeta, v)
-    _matvec_rows(Jd, 0, m, zeta, jz)
+    matvec(J, zeta, v)
+    matvec(Jd, zeta, jz)
     for a in range(m):
         vr[a] = xd[a]
         s_[a] = v[a] - xd[a]
@@ -153,7 +143,7 @@ def _osc(successive, par, rk, out, ol, ws, wl):
                     for j in range(k):
                         sacc += Vt[j, c] * Vt[j, e]
                     N[c, e] -= sacc
-    _matvec_rows(LiT, 0, d, b, a_)
+    matvec(LiT, b, a_)
     return True
 
 
@@ -250,7 +240,7 @@ def task_space_law(par, st, rk, out, ol, ws, wl):
             w[c] = acc[c] + kv * e_[c] + ki * z[c]
         vel = zr
         J, s_, vr = view2(out, ol, O.J), view1(out, ol, O.s), view1(out, ol, O.v_r)
-        _matvec_rows(J, 0, J.shape[0], zr, vr)  # recorded: v_r = J zr, s = J (zeta - zr)
+        matvec(J, zr, vr)  # recorded: v_r = J zr, s = J (zeta - zr)
         v = view1(out, ol, O.v)
         for a in range(J.shape[0]):
             s_[a] = v[a] - vr[a]
