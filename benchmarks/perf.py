@@ -293,10 +293,7 @@ def main(argv: list[str] | None = None) -> dict:
         rep["sweep_duration_s"] = a.sweep_duration
         rep["sweep_wall_s_basic"] = sweep_wall("basic", a.sweep_duration)
         rep["sweep_wall_s_joblib"] = sweep_wall("joblib", a.sweep_duration)
-    text = json.dumps(rep, indent=2)
-    print(text)
-    if a.out:
-        Path(a.out).write_text(text + "\n")
+    emit_report(rep, a.out)
     return rep
 
 
@@ -307,11 +304,16 @@ def _laws_report(a, write: bool = True) -> dict:
     laws = ALL_LAWS if a.laws in ("", "all") else [x for x in a.laws.split(",") if x]
     rep = {"laws": law_rows(laws, a.rtf_duration)}
     if write:
-        text = json.dumps(rep, indent=2)
-        print(text)
-        if a.out:
-            Path(a.out).write_text(text + "\n")
+        emit_report(rep, a.out)
     return rep
+
+
+def emit_report(rep: dict, out: str | None) -> None:
+    """Print the report as indented JSON, and write the same text to ``out`` if given."""
+    text = json.dumps(rep, indent=2)
+    print(text)
+    if out:
+        Path(out).write_text(text + "\n")
 
 
 if __name__ == "__main__":

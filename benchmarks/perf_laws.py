@@ -14,7 +14,6 @@ of one report.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 
@@ -71,12 +70,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--out")
     a = ap.parse_args(argv)
     rep = {"laws": law_rows([s for s in a.laws.split(",") if s], a.duration)}
-    text = json.dumps(rep, indent=2)
-    print(text)
-    if a.out:
-        from pathlib import Path
+    from benchmarks.perf import emit_report
 
-        Path(a.out).write_text(text + "\n")
+    emit_report(rep, a.out)
     return rep
 
 
