@@ -130,7 +130,9 @@ def main() -> None:
     out["total"] = {"wall_ms": round((time.perf_counter() - _T0) * 1e3, 1),
                     "cpu_ms": round((time.process_time() - _C0) * 1e3, 1)}
     print("STARTUP_PHASES " + json.dumps(out), flush=True)
-    run._exit_now(0)  # as benchmarks.run's __main__: no interpreter teardown
+    from benchmarks._hydra_fast import exit_now
+
+    exit_now(0)  # as benchmarks.run's __main__: no interpreter teardown
 
 
 if __name__ == "__main__":

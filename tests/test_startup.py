@@ -55,34 +55,34 @@ def test_multirun_jobs_equal_separate_processes(tmp_path):
 def test_compose_once_only_where_nothing_sets_the_mode(monkeypatch):
     from hydra._internal.hydra import Hydra
 
-    import benchmarks.run as run
+    import benchmarks._hydra_fast as hf
 
     original = Hydra.get_mode
-    assert not run._config_may_set_mode(["controller=csma", "-m"])
+    assert not hf.config_may_set_mode(["controller=csma", "-m"])
     for argv in (["hydra.mode=MULTIRUN"], ["+hydra.searchpath=[file:///x]"], ["-cd", "/x"],
                  ["--config-dir=/x"]):
-        assert run._config_may_set_mode(argv), argv
-        with run._compose_once(argv):
+        assert hf.config_may_set_mode(argv), argv
+        with hf.compose_once(argv):
             assert Hydra.get_mode is original
-    with run._compose_once(["controller=csma"]):
+    with hf.compose_once(["controller=csma"]):
         assert Hydra.get_mode is not original
         assert Hydra.get_mode(None, "config", ["controller=csma"]) is None
     assert Hydra.get_mode is original
-    with pytest.raises(RuntimeError), run._compose_once([]):
+    with pytest.raises(RuntimeError), hf.compose_once([]):
         raise RuntimeError
     assert Hydra.get_mode is original
 
 
 def test_a_mode_key_in_a_config_file_means_compose_twice(tmp_path, monkeypatch):
     import benchmarks
-    import benchmarks.run as run
+    import benchmarks._hydra_fast as hf
 
     (tmp_path / "experiment").mkdir()
     (tmp_path / "experiment" / "x.yaml").write_text("# mode: a comment\nseed: 1\n")
     monkeypatch.setattr(benchmarks, "CONF_DIR", tmp_path)
-    assert not run._config_may_set_mode([])
+    assert not hf.config_may_set_mode([])
     (tmp_path / "experiment" / "y.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
-    assert run._config_may_set_mode([])
+    assert hf.config_may_set_mode([])
 
 
 def test_a_checked_sweep_config_is_handed_to_the_launcher_once(monkeypatch):
@@ -92,7 +92,7 @@ def test_a_checked_sweep_config_is_handed_to_the_launcher_once(monkeypatch):
     from hydra.plugins.sweeper import Sweeper
     from omegaconf import OmegaConf
 
-    import benchmarks.run as run
+    import benchmarks._hydra_fast as hf
 
     calls = []
 
@@ -111,7 +111,7 @@ def test_a_checked_sweep_config_is_handed_to_the_launcher_once(monkeypatch):
         config = master
 
     batch = [["a=1"], ["a=2"], ["a=1"]]
-    with run._sweep_configs_composed_once():
+    with hf.sweep_configs_composed_once():
         Sweeper.validate_batch_is_legal(_Sweeper(), batch)
         assert len(calls) == 3
         got = [ConfigLoaderImpl.load_sweep_config(loader, master, list(o))

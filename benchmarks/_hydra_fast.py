@@ -1,0 +1,145 @@
+"""What ``python -m benchmarks.run`` changes in Hydra's and Python's start and end, for speed
+only (issue 17): every piece is a context manager or a function :func:`benchmarks.run.cli` and
+its ``__main__`` use, restores what it patched, and falls back to Hydra's own way where Hydra's
+layout differs.
+
+- :func:`compose_once`: ``Hydra.get_mode`` answered without composing the whole config, where
+  nothing can set ``hydra.mode`` (:func:`config_may_set_mode`);
+- :func:`sweep_configs_composed_once`: in a multirun, the sweeper's check composition of each
+  job handed to the basic launcher once instead of composing it again;
+- :func:`exit_now`: the process ends without the interpreter's teardown.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import threading
+
+__all__ = ["compose_once", "config_may_set_mode", "exit_now", "sweep_configs_composed_once"]
+
+#: what in the command line may set ``hydra.mode`` or bring configs from outside ``conf/``
+_MODE_SOURCES = ("hydra.mode", "hydra.searchpath", "--config-dir", "-cd", "--config-path",
+                 "-cp")
+
+
+def config_may_set_mode(argv: list[str]) -> bool:
+    """Whether ``hydra.mode`` can come from anywhere but Hydra's own run/multirun flag: an
+    override or another config dir in ``argv``, or a config file of ``conf/`` with a ``mode:``
+    key (none today; any such key counts, to be safe)."""
+    if any(a.lstrip("+~").startswith(_MODE_SOURCES) for a in argv):
+        return True
+    import benchmarks
+
+    for f in benchmarks.CONF_DIR.rglob("*.yaml"):
+        try:
+            text = f.read_text()
+        except OSError:
+            return True
+        if "mode:" in text and any(line.split("#", 1)[0].strip().startswith("mode:")
+                                   for line in text.splitlines()):
+            return True
+    return False
+
+
+@contextlib.contextmanager
+def compose_once(argv: list[str]):
+    """Hydra composes the whole config twice per command: once (``Hydra.get_mode``) only to
+    read ``hydra.mode``, then for the run. Nothing of vmsctl sets ``hydra.mode``, so where
+    :func:`config_may_set_mode` says nothing else can, ``get_mode`` answers None without
+    composing, which is the answer it would give (the run or multirun flag then decides, as
+    before). One composition saved (~0.2 s quiet)."""
+    try:
+        from hydra._internal.hydra import Hydra
+    except ImportError:  # pragma: no cover - another Hydra layout: compose twice
+        yield
+        return
+    with sweep_configs_composed_once():
+        if config_may_set_mode(argv) or not hasattr(Hydra, "get_mode"):
+            yield
+            return
+        original = Hydra.get_mode
+        Hydra.get_mode = lambda self, config_name, overrides: None
+        try:
+            yield
+        finally:
+            Hydra.get_mode = original
+
+
+#: at most this many jobs' configs are kept between Hydra's check of a batch and their launch
+_SWEEP_CONFIG_CACHE = 256
+
+
+@contextlib.contextmanager
+def sweep_configs_composed_once():
+    """In a multirun Hydra composes every job's config twice in this process: the sweeper
+    composes each job of a batch to check it (``Sweeper.validate_batch_is_legal``, which
+    drops the result), then the basic launcher composes it again to run it. Here each
+    composition made for the check is kept and handed, once and unchanged, to the next
+    launcher call with the same loader, master config and overrides; every other call composes
+    as before. The check still runs first, so a bad override still stops the sweep before any
+    job runs. One composition per job saved."""
+    try:
+        from hydra._internal.config_loader_impl import ConfigLoaderImpl
+        from hydra.plugins.sweeper import Sweeper
+    except ImportError:  # pragma: no cover - another Hydra layout
+        yield
+        return
+    load, check = ConfigLoaderImpl.load_sweep_config, Sweeper.validate_batch_is_legal
+    kept: dict[tuple, list] = {}
+    state = {"checking": False, "n": 0}
+
+    def key(loader, master, overrides) -> tuple:
+        return (id(loader), id(master), tuple(overrides),
+                tuple(master.hydra.overrides.hydra), master.hydra.job.config_name)
+
+    def validate_batch_is_legal(self, batch):
+        state["checking"] = True
+        try:
+            return check(self, batch)
+        finally:
+            state["checking"] = False
+
+    def load_sweep_config(self, master_config, sweep_overrides):
+        k = key(self, master_config, sweep_overrides)
+        if state["checking"]:
+            cfg = load(self, master_config, sweep_overrides)
+            if state["n"] < _SWEEP_CONFIG_CACHE:
+                kept.setdefault(k, []).append((master_config, cfg))
+                state["n"] += 1
+            return cfg
+        for i, (master, cfg) in enumerate(kept.get(k, ())):
+            if master is master_config:
+                del kept[k][i]
+                state["n"] -= 1
+                return cfg
+        return load(self, master_config, sweep_overrides)
+
+    ConfigLoaderImpl.load_sweep_config = load_sweep_config
+    Sweeper.validate_batch_is_legal = validate_batch_is_legal
+    try:
+        yield
+    finally:
+        ConfigLoaderImpl.load_sweep_config = load
+        Sweeper.validate_batch_is_legal = check
+
+
+def exit_now(code: int | None) -> None:
+    """End the process of ``python -m benchmarks.run`` with ``code`` without the interpreter's
+    teardown: every result is on disk (written atomically and fsynced) and the atexit
+    handlers (logging's flush, finalizers) have run, but tearing down the modules and freeing
+    numba's and LLVM's objects one by one takes ~0.4-1 s, a third of a short job. Only where no
+    other thread runs (a launcher's pool, a user's thread: then Python's own exit joins them)
+    and ``code`` is an exit status; otherwise this returns and Python exits as usual."""
+    if not (code is None or isinstance(code, int)) or threading.active_count() > 1:
+        return
+    import atexit
+
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code or 0)
