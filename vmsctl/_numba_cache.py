@@ -9,14 +9,40 @@ numba's runtime (``rtsys.initialize``). The two functions here do just that, the
 cache entry as numba does (``FunctionCache._load_overload``: the same index key and rebuild),
 so the machine code is the cached code numba itself would load. On a cache miss, or if any of
 the numba internals used here differ, they fall back to numba's public path (refresh, load
-or compile, save). Consequence: numba's check that scipy's BLAS integer width matches its
-own (run when ``numba.np.linalg`` is first imported) runs only where numba refreshes; BLAS
-itself is looked up by numba's C helpers at the first call, as always.
+or compile, save). numba's check that scipy's BLAS integer width matches its own (run when
+``numba.np.linalg`` is first imported) is made here without that import
+(:func:`lapack_widths_match`); BLAS itself is looked up by numba's C helpers at the first
+call, as always.
+
+Two more costs of the cache load are cut the same way (issue 17), each with its fallback:
+
+- :func:`lazy_numba_environments`: a cache entry pickles one "environment" per compiled
+  function, which numba rebuilds by importing the function's module for its globals. For
+  numba's own overloads (np.linalg, np.* math) that imports numba.np.linalg, numba.np.arraymath,
+  numba.np.arrayobj, ... (~0.2-0.3 s), whose globals nopython code never reads (only object
+  mode's lowering does; a cached nopython function reads its environment's ``consts`` only).
+  While a cache entry is loaded, an environment of a ``numba.*`` module that is not imported
+  yet gets a dict with the module's name as its globals instead; every other is numba's.
+- :func:`preload_cython_linalg`: numba's C helpers (and numba.np.linalg's check) import
+  ``scipy.linalg.cython_blas`` / ``cython_lapack`` for BLAS/LAPACK function pointers, which
+  runs scipy.linalg's whole ``__init__`` (~0.1 s: mostly scipy's array API layer). The two
+  extension modules are loaded from their files under their own names instead (as Python's
+  path finder would load them), and attached to ``scipy.linalg`` when that is imported later.
+
+Both are skipped where the widths differ (numba's own check, in numba.np.linalg, then runs
+and raises as it does without this module).
 """
 
 from __future__ import annotations
 
-__all__ = ["cached_cfunc", "load_cached_overload"]
+import contextlib
+import sys
+
+__all__ = ["cached_cfunc", "lazy_numba_environments", "load_cached_overload",
+           "preload_cython_linalg"]
+
+#: the Cython modules numba takes BLAS/LAPACK function pointers from
+CYTHON_LINALG = ("scipy.linalg.cython_blas", "scipy.linalg.cython_lapack")
 
 
 def cached_cfunc(pyfunc, sig):
@@ -32,7 +58,7 @@ def cached_cfunc(pyfunc, sig):
 
         cf = CFunc(pyfunc, sigutils.normalize_signature(sig), locals={}, options={})
         cf.enable_caching()
-        with global_compiler_lock:
+        with global_compiler_lock, lazy_numba_environments():
             ctx = cf._targetdescr.target_context
             nrt.rtsys.initialize(ctx)
             cres = cf._cache._load_overload(cf._sig, ctx)
@@ -58,7 +84,7 @@ def load_cached_overload(dispatcher, args) -> bool:
         from numba.core.runtime import nrt
 
         argtypes = tuple(dispatcher.typeof_pyval(a) for a in args)
-        with global_compiler_lock:
+        with global_compiler_lock, lazy_numba_environments():
             if dispatcher.overloads.get(argtypes) is not None:
                 return True
             ctx = dispatcher.targetctx
@@ -72,3 +98,149 @@ def load_cached_overload(dispatcher, args) -> bool:
             return dispatcher.overloads.get(argtypes) is not None
     except Exception:  # noqa: BLE001 - any drift of numba's internals: the public way
         return False
+
+
+def lapack_widths_match() -> bool:
+    """numba.np.linalg's ``_check_lapack_int_width`` without importing numba.np.linalg: whether
+    the Fortran integer width numba's C helpers were built for (``LAPACK_BUILD_ILP64``) is the
+    one scipy's cython_blas/cython_lapack provide (``scipy.__config__``), read as numba reads
+    them."""
+    try:
+        from numba import _helperlib
+    except ImportError:
+        return False
+    try:
+        from scipy.__config__ import CONFIG
+
+        runtime = bool(CONFIG["Build Dependencies"]["blas"]["cython blas ilp64"])
+    except (ImportError, KeyError, TypeError):
+        runtime = False  # as numba: scipy builds without the entry are LP64
+    return runtime == bool(getattr(_helperlib, "LAPACK_BUILD_ILP64", False))
+
+
+@contextlib.contextmanager
+def lazy_numba_environments():
+    """While a cache entry is unpickled: the environment of a function of a ``numba.*``
+    module not imported yet is rebuilt without importing it (see the module docstring), and
+    scipy's Cython BLAS/LAPACK are preloaded (:func:`preload_cython_linalg`). Yields True if
+    so; False (numba's own rebuild) where numba's internals differ or the BLAS widths do not
+    match (:func:`lapack_widths_match`)."""
+    try:
+        from numba.core import environment as env_mod
+
+        original = env_mod._rebuild_env
+        environment, lookup = env_mod.Environment, env_mod.lookup_environment
+        memo = environment._memo
+    except (ImportError, AttributeError):
+        yield False
+        return
+    if not lapack_widths_match():
+        yield False
+        return
+    preload_cython_linalg()
+
+    def _rebuild_env(modname, consts, env_name):
+        if not (isinstance(modname, str) and modname.startswith("numba.")) \
+                or modname in sys.modules:
+            return original(modname, consts, env_name)
+        env = lookup(env_name)
+        if env is not None:
+            return env
+        env = environment({"__name__": modname})
+        env.consts[:] = consts
+        env.env_name = env_name
+        memo[env_name] = env
+        return env
+
+    env_mod._rebuild_env = _rebuild_env
+    try:
+        yield True
+    finally:
+        env_mod._rebuild_env = original
+
+
+def preload_cython_linalg() -> bool:
+    """Load :data:`CYTHON_LINALG` from their files under their own names, without running
+    ``scipy.linalg``'s ``__init__`` (see the module docstring); a later ``import scipy.linalg``
+    gets them as its attributes. True where both are in ``sys.modules`` now; False (nothing
+    changed) where scipy or a file is missing or a load fails."""
+    if all(name in sys.modules for name in CYTHON_LINALG):
+        return True
+    if "scipy.linalg" in sys.modules:  # imported already: the usual way
+        try:
+            for name in CYTHON_LINALG:
+                __import__(name)
+            return True
+        except ImportError:
+            return False
+    try:
+        import importlib.machinery
+        import importlib.util
+        from pathlib import Path
+
+        import scipy
+
+        folder = Path(scipy.__file__).resolve().parent / "linalg"
+        todo = []
+        for name in CYTHON_LINALG:
+            if name in sys.modules:
+                continue
+            leaf = name.rpartition(".")[2]
+            path = next((folder / (leaf + s) for s in importlib.machinery.EXTENSION_SUFFIXES
+                         if (folder / (leaf + s)).is_file()), None)
+            if path is None:
+                return False
+            todo.append((name, path))
+        for name, path in todo:
+            loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+            spec = importlib.util.spec_from_file_location(name, str(path), loader=loader)
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[name] = module
+            try:
+                loader.exec_module(module)
+            except BaseException:
+                sys.modules.pop(name, None)
+                raise
+    except Exception:  # noqa: BLE001 - scipy missing or laid out otherwise: the usual way
+        return False
+    if not any(isinstance(f, _AttachToScipyLinalg) for f in sys.meta_path):
+        sys.meta_path.insert(0, _AttachToScipyLinalg())
+    return True
+
+
+class _AttachToScipyLinalg:
+    """A one-shot import hook: when ``scipy.linalg`` is imported after
+    :func:`preload_cython_linalg`, the preloaded modules become its attributes once its
+    ``__init__`` has run (as an ordinary import of a submodule makes them). Finds nothing
+    itself: the spec is the next finder's, its loader's ``exec_module`` wrapped once."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "scipy.linalg":
+            return None
+        with contextlib.suppress(ValueError):
+            sys.meta_path.remove(self)
+        for finder in sys.meta_path:
+            find = getattr(finder, "find_spec", None)
+            spec = find(name, path, target) if find is not None else None
+            if spec is not None:
+                break
+        else:
+            return None
+        loader = spec.loader
+        exec_module = getattr(loader, "exec_module", None)
+        if exec_module is None:
+            return spec
+
+        def exec_and_attach(module):
+            with contextlib.suppress(AttributeError):
+                del loader.exec_module  # back to the loader's own method
+            exec_module(module)
+            for full in CYTHON_LINALG:
+                if full in sys.modules:
+                    setattr(module, full.rpartition(".")[2], sys.modules[full])
+
+        try:
+            loader.exec_module = exec_and_attach
+        except AttributeError:  # a loader that takes no attributes: left as it is
+            pass
+        return spec
