@@ -7,6 +7,8 @@ layout differs.
   nothing can set ``hydra.mode`` (:func:`config_may_set_mode`);
 - :func:`sweep_configs_composed_once`: in a multirun, the sweeper's check composition of each
   job handed to the basic launcher once instead of composing it again;
+- :func:`config_store_shared`: each composition's config repository shares Hydra's
+  ConfigStore instead of deep-copying every stored schema;
 - :func:`exit_now`: the process ends without the interpreter's teardown.
 """
 
@@ -17,7 +19,8 @@ import os
 import sys
 import threading
 
-__all__ = ["compose_once", "config_may_set_mode", "exit_now", "sweep_configs_composed_once"]
+__all__ = ["compose_once", "config_may_set_mode", "config_store_shared", "exit_now",
+           "sweep_configs_composed_once"]
 
 #: what in the command line may set ``hydra.mode`` or bring configs from outside ``conf/``
 _MODE_SOURCES = ("hydra.mode", "hydra.searchpath", "--config-dir", "-cd", "--config-path",
@@ -55,7 +58,7 @@ def compose_once(argv: list[str]):
     except ImportError:  # pragma: no cover - another Hydra layout: compose twice
         yield
         return
-    with sweep_configs_composed_once():
+    with sweep_configs_composed_once(), config_store_shared():
         if config_may_set_mode(argv) or not hasattr(Hydra, "get_mode"):
             yield
             return
@@ -123,6 +126,36 @@ def sweep_configs_composed_once():
     finally:
         ConfigLoaderImpl.load_sweep_config = load
         Sweeper.validate_batch_is_legal = check
+
+
+@contextlib.contextmanager
+def config_store_shared():
+    """Every composition (``ConfigLoaderImpl._load_configuration_impl``: once per run, once
+    per job of a sweep) wraps Hydra's config repository in a ``CachingConfigRepository``,
+    which deep-copies it "to avoid mutating it with initialize_sources()", and with it the
+    ConfigStore singleton its structured-config source holds: a copy of every stored schema
+    and Hydra config (~12-17 ms). That source only reads the store (``load``, which hands out
+    a deep copy of the node it loads, ``get_type``, ``list``), and ``initialize_sources``
+    replaces sources without touching it, so here the copy shares the singleton (a deep copy
+    of ConfigStore is the instance itself); restored after. Nothing where ConfigStore defines
+    its own copy."""
+    try:
+        from hydra.core.config_store import ConfigStore
+    except ImportError:  # pragma: no cover - another Hydra layout
+        yield
+        return
+    if "__deepcopy__" in vars(ConfigStore):
+        yield
+        return
+    ConfigStore.__deepcopy__ = _same_store
+    try:
+        yield
+    finally:
+        del ConfigStore.__deepcopy__
+
+
+def _same_store(self, memo):
+    return self
 
 
 def exit_now(code: int | None) -> None:
