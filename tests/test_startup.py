@@ -171,3 +171,96 @@ def test_cached_cfunc_compiles_on_a_miss_then_loads_light(tmp_path):
     assert list((tmp_path / "__pycache__").glob("tiny_cfunc.f-*.nbi"))
     proto = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_double, ctypes.c_double)
     assert proto(first.address)(2.0, 3.0) == proto(second.address)(2.0, 3.0) == 7.0
+
+
+#: run in a fresh process by the light-load tests below: the CSMA job compiled (the stage
+#: from the light load, the bandwidth diagnostic's decomposition kernel: LAPACK), the cached
+#: decomposition kernel against its numpy twin, a later real scipy.linalg, then the Python
+#: callback on the same config; prints what was imported and what was equal
+_LIGHT_PROBE = r"""
+import json, sys
+MODE = sys.argv[1]
+import importlib.machinery
+import numba.core.environment
+from vmsctl import _numba_cache as nc
+if MODE == "widths-differ":
+    nc.lapack_widths_match = lambda: False
+elif MODE == "no-extension-file":
+    importlib.machinery.EXTENSION_SUFFIXES[:] = [".no-such-suffix"]
+import numpy as np
+from vmsctl import kernels as K
+from vmsctl.config import ExperimentConf
+from vmsctl.kernels.decompose import _decompose_py
+from vmsctl.simulate import Experiment
+
+c = ExperimentConf()
+c.quiet = True
+c.controller.name = "csma"
+c.scenario.duration, c.scenario.transient = 0.3, 0.1
+fast = Experiment(c).run()
+rng = np.random.default_rng(1)
+A = rng.standard_normal((8, 8))
+J, M, dims = rng.standard_normal((6, 8)), A @ A.T + 8 * np.eye(8), np.array([3, 3])
+got = K.decompose_kernel(J, dims, M, 1e-9, dims.copy(), False)
+seen = {m: m in sys.modules for m in ("numba.np.linalg", "numba.np.arrayobj", "scipy.linalg",
+                                       *nc.CYTHON_LINALG)}
+want = _decompose_py(J, dims, M, 1e-9, dims.copy(), False)  # its helpers compile: after
+close = all(np.allclose(g, w, rtol=0, atol=1e-10) for g, w in zip(got, want))
+import scipy.linalg
+from scipy.optimize import lsq_linear
+attached = all(getattr(scipy.linalg, n.rpartition(".")[2], None) is sys.modules[n]
+               for n in nc.CYTHON_LINALG)
+bounded = lsq_linear(np.eye(2), np.ones(2), bounds=(0, 0.5)).x.tolist()
+c.sim.compiled = False
+slow = Experiment(c).run()
+vol = ("wall_time", "rtf", "callback")
+def key(m):  # NaN == NaN, as in metrics.json
+    return json.dumps({k: v for k, v in m.items() if k not in vol}, sort_keys=True, default=str)
+same = key(fast.metrics) == key(slow.metrics) and fast.series.to_csv() == slow.series.to_csv()
+print(json.dumps({"callback": [fast.metrics["callback"], slow.metrics["callback"]],
+                  "close": bool(close), "seen": seen, "attached": attached,
+                  "bounded": bounded, "same": same,
+                  "rebuild_restored": numba.core.environment._rebuild_env.__module__}))
+"""
+
+
+def _light_probe(mode: str) -> dict:
+    r = subprocess.run([sys.executable, "-c", _LIGHT_PROBE, mode], cwd=ROOT, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("mode", ["light", "widths-differ", "no-extension-file"])
+def test_light_load_without_numba_np_and_scipy_linalg_runs_bit_for_bit(mode):
+    """The light load rebuilds numba's own environments without importing their modules and
+    takes BLAS/LAPACK from scipy's Cython modules loaded without scipy.linalg's __init__
+    (vmsctl._numba_cache). Each fallback (the BLAS widths differ: numba's own rebuild and
+    check; no extension file: scipy.linalg imported by numba's C helper at the first LAPACK
+    call) runs too. Every mode: the compiled CSMA run equals the Python callback bit for bit,
+    the cached LAPACK kernel its numpy twin, and a later real scipy.linalg works."""
+    got = _light_probe(mode)
+    assert got["callback"] == ["compiled", "python"] and got["same"] and got["close"]
+    assert got["attached"] and got["bounded"] == pytest.approx([0.5, 0.5], abs=1e-9)
+    assert got["rebuild_restored"] == "numba.core.environment"
+    seen = got["seen"]
+    assert seen["numba.np.linalg"] == seen["numba.np.arrayobj"] == (mode == "widths-differ")
+    assert seen["scipy.linalg"] == (mode != "light")  # widths differ: numba.np.linalg's
+    assert all(seen[n] for n in ("scipy.linalg.cython_blas", "scipy.linalg.cython_lapack"))
+
+
+def test_lazy_environments_fall_back_where_numba_differs(monkeypatch):
+    """Where numba's environment module lacks what the lazy rebuild uses, numba's own rebuild
+    stays (the context yields False and patches nothing)."""
+    import numba.core.environment as env_mod
+
+    from vmsctl import _numba_cache as nc
+
+    original = env_mod._rebuild_env
+    with nc.lazy_numba_environments() as lazy:
+        assert lazy is nc.lapack_widths_match()
+        assert (env_mod._rebuild_env is not original) is lazy
+    assert env_mod._rebuild_env is original
+    monkeypatch.delattr(env_mod, "lookup_environment")
+    with nc.lazy_numba_environments() as lazy:
+        assert lazy is False and env_mod._rebuild_env is original
