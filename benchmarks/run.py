@@ -274,11 +274,27 @@ def describe_hydra_error(exc: BaseException, overrides: list[str]) -> str:
 
 
 # ---------------------------------------------------------------------------- checks
+def _schema() -> DictConfig:
+    """``OmegaConf.structured(ExperimentConf)``: the copy Hydra's ConfigStore hands out of the
+    one :func:`benchmarks.register_configs` stored as ``config_schema`` (~2 ms; converting
+    the dataclass again takes ~17 ms), else (the entry is missing or of another type) the
+    conversion itself."""
+    try:
+        from hydra.core.config_store import ConfigStore
+
+        node = ConfigStore.instance().load("config_schema.yaml").node
+        if isinstance(node, DictConfig) and OmegaConf.get_type(node) is ExperimentConf:
+            return node
+    except Exception:  # noqa: BLE001 - another Hydra layout: convert
+        pass
+    return OmegaConf.structured(ExperimentConf)
+
+
 def _validate(container: dict) -> None:
     """Raise ConfigError for what Hydra lets through: keys added with ``+`` that the schema does
     not know, and a law name not registered in :data:`vmsctl.laws.LAWS`."""
     try:
-        OmegaConf.merge(OmegaConf.structured(ExperimentConf), container)
+        OmegaConf.merge(_schema(), container)
     except OmegaConfBaseException as exc:
         key = str(getattr(exc, "full_key", None) or "config")
         value = OmegaConf.select(OmegaConf.create(container), key, default=None)

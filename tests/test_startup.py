@@ -264,3 +264,42 @@ def test_lazy_environments_fall_back_where_numba_differs(monkeypatch):
     monkeypatch.delattr(env_mod, "lookup_environment")
     with nc.lazy_numba_environments() as lazy:
         assert lazy is False and env_mod._rebuild_env is original
+
+
+def test_the_validation_schema_is_the_stored_one_or_converted(monkeypatch):
+    """benchmarks.run validates against ConfigStore's copy of ``config_schema`` (no second
+    dataclass conversion per job) where that is ExperimentConf's; else it converts."""
+    import types
+
+    from hydra.core.config_store import ConfigStore
+    from omegaconf import OmegaConf
+
+    import benchmarks.run as run
+    from vmsctl.config import ExperimentConf
+
+    want = OmegaConf.structured(ExperimentConf)
+    got = run._schema()
+    assert OmegaConf.get_type(got) is ExperimentConf and got is not run._schema()
+    assert OmegaConf.to_yaml(got) == OmegaConf.to_yaml(want) and got._metadata == want._metadata
+    other = types.SimpleNamespace(node=OmegaConf.create({"seed": "not the schema"}))
+    monkeypatch.setattr(ConfigStore, "load", lambda self, config_path: other)
+    assert OmegaConf.to_yaml(run._schema()) == OmegaConf.to_yaml(want)
+
+    def missing(self, config_path):
+        raise KeyError(config_path)
+
+    monkeypatch.setattr(ConfigStore, "load", missing)
+    assert OmegaConf.get_type(run._schema()) is ExperimentConf
+
+
+def test_git_look_ups_at_once_give_what_one_by_one_give(tmp_path, monkeypatch):
+    """provenance's four git commands run at the same time: the outputs of one at a time
+    (a failing command and a missing git give None)."""
+    from vmsctl import provenance
+
+    cmds = [("rev-parse", "HEAD"), ("status", "--porcelain", "--untracked-files=no"),
+            ("ls-files", "--others", "--exclude-standard"), ("no-such-git-command",)]
+    assert provenance._git_many(*cmds) == [provenance._git(*c) for c in cmds]
+    assert provenance._git_many(("no-such-git-command",)) == [None]
+    monkeypatch.setenv("PATH", str(tmp_path))  # no git on the path
+    assert provenance._git_many(*cmds) == [None] * 4 == [provenance._git(*c) for c in cmds]

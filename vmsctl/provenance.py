@@ -133,17 +133,43 @@ def git_info() -> dict | None:
     return None if info is None else dict(info)
 
 
+def _git_many(*commands: tuple[str, ...]) -> list[str | None]:
+    """:func:`_git` of each of ``commands``, the git processes run at the same time (a job's
+    four look-ups take one's wall time where a core is free); the same outputs."""
+    procs: list = []
+    for args in commands:
+        try:
+            procs.append(subprocess.Popen(["git", "-C", str(PROJECT_ROOT), *args],
+                                          stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                          text=True))
+        except (OSError, subprocess.SubprocessError):
+            procs.append(None)
+    out: list[str | None] = []
+    for proc in procs:
+        if proc is None:
+            out.append(None)
+            continue
+        try:
+            stdout, _ = proc.communicate(timeout=10)
+        except subprocess.SubprocessError:
+            proc.kill()
+            proc.communicate()
+            out.append(None)
+            continue
+        out.append(stdout.strip() if proc.returncode == 0 else None)
+    return out
+
+
 @functools.lru_cache(maxsize=1)
 def _git_info() -> dict | None:
     # only if this very file is tracked: a wheel inside some other repo's .venv is no checkout
     marker = PROJECT_ROOT / "vmsctl" / "__init__.py"
-    if _git("ls-files", "--error-unmatch", "--", str(marker)) is None:
+    is_tracked, commit, tracked, untracked = _git_many(
+        ("ls-files", "--error-unmatch", "--", str(marker)), ("rev-parse", "HEAD"),
+        ("status", "--porcelain", "--untracked-files=no"),
+        ("ls-files", "--others", "--exclude-standard"))
+    if is_tracked is None or commit is None:
         return None
-    commit = _git("rev-parse", "HEAD")
-    if commit is None:
-        return None
-    tracked = _git("status", "--porcelain", "--untracked-files=no")
-    untracked = _git("ls-files", "--others", "--exclude-standard")
     return {
         "commit": commit,
         "dirty": None if tracked is None else bool(tracked),
