@@ -317,10 +317,12 @@ def _resolve(cfg: DictConfig) -> dict:
         # for this plant has `tuned: null`
         have = [k for k in sorted(sets) if not _resolves_to_none(sets, k)]
         plant = OmegaConf.select(cfg, "plant.name", default=None)
+        tuned = OmegaConf.select(cfg, "plant.tuned_gain_set", default=None)
+        why = (f"no {tuned!r} set in its conf/controller file" if tuned is not None else
+               "plant.tuned_gain_set is null: no tuned sets for this plant")
         raise ConfigError("controller.gain_set", gain_set,
-                          f"a gain set this law has on plant {plant!r}: one of {have} (no "
-                          f"{OmegaConf.select(cfg, 'plant.tuned_gain_set', default='?')!r} "
-                          "set in its conf/controller file; benchmarks.tune makes one)")
+                          f"a gain set this law has on plant {plant!r}: one of {have} ({why}; "
+                          "benchmarks.tune makes one)")
     try:
         return OmegaConf.to_container(cfg, resolve=True)
     except OmegaConfBaseException as exc:

@@ -187,12 +187,14 @@ def _plants() -> dict:
     """plant name -> (its gain set, its tuned gain set) of conf/plant/*.yaml."""
     from vmsctl.config import PlantConf
 
-    out = {}
-    for f in (CONF / "plant").glob("*.yaml"):
-        c = OmegaConf.load(f)
-        out[f.stem] = (c.get("gain_set", PlantConf.gain_set),
-                       c.get("tuned_gain_set", PlantConf.tuned_gain_set))
-    return out
+    def load(stem: str) -> tuple:
+        c = OmegaConf.load(CONF / "plant" / f"{stem}.yaml")
+        base = [d for d in c.get("defaults", []) if isinstance(d, str)
+                and (CONF / "plant" / f"{d}.yaml").exists()]  # a plant built on another one
+        gs, ts = load(base[0]) if base else (PlantConf.gain_set, PlantConf.tuned_gain_set)
+        return c.get("gain_set", gs), c.get("tuned_gain_set", ts)
+
+    return {f.stem: load(f.stem) for f in (CONF / "plant").glob("*.yaml")}
 
 
 def test_gain_sets_are_the_papers_one_per_new_plant_and_tuned():

@@ -145,8 +145,9 @@ class PlantConf:
     # controller configs default `gain_set` to it, `controller.gain_set=...` still overrides
     gain_set: str = "paper"
     # the gain set `controller.gain_set=tuned` selects on this plant (benchmarks.tune's best
-    # gains on it, conf/controller/*.yaml; provenance in benchmarks/tuned/<plant>-<law>/)
-    tuned_gain_set: str = "tuned_aiauv"
+    # gains on it, conf/controller/*.yaml; provenance in benchmarks/tuned/<plant>-<law>/);
+    # null (a user's own plant until a study made some): `tuned` is refused in one line
+    tuned_gain_set: str | None = None
 
 
 @dataclass

@@ -9,3 +9,4 @@ ee_site: ee
 base_site: base
 keyframe: c_shape
 quadratic_drag: true
+tuned_gain_set: tuned_aiauv  # controller.gain_set=tuned selects it
