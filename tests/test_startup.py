@@ -4,7 +4,11 @@
   provenance's git/version look-ups): their files equal those of separate processes, bit for
   bit (the time series) and key for key (metrics.json but for timings and where it ran).
 - Hydra composes once: ``Hydra.get_mode`` is answered without composing only where nothing can
-  set ``hydra.mode``, and restored after.
+  set ``hydra.mode``, and restored after (:mod:`benchmarks._hydra_fast`).
+- numba's cache is loaded the light way (:mod:`vmsctl._numba_cache`: no context refresh, no
+  import of numba.np.* for environments, scipy's Cython BLAS/LAPACK without scipy.linalg's
+  ``__init__``), each fallback run too, the compiled run equal to the Python one bit for bit.
+- A job validates against ConfigStore's schema copy; provenance's git look-ups run at once.
 """
 
 from __future__ import annotations
