@@ -307,3 +307,48 @@ def test_git_look_ups_at_once_give_what_one_by_one_give(tmp_path, monkeypatch):
     assert provenance._git_many(("no-such-git-command",)) == [None]
     monkeypatch.setenv("PATH", str(tmp_path))  # no git on the path
     assert provenance._git_many(*cmds) == [None] * 4 == [provenance._git(*c) for c in cmds]
+
+
+_NRT_PROBE = r"""
+import json, sys
+from pathlib import Path
+import numpy as np
+from vmsctl import _numba_cache as nc
+nc.NRT_CACHE_DIR = Path(sys.argv[1])
+from vmsctl import _callback, kernels as K
+calls = []
+init = nc.init_runtime
+nc.init_runtime = lambda ctx: calls.append(init(ctx)) or calls[-1]
+st = _callback._stage_cfunc()
+import numba.core.runtime.nrt as nrt
+rng = np.random.default_rng(3)
+A = rng.standard_normal((8, 8))
+out = K.decompose_kernel(rng.standard_normal((6, 8)), np.array([3, 3]), A @ A.T + 8 * np.eye(8),
+                         1e-9, np.array([3, 3]), False)  # allocates: NRT incref/decref
+print(json.dumps([calls, st._cache_hits, bool(nrt.rtsys._init),
+                  [a.tobytes().hex() for a in out[:3]],
+                  sorted(p.name.split(".")[0] for p in nc.NRT_CACHE_DIR.glob("*.nbo"))]))
+"""
+
+
+def test_the_runtime_comes_from_its_cache_after_a_miss_and_past_a_broken_file(tmp_path):
+    """numba's compiled runtime (NRT) is compiled and cached on a miss, loaded from the cache
+    by the next process, and compiled again past a broken cache file; the cached stage and an
+    allocating kernel run the same in all three."""
+    import vmsctl._numba_cache as nc
+
+    def probe():
+        r = subprocess.run([sys.executable, "-c", _NRT_PROBE, str(tmp_path)], cwd=ROOT,
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr[-3000:]
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+    miss = probe()
+    (cached,) = tmp_path.glob("numba_nrt.*.nbo")
+    hit = probe()
+    cached.write_bytes(b"not a pickle")
+    broken = probe()  # compiled by numba's own initialize; the broken file removed
+    assert [miss[0], hit[0], broken[0]] == [[False], [True], [False]]
+    assert miss[1:3] == hit[1:3] == broken[1:3] == [1, True] and miss[3] == hit[3] == broken[3]
+    assert miss[4] == hit[4] == ["numba_nrt"] and broken[4] == []
+    assert nc.NRT_CACHE_DIR.name == "__pycache__"

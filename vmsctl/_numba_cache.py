@@ -14,7 +14,7 @@ or compile, save). numba's check that scipy's BLAS integer width matches its own
 (:func:`lapack_widths_match`); BLAS itself is looked up by numba's C helpers at the first
 call, as always.
 
-Two more costs of the cache load are cut the same way (issue 17), each with its fallback:
+Three more costs of the cache load are cut the same way (issue 17), each with its fallback:
 
 - :func:`lazy_numba_environments`: a cache entry pickles one "environment" per compiled
   function, which numba rebuilds by importing the function's module for its globals. For
@@ -28,21 +28,27 @@ Two more costs of the cache load are cut the same way (issue 17), each with its 
   runs scipy.linalg's whole ``__init__`` (~0.1 s: mostly scipy's array API layer). The two
   extension modules are loaded from their files under their own names instead (as Python's
   path finder would load them), and attached to ``scipy.linalg`` when that is imported later.
+- :func:`init_runtime`: numba's runtime compiles its NRT module (atomic inc/dec, incref/decref)
+  through LLVM in every process (~30-60 ms); its object code is cached in
+  :data:`NRT_CACHE_DIR` and loaded as numba loads a cached function.
 
-Both are skipped where the widths differ (numba's own check, in numba.np.linalg, then runs
-and raises as it does without this module).
+The first two are skipped where the widths differ (numba's own check, in numba.np.linalg,
+then runs and raises as it does without this module).
 """
 
 from __future__ import annotations
 
 import contextlib
 import sys
+from pathlib import Path
 
-__all__ = ["cached_cfunc", "lazy_numba_environments", "load_cached_overload",
+__all__ = ["cached_cfunc", "init_runtime", "lazy_numba_environments", "load_cached_overload",
            "preload_cython_linalg"]
 
 #: the Cython modules numba takes BLAS/LAPACK function pointers from
 CYTHON_LINALG = ("scipy.linalg.cython_blas", "scipy.linalg.cython_lapack")
+#: where :func:`init_runtime` caches numba's compiled runtime (``numba_nrt.<key>.nbo``)
+NRT_CACHE_DIR = Path(__file__).resolve().parent / "__pycache__"
 
 
 def cached_cfunc(pyfunc, sig):
@@ -54,13 +60,12 @@ def cached_cfunc(pyfunc, sig):
         from numba.core import sigutils
         from numba.core.ccallback import CFunc
         from numba.core.compiler_lock import global_compiler_lock
-        from numba.core.runtime import nrt
 
         cf = CFunc(pyfunc, sigutils.normalize_signature(sig), locals={}, options={})
         cf.enable_caching()
         with global_compiler_lock, lazy_numba_environments():
             ctx = cf._targetdescr.target_context
-            nrt.rtsys.initialize(ctx)
+            init_runtime(ctx)
             cres = cf._cache._load_overload(cf._sig, ctx)
             if cres is not None:
                 cf._library = cres.library
@@ -81,14 +86,13 @@ def load_cached_overload(dispatcher, args) -> bool:
     or compiles as usual."""
     try:
         from numba.core.compiler_lock import global_compiler_lock
-        from numba.core.runtime import nrt
 
         argtypes = tuple(dispatcher.typeof_pyval(a) for a in args)
         with global_compiler_lock, lazy_numba_environments():
             if dispatcher.overloads.get(argtypes) is not None:
                 return True
             ctx = dispatcher.targetctx
-            nrt.rtsys.initialize(ctx)
+            init_runtime(ctx)
             cres = dispatcher._cache._load_overload(argtypes, ctx)
             if cres is None or cres.objectmode:
                 return False
@@ -176,7 +180,6 @@ def preload_cython_linalg() -> bool:
     try:
         import importlib.machinery
         import importlib.util
-        from pathlib import Path
 
         import scipy
 
@@ -244,3 +247,95 @@ class _AttachToScipyLinalg:
         except AttributeError:  # a loader that takes no attributes: left as it is
             pass
         return spec
+
+
+def init_runtime(ctx) -> bool:
+    """numba's runtime for ``ctx`` (``nrt.rtsys.initialize(ctx)``, which every cached function
+    needs), its compiled part (NRT's atomic inc/dec, incref/decref, meminfo data: an LLVM
+    module that numba optimises and compiles in every process, ~30-60 ms) loaded from object
+    code cached beside this module, as numba loads a cached function. The cache is keyed on
+    numba's, llvmlite's, LLVM's and Python's versions, numba's codegen key (triple, CPU,
+    features) and the module's IR text. On a miss the module is compiled as numba's
+    ``compile_nrt_functions`` does, with object caching on, and written for the next process;
+    where numba's internals differ, or with ``NUMBA_NRT_STATS``, numba's own initialize runs.
+    True if the runtime came from the cache."""
+    from numba.core.runtime import nrt
+
+    rt = nrt.rtsys
+    if getattr(rt, "_init", None) is not False:  # initialised, or a layout not known here
+        rt.initialize(ctx)
+        return False
+    try:
+        import pickle
+
+        from numba.core import config
+        from numba.core.compiler_lock import global_compiler_lock
+
+        with global_compiler_lock:
+            if rt._init or config.NRT_STATS:
+                raise LookupError("numba's own initialize")
+            path, ir_mod, library = _nrt_module(ctx)
+            _add_nrt_symbols(nrt)  # before the module is linked, as numba does
+            if path.is_file():
+                try:
+                    state = pickle.loads(path.read_bytes())
+                    rt._library, rt._init = ctx.codegen().unserialize_library(state), True
+                    return True
+                except Exception:
+                    path.unlink(missing_ok=True)  # broken: the next process writes it anew
+                    raise
+            library.enable_object_caching()
+            library.add_ir_module(ir_mod)
+            library.finalize()
+            rt._library, rt._init = library, True
+        _write_atomic(path, pickle.dumps(library.serialize_using_object_code(), protocol=4))
+        return False
+    except Exception:  # noqa: BLE001 - numba's own way
+        rt.initialize(ctx)
+        return False
+
+
+def _nrt_module(ctx):
+    """(cache path, IR module, empty library) of numba's NRT module for ``ctx``."""
+    import hashlib
+
+    import llvmlite
+    import llvmlite.binding as ll
+    import numba
+    from numba.core.runtime import nrtdynmod
+
+    ir_mod, library = nrtdynmod.create_nrt_module(ctx)
+    key = repr((numba.__version__, llvmlite.__version__, tuple(ll.llvm_version_info),
+                sys.version, ctx.codegen().magic_tuple(), str(ir_mod)))
+    name = f"numba_nrt.{hashlib.sha256(key.encode()).hexdigest()[:20]}.nbo"
+    return Path(NRT_CACHE_DIR) / name, ir_mod, library
+
+
+def _add_nrt_symbols(nrt) -> None:
+    """The C helpers of numba's runtime as LLVM symbols, as ``rtsys.initialize`` adds them."""
+    import llvmlite.binding as ll
+
+    for py_name, address in nrt._nrt.c_helpers.items():
+        ll.add_symbol(py_name if py_name.startswith("_") else "NRT_" + py_name, address)
+
+
+def _write_atomic(path, data: bytes) -> None:
+    """``data`` to ``path`` via a temporary file and ``os.replace``; nothing where the folder
+    is not writable (the next process compiles again)."""
+    import os
+    import tempfile
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    except OSError:
+        return
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except OSError:
+        pass
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
