@@ -16,9 +16,8 @@ clock:
   kernels' modules);
 - ``experiment``: :class:`vmsctl.simulate.Experiment` (validation, MJCF compile, task stack,
   controller);
-- ``numba_cache``: :mod:`vmsctl._numba_cache` (numba's target context, the cached stage
-  cfunc and, for CSMA, the decomposition kernel; the first load imports what the cached code's
-  environments name: numba.np.*, hence scipy.linalg for BLAS/LAPACK);
+- ``numba_cache``: :mod:`vmsctl._numba_cache` (numba's target context and runtime, the cached
+  stage cfunc and, for CSMA, the decomposition kernel; scipy's Cython BLAS/LAPACK modules);
 - ``compiled_callback``: the rest of :meth:`vmsctl._callback.CompiledCallback.build` (the
   forwarder, the probes, the context);
 - ``run``: the closed loop minus the above;
