@@ -314,7 +314,7 @@ import json, sys
 from pathlib import Path
 import numpy as np
 from vmsctl import _numba_cache as nc
-nc.NRT_CACHE_DIR = Path(sys.argv[1])
+nc.CACHE_DIR = Path(sys.argv[1])
 from vmsctl import _callback, kernels as K
 calls = []
 init = nc.init_runtime
@@ -327,7 +327,7 @@ out = K.decompose_kernel(rng.standard_normal((6, 8)), np.array([3, 3]), A @ A.T 
                          1e-9, np.array([3, 3]), False)  # allocates: NRT incref/decref
 print(json.dumps([calls, st._cache_hits, bool(nrt.rtsys._init),
                   [a.tobytes().hex() for a in out[:3]],
-                  sorted(p.name.split(".")[0] for p in nc.NRT_CACHE_DIR.glob("*.nbo"))]))
+                  sorted(p.name.split(".")[0] for p in nc.CACHE_DIR.glob("*.nbo"))]))
 """
 
 
@@ -351,4 +351,59 @@ def test_the_runtime_comes_from_its_cache_after_a_miss_and_past_a_broken_file(tm
     assert [miss[0], hit[0], broken[0]] == [[False], [True], [False]]
     assert miss[1:3] == hit[1:3] == broken[1:3] == [1, True] and miss[3] == hit[3] == broken[3]
     assert miss[4] == hit[4] == ["numba_nrt"] and broken[4] == []
-    assert nc.NRT_CACHE_DIR.name == "__pycache__"
+    assert nc.CACHE_DIR.name == "__pycache__"
+
+
+_LINK_PROBE = r"""
+import contextlib, hashlib, json, sys
+from pathlib import Path
+import numba
+import numpy as np
+from vmsctl import _numba_cache as nc
+nc.CACHE_DIR = Path(sys.argv[1])
+if sys.argv[2] == "numba":
+    nc.lazy_shared_modules = contextlib.nullcontext
+from numba.core import registry
+from vmsctl import _callback, kernels as K
+st = _callback._stage_cfunc()
+ints = np.zeros(3, dtype=np.int64)
+ok = nc.load_cached_overload(K.decompose_kernel, (np.zeros((12, 14)), ints,
+                                                  np.zeros((14, 14)), 0.0, ints, True))
+names = sorted(registry.cpu_target.target_context.codegen()._engine._defined_symbols)
+dk = K.decompose_kernel
+
+@numba.njit
+def caller(J, dims, M):  # a new compile linking the loaded library (and the runtime's)
+    out = dk(J, dims, M, 1e-9, dims.copy(), False)
+    return out[0].sum() + out[1].sum()
+
+rng = np.random.default_rng(0)
+A = rng.standard_normal((8, 8))
+J, M, d = rng.standard_normal((6, 8)), A @ A.T + 8 * np.eye(8), np.array([3, 3])
+direct = dk(J, d, M, 1e-9, d.copy(), False)
+linked = sys.argv[3] == "link" and bool(caller(J, d, M) == direct[0].sum() + direct[1].sum())
+print(json.dumps([ok, st._cache_hits, hashlib.sha1("\n".join(names).encode()).hexdigest(),
+                  len(names), linked,
+                  len(list(nc.CACHE_DIR.glob("numba_symbols.*.json")))]))
+"""
+
+
+def test_cached_libraries_load_without_their_bitcode_as_numba_loads_them(tmp_path):
+    """The loaded libraries define the same symbols whether their bitcode is parsed (numba's
+    rebuild: the first process, which caches the names; or with the lazy load switched off)
+    or not (the next process); a new compile links them either way; a broken names file is
+    numba's rebuild again and is rewritten."""
+    def probe(mode, link=""):
+        r = subprocess.run([sys.executable, "-c", _LINK_PROBE, str(tmp_path), mode, link],
+                           cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr[-3000:]
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+    first, lazy, numba_own = probe("lazy"), probe("lazy", "link"), probe("numba")
+    assert first[:4] == lazy[:4] == numba_own[:4] and first[:2] == [True, 1] and lazy[4]
+    assert first[3] > 100 and lazy[5] >= first[5] >= 2  # stage, decomposition (+ runtime)
+    for f in tmp_path.glob("numba_symbols.*.json"):
+        f.write_text("{not json")
+    assert probe("lazy")[:4] == first[:4]
+    assert all(isinstance(json.loads(f.read_text()), list)
+               for f in tmp_path.glob("numba_symbols.*.json"))

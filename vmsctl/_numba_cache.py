@@ -14,7 +14,7 @@ or compile, save). numba's check that scipy's BLAS integer width matches its own
 (:func:`lapack_widths_match`); BLAS itself is looked up by numba's C helpers at the first
 call, as always.
 
-Three more costs of the cache load are cut the same way (issue 17), each with its fallback:
+Four more costs of the cache load are cut the same way (issue 17), each with its fallback:
 
 - :func:`lazy_numba_environments`: a cache entry pickles one "environment" per compiled
   function, which numba rebuilds by importing the function's module for its globals. For
@@ -28,9 +28,13 @@ Three more costs of the cache load are cut the same way (issue 17), each with it
   runs scipy.linalg's whole ``__init__`` (~0.1 s: mostly scipy's array API layer). The two
   extension modules are loaded from their files under their own names instead (as Python's
   path finder would load them), and attached to ``scipy.linalg`` when that is imported later.
+- :func:`lazy_shared_modules`: a cached library's LLVM bitcode (its "shared module", kept to
+  link it into later compiles) is parsed at every load only to list its symbols; the list is
+  cached in :data:`CACHE_DIR` by the bitcode's hash and the bitcode parsed when a compile
+  links the library.
 - :func:`init_runtime`: numba's runtime compiles its NRT module (atomic inc/dec, incref/decref)
   through LLVM in every process (~30-60 ms); its object code is cached in
-  :data:`NRT_CACHE_DIR` and loaded as numba loads a cached function.
+  :data:`CACHE_DIR` and loaded as numba loads a cached function.
 
 The first two are skipped where the widths differ (numba's own check, in numba.np.linalg,
 then runs and raises as it does without this module).
@@ -42,13 +46,14 @@ import contextlib
 import sys
 from pathlib import Path
 
-__all__ = ["cached_cfunc", "init_runtime", "lazy_numba_environments", "load_cached_overload",
-           "preload_cython_linalg"]
+__all__ = ["cached_cfunc", "init_runtime", "lazy_numba_environments", "lazy_shared_modules",
+           "load_cached_overload", "preload_cython_linalg"]
 
 #: the Cython modules numba takes BLAS/LAPACK function pointers from
 CYTHON_LINALG = ("scipy.linalg.cython_blas", "scipy.linalg.cython_lapack")
-#: where :func:`init_runtime` caches numba's compiled runtime (``numba_nrt.<key>.nbo``)
-NRT_CACHE_DIR = Path(__file__).resolve().parent / "__pycache__"
+#: where :func:`init_runtime` caches numba's compiled runtime (``numba_nrt.<key>.nbo``) and
+#: :func:`lazy_shared_modules` the names cached libraries define (``numba_symbols.<sha1>.json``)
+CACHE_DIR = Path(__file__).resolve().parent / "__pycache__"
 
 
 def cached_cfunc(pyfunc, sig):
@@ -63,7 +68,7 @@ def cached_cfunc(pyfunc, sig):
 
         cf = CFunc(pyfunc, sigutils.normalize_signature(sig), locals={}, options={})
         cf.enable_caching()
-        with global_compiler_lock, lazy_numba_environments():
+        with global_compiler_lock, lazy_numba_environments(), lazy_shared_modules():
             ctx = cf._targetdescr.target_context
             init_runtime(ctx)
             cres = cf._cache._load_overload(cf._sig, ctx)
@@ -88,7 +93,7 @@ def load_cached_overload(dispatcher, args) -> bool:
         from numba.core.compiler_lock import global_compiler_lock
 
         argtypes = tuple(dispatcher.typeof_pyval(a) for a in args)
-        with global_compiler_lock, lazy_numba_environments():
+        with global_compiler_lock, lazy_numba_environments(), lazy_shared_modules():
             if dispatcher.overloads.get(argtypes) is not None:
                 return True
             ctx = dispatcher.targetctx
@@ -308,7 +313,7 @@ def _nrt_module(ctx):
     key = repr((numba.__version__, llvmlite.__version__, tuple(ll.llvm_version_info),
                 sys.version, ctx.codegen().magic_tuple(), str(ir_mod)))
     name = f"numba_nrt.{hashlib.sha256(key.encode()).hexdigest()[:20]}.nbo"
-    return Path(NRT_CACHE_DIR) / name, ir_mod, library
+    return Path(CACHE_DIR) / name, ir_mod, library
 
 
 def _add_nrt_symbols(nrt) -> None:
@@ -339,3 +344,93 @@ def _write_atomic(path, data: bytes) -> None:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def lazy_shared_modules():
+    """While a cache entry is rebuilt: numba's ``CodeLibrary._unserialize`` for object code
+    (``FunctionCache`` entries) without parsing the library's shared bitcode where the names it
+    defines are cached (:func:`_defined_names`, keyed by the bitcode's hash): the object code is
+    loaded as numba loads it, the names go into the JIT engine's defined symbols (what numba's
+    parse is for), and the bitcode is parsed when a compile links the library (its
+    ``_get_module_for_linking``). A miss, or numba's internals laid out otherwise, is numba's
+    own rebuild (and a miss writes the names for the next process). Yields True if active."""
+    try:
+        import llvmlite.binding as ll
+        from numba.core import codegen as cg
+
+        lib_cls = cg.JITCodeLibrary
+        original = lib_cls._unserialize  # bound classmethod
+        own = "_unserialize" in vars(lib_cls)
+        assert isinstance(vars(cg.CPUCodeLibrary).get("_unserialize"), classmethod)
+    except (ImportError, AttributeError, AssertionError):
+        yield False
+        return
+
+    def _unserialize(cls, codegen, state):
+        name, kind, data = state
+        names = None
+        if kind == "object" and cls is lib_cls:
+            names = _defined_names(data[1])
+        if names is None:
+            library = original(codegen, state)
+            if kind == "object":
+                _write_defined_names(data[1], library)
+            return library
+        object_code, shared_bitcode = data
+        library = codegen.create_library(name)
+        library.enable_object_caching()
+        library._set_compiled_object(object_code)
+
+        def module_for_linking(library=library, bitcode=shared_bitcode):
+            if library._shared_module is None:
+                library._shared_module = ll.parse_bitcode(bitcode)
+            return library._shared_module
+
+        library._shared_module = None
+        library._get_module_for_linking = module_for_linking
+        library._finalize_final_module()
+        codegen._engine._defined_symbols |= names
+        return library
+
+    lib_cls._unserialize = classmethod(_unserialize)
+    try:
+        yield True
+    finally:
+        if own:
+            lib_cls._unserialize = vars(lib_cls)["_unserialize"]
+        else:
+            del lib_cls._unserialize
+
+
+def _names_path(bitcode: bytes) -> Path:
+    import hashlib
+
+    return Path(CACHE_DIR) / f"numba_symbols.{hashlib.sha1(bitcode).hexdigest()}.json"
+
+
+def _defined_names(bitcode: bytes) -> frozenset | None:
+    """The names the library of ``bitcode`` defines, from their cache (None: not cached)."""
+    import json
+
+    try:
+        names = json.loads(_names_path(bitcode).read_text())
+    except (OSError, ValueError):
+        return None
+    if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+        return None
+    return frozenset(names)
+
+
+def _write_defined_names(bitcode: bytes, library) -> None:
+    """Cache the names ``library`` (just rebuilt by numba from ``bitcode``) defines: those
+    numba's ``JitEngine._load_defined_symbols`` takes from its shared module."""
+    import json
+
+    try:
+        mod = library._shared_module
+        names = sorted({gv.name for gvs in (mod.functions, mod.global_variables) for gv in gvs
+                        if not gv.is_declaration})
+    except Exception:  # noqa: BLE001 - nothing cached: the next load parses as numba does
+        return
+    _write_atomic(_names_path(bitcode), json.dumps(names).encode())
