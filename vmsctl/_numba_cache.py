@@ -336,6 +336,9 @@ def _write_atomic(path, data: bytes) -> None:
     except OSError:
         return
     try:
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.fchmod(fd, 0o666 & ~mask)  # as open() would make it (mkstemp's own is 0o600)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.replace(tmp, path)
