@@ -31,6 +31,7 @@ import numpy as np
 
 from . import kernels as K
 from ._numba_cache import cached_cfunc
+from .kernels import callback as KC
 
 __all__ = ["CompiledCallback", "time_offset"]
 
@@ -152,6 +153,18 @@ def time_offset(data: mujoco.MjData) -> int:
     return _TIME_OFFSET
 
 
+def _warning_counters(data: mujoco.MjData) -> np.ndarray:
+    """MuJoCo's ``mjData.warning`` (mjWarningStat: int lastinfo, int number) as a live int32
+    array of shape (mjNWARNING, 2), for the compiled stage to read."""
+    num = data.warning.number
+    n = num.shape[0]
+    arr = np.frombuffer((ctypes.c_int32 * (2 * n)).from_address(int(num.ctypes.data) - 4),
+                        np.int32).reshape(n, 2)
+    if num.strides != (8,) or not np.array_equal(arr[:, 1], num):
+        raise RuntimeError("mjData.warning is not the expected array of (lastinfo, number)")
+    return arr
+
+
 def _unchanged(obj, name: str) -> bool:
     """Whether ``obj.name`` is the library's method: not replaced on the instance (e.g. a test
     or a user wrapping it) nor overridden by a subclass outside vmsctl; otherwise the Python
@@ -196,6 +209,11 @@ class CompiledCallback:
             u_hold=np.zeros(nu), err_buf=np.full(fp.m, np.nan),
             dist=np.ascontiguousarray(dist, dtype=float), dsc=np.asarray(dsc, dtype=float),
             summary=np.full(3, np.nan),
+            # the chunked loop's records (bind_run): none until bound
+            run_u=np.zeros((1, nu)), run_ee_pos=np.zeros(1), run_ee_ori=np.zeros(1),
+            run_emax=np.zeros(1), run_switch=np.zeros(1, np.int64),
+            run_prev_ranks=np.zeros(len(fp.dims), np.int64), run_warn=_warning_counters(d),
+            run_fsc=np.zeros(1),
         )
         ctx = K.context(arrays, head=(int(d._address), time_offset(d)))
         self.arrays = arrays
@@ -209,6 +227,52 @@ class CompiledCallback:
         # a law with an integral state: the stage advances it (kernels.callback, "Law state")
         self.law_state = fp.ctl.law.state if fp.sta else None
         return self
+
+    # what a chunk changes besides MjData: everything the stage and the kernels write, the
+    # law's state sta_w and the workspace (it carries the SVD warm starts, kernels.decompose)
+    # included; saved at a chunk's start, restored for its replay (vmsctl.simulate)
+    _MUTABLE = ("state", "out", "ranks", "ws", "M0", "last_out", "last_ranks", "u_hold",
+                "err_buf", "summary", "sta_w", "run_prev_ranks")
+
+    def bind_run(self, u, ee_pos, ee_ori, emax, switch, max_error: float, hold: int,
+                 stages_per_step: int) -> None:
+        """Switch the stage to chunked stepping (kernels.callback, "Chunked stepping"): it
+        writes step k's records into row k of these run arrays (n_steps rows each), stops at
+        what would stop the loop (``max_error``: sim.max_error), counts the steps itself
+        (``stages_per_step`` calls each) and samples every ``hold`` steps. Before
+        :meth:`installed`; MuJoCo's warning count now is the run's start."""
+        a, st = self.arrays, self.state
+        a.update(run_u=u, run_ee_pos=ee_pos, run_ee_ori=ee_ori, run_emax=emax,
+                 run_switch=switch, run_fsc=np.array([float(max_error)]))
+        self.ctx = K.context(a, head=(int(self.data._address), time_offset(self.data)))
+        st[KC.CB_CHUNKED], st[KC.CB_K], st[KC.CB_STOP] = 1, 0, 0
+        st[KC.CB_NPER], st[KC.CB_HOLD] = int(stages_per_step), int(hold)
+        st[KC.CB_NWARN0] = int(a["run_warn"][:, 1].sum())
+        self._saved = {k: a[k].copy() for k in self._MUTABLE}
+
+    def snapshot(self) -> None:
+        """Save what a chunk changes (:data:`_MUTABLE`)."""
+        a = self.arrays
+        for k, v in self._saved.items():
+            np.copyto(v, a[k])
+
+    def restore(self) -> None:
+        """Back to the last :meth:`snapshot`, and the stage back to one step per ``mj_step``
+        (the loop replays from there step by step)."""
+        a = self.arrays
+        for k, v in self._saved.items():
+            np.copyto(a[k], v)
+        self.state[KC.CB_CHUNKED] = 0
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the chunked stage stopped (see :meth:`bind_run`)."""
+        return bool(self.state[KC.CB_STOP])
+
+    @property
+    def steps(self) -> int:
+        """Steps the chunked stage has begun."""
+        return int(self.state[KC.CB_K])
 
     @property
     def advances_state(self) -> bool:

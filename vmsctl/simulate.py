@@ -44,6 +44,7 @@ from .controller import ControlOutput, Gains, ModelError
 from .diagnostics import boundary_layer_bandwidth, run_warnings, task_margins
 from .disturbances import make_disturbance
 from .errors import ConfigError
+from .kernels import callback as KC
 from .laws import CSMALaw, make_law
 from .plant import Plant
 from .recording import FrameRecorder
@@ -57,6 +58,10 @@ __all__ = ["RunResult", "Experiment", "run_experiment", "control_callback", "res
            "to_conf"]
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
+#: MuJoCo's control-callback calls per mj_step by integrator (mj_step: one mj_forward, RK4
+#: three more stages); the chunked loop runs for these (False: the per-step loop always)
+_STAGES_PER_STEP = {"RK4": 4, "Euler": 1, "implicit": 1, "implicitfast": 1}
+CHUNKED = True
 
 
 # ---------------------------------------------------------------------------- config helpers
@@ -313,8 +318,40 @@ class _ClosedLoop:
         if cb is not None and cb.advances_state:  # the compiled stage advances it itself
             advance_state = None
         frames = FrameRecorder.create(exp)  # None unless sim.video_fps > 0
+        # the compiled callback with nothing for Python to do per step: steps in chunks
+        chunked = (CHUNKED and cb is not None and frames is None and dist is None
+                   and advance_state is None and c.sim.integrator in _STAGES_PER_STEP)
+        if chunked:
+            cb.bind_run(u_arr, ee_pos, ee_ori, np.full(n_steps, np.nan),
+                        np.zeros(n_steps, np.int64), max_error, exp.hold,
+                        _STAGES_PER_STEP[c.sim.integrator])
+
+        def sample(k, err, out, ranks):  # the time-series row and the diagnostics at step k
+            rows.append(self._row(k * dt, err, out, ranks, offs, rec_tasks, joint_idx, thr,
+                                  mot, u_arr[k]))
+            if diag is not None:
+                diag.sample(k * dt, d, out)
+
+        def progress():
+            nonlocal next_progress
+            if d.time >= next_progress and not c.quiet:
+                wall = time.perf_counter() - wall0
+                eta = wall / d.time * (c.scenario.duration - d.time)
+                print(f"[{c.controller.name}] t={d.time:5.1f}/{c.scenario.duration:g} s  "
+                      f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
+                next_progress += c.sim.progress_every
+
+        k_start = 0
         with installed:
-            for k in range(n_steps):
+            if chunked:
+                k_start = k_done = self._run_chunked(cb, n_steps, rec_every, max_error, t_arr,
+                                                     sample, progress)
+                if k_start:  # the per-step loop goes on from here (a replay, or nothing)
+                    switches = int(cb.arrays["run_switch"][:k_start].sum())
+                    self.last = cb.last_output()
+                    ranks = self.last.ranks
+                    prev_ranks = ranks.tobytes()
+            for k in range(k_start, n_steps):
                 if frames is not None and k == frames.next_k:
                     frames.capture(k, qpos_v)  # the state at the step start
                 self.stage = 0
@@ -370,10 +407,7 @@ class _ClosedLoop:
                 prev_ranks = rk
                 k_done = k + 1
                 if k % rec_every == 0:
-                    rows.append(self._row(t, err, out, ranks, offs, rec_tasks, joint_idx,
-                                          thr, mot, u_arr[k]))
-                    if diag is not None:
-                        diag.sample(t, d, out)
+                    sample(k, err, out, ranks)
                 # divergence checks at the step end (a sum is non-finite iff an entry is)
                 if not math.isfinite(float(qpos_v.sum()) + float(qvel_v.sum())):
                     status, message = "diverged", f"non-finite state at t={t + dt:.4f} s"
@@ -387,12 +421,7 @@ class _ClosedLoop:
                                        f"sim.max_error={max_error} at t={t:.4f} s")
                 if status != "ok":
                     break
-                if d.time >= next_progress and not c.quiet:
-                    wall = time.perf_counter() - wall0
-                    eta = wall / d.time * (c.scenario.duration - d.time)
-                    print(f"[{c.controller.name}] t={d.time:5.1f}/{c.scenario.duration:g} s  "
-                          f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
-                    next_progress += c.sim.progress_every
+                progress()
         wall = time.perf_counter() - wall0
         if cb is not None:
             self.stage_calls += cb.calls
@@ -429,6 +458,53 @@ class _ClosedLoop:
         fr = (frames.arrays(k_done, ee_pos, ee_ori, u_arr, status) if frames is not None
               else None)
         return RunResult(status, message, metrics, ts, fr)
+
+    def _run_chunked(self, cb, n_steps, rec_every, max_error, t_arr, sample, progress) -> int:
+        """Step with ``mj_step(m, d, nstep)`` from one recorded step to the next (chunks end at
+        k = 0, rec_every, 2 rec_every, ... and n_steps - 1), the compiled stage writing each
+        step's records (:meth:`CompiledCallback.bind_run`), Python the row and diagnostics at
+        each chunk's end, as the per-step loop does at those steps. Gives the steps done:
+        n_steps, or the start of a chunk in which anything could stop the run (the stage's
+        stop, a failed stage, an exception, the end checks of its last step): MjData and the
+        callback's state are put back to that chunk's start, and the per-step loop replays it,
+        so that status, message, the step it stops at and every record are the same."""
+        m, d = self.m, self.d
+        dt = m.opt.timestep
+        hold = self.exp.hold
+        snap = mujoco.MjData(m)
+        warn, qpos, qvel = d.warning.number, d.qpos, d.qvel
+        n_warn0 = int(warn.sum())
+        emax, st = cb.arrays["run_emax"], cb.state
+        err_due, err_between = cb.last_task_error, cb.last_error
+        nper = int(st[KC.CB_NPER])
+        k0 = 0
+        while k0 < n_steps:
+            k1 = min(n_steps - 1, (k0 + rec_every - 1) // rec_every * rec_every)
+            mujoco.mj_copyData(snap, m, d)
+            cb.snapshot()
+            try:
+                mujoco.mj_step(m, d, k1 - k0 + 1)
+            except Exception:
+                break
+            if (st[KC.CB_STOP] or st[KC.CB_STATUS]
+                    or not math.isfinite(float(qpos.sum()) + float(qvel.sum()))
+                    or int(warn.sum()) > n_warn0 or not emax[k1] <= max_error):
+                break
+            if st[KC.CB_K] != k1 + 1 or st[KC.CB_STAGE] != nper:
+                raise RuntimeError(f"chunked loop: {st[KC.CB_K]} steps, "
+                                   f"{st[KC.CB_STAGE]} stages in the last, expected "
+                                   f"{k1 + 1} and {nper}")
+            t_arr[k0:k1 + 1] = np.arange(k0, k1 + 1) * dt
+            if k1 % rec_every == 0:
+                out = cb.last_output()
+                sample(k1, err_due if k1 % hold == 0 else err_between, out, out.ranks)
+            progress()
+            k0 = k1 + 1
+        else:
+            return n_steps
+        mujoco.mj_copyData(d, m, snap)
+        cb.restore()
+        return k0
 
     def _vector_columns(self) -> dict[str, list[str]]:
         """Column names of the recorded vectors: s per task row (``s_<task>[_<k>]``), tau per

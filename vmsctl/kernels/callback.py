@@ -14,6 +14,15 @@ first stage of step k+1, before that stage's evaluation, from step k's stage-1 o
 ``CB_W_PENDING`` says that a step's update is due, and :func:`advance_pending` (called by
 vmsctl._callback when the callback is uninstalled) applies the last step's, so that w after a
 run is the Python loop's z_N. ``CB_W_CLAMPED`` counts the steps the anti-windup clamp held.
+
+**Chunked stepping** (``CB_CHUNKED``; vmsctl.simulate steps ``mj_step(m, d, nstep)``): the
+stage finds the step boundaries itself (every ``CB_NPER`` calls: 4 under RK4), counts the
+steps (``CB_K``), sets the sample-due rule (``k % CB_HOLD == 0``) and, at stage 1 of step k,
+writes the loop's per-step records of step k (``run_*``: u, the summary, a rank switch). Before
+that it checks the end of step k-1 for what would stop the Python loop (a failed stage,
+a non-finite or huge state, a MuJoCo warning, max |x~| > sim.max_error): a superset of the
+loop's checks; on any, it stops (``CB_STOP``: no more evaluations, calls or records, ctrl = 0)
+and the loop replays the chunk step by step from its start, which decides exactly as before.
 """
 
 from __future__ import annotations
@@ -29,13 +38,17 @@ from .tasks import _stack
 
 __all__ = ["CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE",
            "CB_EE_ROW", "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS",
-           "CB_ERR_M_NOT_PD", "CB_ERR_WRONG_DATA", "CB_W_PENDING", "CB_W_CLAMPED", "cb_stage",
+           "CB_ERR_M_NOT_PD", "CB_ERR_WRONG_DATA", "CB_W_PENDING", "CB_W_CLAMPED", "CB_CHUNKED",
+           "CB_K", "CB_STOP", "CB_NPER", "CB_HOLD", "CB_NWARN0", "cb_stage",
            "evaluate_context", "advance_pending"]
 
 # the callback's int64 state array
 CB_STAGE, CB_STATUS, CB_NEVAL, CB_CALLS, CB_SAMPLE_DUE, CB_MODE, CB_EE_ROW, CB_EE_KIND = range(8)
 CB_W_PENDING, CB_W_CLAMPED = 8, 9  # the law state's update is due; steps clamped (docstring)
-CB_NSTATE = 10
+# the chunked loop (docstring): on; steps begun; stopped; stages per step; steps per sample;
+# MuJoCo's warning count at the run's start
+CB_CHUNKED, CB_K, CB_STOP, CB_NPER, CB_HOLD, CB_NWARN0 = range(10, 16)
+CB_NSTATE = 16
 # CB_EE_KIND: which end-effector norms the summary holds (none, pose: position and
 # orientation, position only); summary = [|x~_ee,pos|, |x~_ee,ori|, max_i |x~_i|] at stage 1
 CB_EE_NONE, CB_EE_POSE, CB_EE_POS = 0, 1, 2
@@ -88,6 +101,11 @@ if HAVE_NUMBA:
         return numba.carray(_i2p(c[o]), c[o + 1], np.int32)
 
     @jit
+    def _cj2(c, i):
+        o = 2 + 3 * i
+        return numba.carray(_i2p(c[o]), (c[o + 1], c[o + 2]), np.int32)
+
+    @jit
     def _params(c):
         return Params(_ci1(c, CB.ip), _cf1(c, CB.fsc), _ci1(c, CB.dims), _ci1(c, CB.offs),
                       _ci2(c, CB.tasks), _cf2(c, CB.tfp), _cf2(c, CB.Kp), _cf2(c, CB.Kd),
@@ -125,11 +143,22 @@ if HAVE_NUMBA:
         if d_addr != c[0]:  # MuJoCo is stepping another MjData: leave it alone
             st[CB_STATUS] = CB_ERR_WRONG_DATA
             return
+        ctrl = _cf1(c, CB.ctrl)
+        chunked = st[CB_CHUNKED] != 0
+        if chunked:  # the step boundaries and the stop rule (docstring, "Chunked stepping")
+            if st[CB_STOP] == 0:
+                if st[CB_STAGE] == st[CB_NPER]:
+                    st[CB_STAGE] = 0
+                if st[CB_STAGE] == 0:
+                    _cb_begin_step(c, st)
+            if st[CB_STOP] != 0:
+                for a in range(ctrl.shape[0]):
+                    ctrl[a] = 0.0
+                return
         t = numba.carray(_i2p(d_addr + c[1]), 1, np.float64)[0]
         st[CB_CALLS] += 1
         first = st[CB_STAGE] == 0
         st[CB_STAGE] += 1
-        ctrl = _cf1(c, CB.ctrl)
         if st[CB_STATUS] != 0:
             for a in range(ctrl.shape[0]):
                 ctrl[a] = 0.0
@@ -181,6 +210,51 @@ if HAVE_NUMBA:
                 ctrl[a] = u_hold[a]
         if first and _ci1(c, CB.ip)[IP_SLIDE] == SLIDE_GSTA:
             st[CB_W_PENDING] = 1  # this step's update, from last_out, at the next boundary
+        if first and chunked:
+            _cb_record(c, st[CB_K] - 1)
+
+    @jit
+    def _cb_begin_step(c, st):
+        """Stage 1 of step k = CB_K: stop if step k-1 ended in what stops the Python loop (a
+        superset of its checks: any entry of the state non-finite or above 1e300 in size, so
+        that no sum of them overflows), else count the step and set its sample-due rule."""
+        k = st[CB_K]
+        if k > 0:
+            stop = st[CB_STATUS] != 0
+            for x in _cf1(c, CB.qpos):
+                stop |= not abs(x) <= 1e300
+            for x in _cf1(c, CB.qvel):
+                stop |= not abs(x) <= 1e300
+            w = _cj2(c, CB.run_warn)
+            n = 0
+            for i in range(w.shape[0]):
+                n += w[i, 1]
+            stop |= n > st[CB_NWARN0]
+            stop |= not _cf1(c, CB.run_emax)[k - 1] <= _cf1(c, CB.run_fsc)[0]
+            if stop:
+                st[CB_STOP] = 1
+                return
+        st[CB_K] = k + 1
+        st[CB_SAMPLE_DUE] = 1 if k % st[CB_HOLD] == 0 else 0
+
+    @jit
+    def _cb_record(c, k):
+        """Step k's records for the loop (as vmsctl.simulate's per-step loop writes them): the
+        stage-1 (or held) u, the summary, and whether the ranks differ from step k-1's."""
+        u, uk = _cf1(c, CB.u_hold), _cf2(c, CB.run_u)[k]
+        for a in range(u.shape[0]):
+            uk[a] = u[a]
+        sm = _cf1(c, CB.summary)
+        _cf1(c, CB.run_ee_pos)[k] = sm[0]
+        _cf1(c, CB.run_ee_ori)[k] = sm[1]
+        _cf1(c, CB.run_emax)[k] = sm[2]
+        lr, pr = _ci1(c, CB.last_ranks), _ci1(c, CB.run_prev_ranks)
+        sw = 0
+        for a in range(lr.shape[0]):
+            if k > 0 and lr[a] != pr[a]:
+                sw = 1
+            pr[a] = lr[a]
+        _ci1(c, CB.run_switch)[k] = sw
 
     @jit
     def _cb_advance_state(c, st):
