@@ -342,10 +342,23 @@ class _ClosedLoop:
                 next_progress += c.sim.progress_every
 
         k_start = 0
+        if chunked:
+            colrec = _RowColumns(self, cb.fp, (n_steps - 1) // rec_every + 1)
+            last_buf = cb.arrays["last_out"]
+
+            def sample_chunk(k, err, out):  # sample() with the row as arrays (_RowColumns)
+                colrec.add(k, err, last_buf, out.ranks)
+                if diag is not None:
+                    diag.sample(k * dt, d, out)
+
         with installed:
             if chunked:
                 k_start = k_done = self._run_chunked(cb, n_steps, rec_every, max_error, t_arr,
-                                                     sample, progress)
+                                                     sample_chunk, progress)
+                if colrec.n:
+                    cols = colrec.columns(dt, u_arr, offs, rec_tasks, joint_idx, thr, mot)
+                    if k_start < n_steps:  # the per-step loop appends the replayed rows
+                        rows = TimeSeries.from_columns(cols).rows
                 if k_start:  # the per-step loop goes on from here (a replay, or nothing)
                     switches = int(cb.arrays["run_switch"][:k_start].sum())
                     self.last = cb.last_output()
@@ -428,7 +441,8 @@ class _ClosedLoop:
             exp.controller.n_evaluations += cb.evaluations
         if status == "failed" and self.error is not None:
             message = f"controller raised {type(self.error).__name__}: {self.error}"
-        ts = TimeSeries(rows)
+        ts = (TimeSeries.from_columns(cols) if chunked and k_start == n_steps and colrec.n
+              else TimeSeries(rows))
         metrics = compute_metrics(
             t_arr[:k_done], ee_pos[:k_done], ee_ori[:k_done], u_arr[:k_done], thr, mot,
             plant.ctrl_limits(), dt, c.scenario.transient, status,
@@ -496,8 +510,7 @@ class _ClosedLoop:
                                    f"{k1 + 1} and {nper}")
             t_arr[k0:k1 + 1] = np.arange(k0, k1 + 1) * dt
             if k1 % rec_every == 0:
-                out = cb.last_output()
-                sample(k1, err_due if k1 % hold == 0 else err_between, out, out.ranks)
+                sample(k1, err_due if k1 % hold == 0 else err_between, cb.last_output())
             progress()
             k0 = k1 + 1
         else:
@@ -562,6 +575,87 @@ class _ClosedLoop:
         for i, r in enumerate(rl):
             row[f"rank_{i}"] = int(r)
         return row
+
+
+class _RowColumns:
+    """The chunked loop's time series: at each recorded step the arrays :meth:`_ClosedLoop._row`
+    reads (x~, the ranks, s, tau, the residual and the saturation flags of the stage-1 output
+    buffer; u is the loop's) copied into preallocated rows, and at the end the same columns
+    computed column by column with the same floating-point operations in the same order
+    (``math.hypot`` per row; sums left to right from 0), so that the series is the rows' byte
+    for byte (tests/test_chunked_loop.py)."""
+
+    _PARTS = ("s", "tau", "residual", "saturated")
+
+    def __init__(self, loop: _ClosedLoop, fp, n_rows: int):
+        self.loop = loop
+        sl, o = {}, 0
+        for name in self._PARTS:
+            n = fp.layout[name][1]
+            sl[name] = slice(o, o + n)
+            o += n
+        self.parts = sl
+        self.idx = np.concatenate([np.arange(fp.layout[p][0], fp.layout[p][0] + fp.layout[p][1])
+                                   for p in self._PARTS])
+        self.k = np.zeros(n_rows, dtype=np.int64)
+        self.err = np.zeros((n_rows, fp.m))
+        self.ranks = np.zeros((n_rows, len(fp.dims)), dtype=np.int64)
+        self.out = np.zeros((n_rows, o))
+        self.n = 0
+
+    def add(self, k: int, err: np.ndarray, out_buf: np.ndarray, ranks: np.ndarray) -> None:
+        j = self.n
+        self.k[j] = k
+        self.err[j] = err
+        self.ranks[j] = ranks
+        np.take(out_buf, self.idx, out=self.out[j])
+        self.n = j + 1
+
+    def columns(self, dt, u_arr, offs, rec_tasks, joint_idx, thr, mot) -> dict[str, list]:
+        """name -> values, in the key order of :meth:`_ClosedLoop._row`."""
+        n = self.n
+        ks, err, rk, out = self.k[:n], self.err[:n], self.ranks[:n], self.out[:n]
+        u = u_arr[ks]
+        cols: dict[str, list] = {"t": [k * dt for k in ks.tolist()]}
+        for key, i, pose in rec_tasks:
+            e = [err[:, offs[i] + a].tolist() for a in range(6 if pose else 3)]
+            cols[f"{key}_pos_err"] = list(map(math.hypot, e[0], e[1], e[2]))
+            if pose:
+                cols[f"{key}_ori_err"] = list(map(math.hypot, e[3], e[4], e[5]))
+        act, ina = np.zeros(n), np.zeros(n)  # sum(...) of _row: left to right from 0
+        n_act = np.zeros(n, dtype=np.int64)
+        for i in joint_idx:
+            a, on = np.abs(err[:, offs[i]]), rk[:, i] > 0
+            act = act + np.where(on, a, 0.0)
+            ina = ina + np.where(on, 0.0, a)
+            n_act += on
+        cols["joint_active_err_l1"] = act.tolist()
+        cols["joint_inactive_err_l1"] = ina.tolist()
+        cols["n_active_joint_tasks"] = n_act.tolist()
+        cols["rank_total"] = rk.sum(axis=1).tolist()
+        p = self.parts
+        s, tau, res = out[:, p["s"]], out[:, p["tau"]], out[:, p["residual"]]
+        sat = out[:, p["saturated"]] != 0.0
+        cols["s_norm"] = [math.hypot(*r) for r in s.tolist()]
+        cols["tau_norm"] = [math.hypot(*r) for r in tau.tolist()]
+        cols["residual_norm"] = [math.hypot(*r) for r in res.tolist()]
+        cols["n_saturated"] = sat.sum(axis=1).tolist()
+        vc = self.loop._vector_columns()
+        for names, arr in ((vc["s"], s), (vc["tau"], tau), (vc["sat"], sat)):
+            for j, name in enumerate(names):
+                cols[name] = arr[:, j].tolist()
+        for key, idx in (("thrust_l1", thr), ("torque_l1", mot)):
+            acc = np.zeros(n)
+            for a in idx:
+                acc = acc + np.abs(u[:, a])
+            cols[key] = acc.tolist()
+        pn = self.loop.exp.plant.names
+        for a, name in [*zip(thr, pn["thrusters"], strict=True),
+                        *zip(mot, pn["motors"], strict=True)]:
+            cols[f"u_{name}"] = u[:, a].tolist()
+        for i in range(rk.shape[1]):
+            cols[f"rank_{i}"] = rk[:, i].tolist()
+        return cols
 
 
 class _Diagnostics:

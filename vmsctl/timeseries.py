@@ -27,14 +27,36 @@ _NEEDS_QUOTES = (",", '"', "\n", "\r")
 
 
 class TimeSeries:
-    """The rows of one run (a list of dicts, one per recorded step)."""
+    """The rows of one run (a list of dicts, one per recorded step), or the same as columns
+    (:meth:`from_columns`: name -> list of Python scalars, one per row, in the rows' key
+    order; the rows are built from them only when asked for)."""
 
     def __init__(self, rows: list[dict]):
-        self.rows = rows
+        self._rows = rows
+        self._cols: dict[str, list] | None = None
         self._frame = None
 
+    @classmethod
+    def from_columns(cls, columns: dict[str, list]) -> TimeSeries:
+        """The series whose rows are ``{name: columns[name][i]}`` (all columns one length)."""
+        self = cls([])
+        self._rows = None
+        self._cols = columns
+        return self
+
+    @property
+    def rows(self) -> list[dict]:
+        """One dict per recorded step."""
+        if self._rows is None:
+            keys = list(self._cols)
+            self._rows = [dict(zip(keys, vals, strict=True))
+                          for vals in zip(*self._cols.values(), strict=True)]
+        return self._rows
+
     def __len__(self) -> int:
-        return len(self.rows)
+        if self._rows is None:
+            return len(next(iter(self._cols.values()), []))
+        return len(self._rows)
 
     @property
     def frame(self) -> pd.DataFrame:
@@ -42,7 +64,8 @@ class TimeSeries:
         if self._frame is None:
             import pandas as pd
 
-            self._frame = pd.DataFrame(self.rows)
+            self._frame = (pd.DataFrame(self.rows) if self._rows is not None or not self._cols
+                           else pd.DataFrame(self._cols))
         return self._frame
 
     def to_csv(self) -> str:
@@ -53,18 +76,24 @@ class TimeSeries:
 
     def _fast_csv(self) -> str | None:
         """The CSV of regular rows (every row the same keys, one type per column), else None."""
+        if self._rows is None:  # columns: regular by construction
+            return self._csv_text(tuple(self._cols), list(self._cols.values()))
         rows = self.rows
         if not rows:
             return None
         keys = tuple(rows[0])
-        if any(any(c in str(k) for c in _NEEDS_QUOTES) for k in keys):
-            return None
         for r in rows:
             if tuple(r) != keys:
                 return None
+        return self._csv_text(keys, [[r[k] for r in rows] for k in keys])
+
+    @staticmethod
+    def _csv_text(keys: tuple, columns: list[list]) -> str | None:
+        if not columns or not columns[0] \
+                or any(any(c in str(k) for c in _NEEDS_QUOTES) for k in keys):
+            return None
         cols = []
-        for k in keys:
-            values = [r[k] for r in rows]
+        for values in columns:
             text = _column_text(values)
             if text is None:
                 return None
