@@ -62,6 +62,8 @@ PROJECT_ROOT = Path(__file__).resolve().parent.parent
 #: three more stages); the chunked loop runs for these (False: the per-step loop always)
 _STAGES_PER_STEP = {"RK4": 4, "Euler": 1, "implicit": 1, "implicitfast": 1}
 CHUNKED = True
+#: steps between the chunked loop's snapshots (the most a diverging run replays step by step)
+SNAPSHOT_STEPS = 100
 
 
 # ---------------------------------------------------------------------------- config helpers
@@ -341,6 +343,15 @@ class _ClosedLoop:
                       f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
                 next_progress += c.sim.progress_every
 
+        def keep():  # what the chunked loop's replay puts back (_run_chunked)
+            return (colrec.n, diag.saved() if diag is not None else None, next_progress)
+
+        def back(saved):
+            nonlocal next_progress
+            colrec.n, dsaved, next_progress = saved
+            if diag is not None:
+                diag.restore(dsaved)
+
         k_start = 0
         if chunked:
             colrec = _RowColumns(self, cb.fp, (n_steps - 1) // rec_every + 1)
@@ -354,7 +365,7 @@ class _ClosedLoop:
         with installed:
             if chunked:
                 k_start = k_done = self._run_chunked(cb, n_steps, rec_every, max_error, t_arr,
-                                                     sample_chunk, progress)
+                                                     sample_chunk, progress, keep, back)
                 if colrec.n:
                     cols = colrec.columns(dt, u_arr, offs, rec_tasks, joint_idx, thr, mot)
                     if k_start < n_steps:  # the per-step loop appends the replayed rows
@@ -473,19 +484,22 @@ class _ClosedLoop:
               else None)
         return RunResult(status, message, metrics, ts, fr)
 
-    def _run_chunked(self, cb, n_steps, rec_every, max_error, t_arr, sample, progress) -> int:
+    def _run_chunked(self, cb, n_steps, rec_every, max_error, t_arr, sample, progress,
+                     keep, back) -> int:
         """Step with ``mj_step(m, d, nstep)`` from one recorded step to the next (chunks end at
         k = 0, rec_every, 2 rec_every, ... and n_steps - 1), the compiled stage writing each
         step's records (:meth:`CompiledCallback.bind_run`), Python the row and diagnostics at
         each chunk's end, as the per-step loop does at those steps. Gives the steps done:
-        n_steps, or the start of a chunk in which anything could stop the run (the stage's
-        stop, a failed stage, an exception, the end checks of its last step): MjData and the
-        callback's state are put back to that chunk's start, and the per-step loop replays it,
-        so that status, message, the step it stops at and every record are the same."""
+        n_steps, or, when anything could stop the run inside a chunk (the stage's stop, a
+        failed stage, an exception, the end checks of its last step), the step of the last
+        snapshot (one every :data:`SNAPSHOT_STEPS` steps at a chunk's start: MjData, the
+        callback's state and the loop's own, ``keep()``): all is put back there (``back``)
+        and the per-step loop replays from there, so that status, message, the step it stops
+        at and every record are the same."""
         m, d = self.m, self.d
         dt = m.opt.timestep
         hold = self.exp.hold
-        snap = mujoco.MjData(m)
+        snap, snap_k, saved = mujoco.MjData(m), 0, None
         warn, qpos, qvel = d.warning.number, d.qpos, d.qvel
         n_warn0 = int(warn.sum())
         emax, st = cb.arrays["run_emax"], cb.state
@@ -494,8 +508,10 @@ class _ClosedLoop:
         k0 = 0
         while k0 < n_steps:
             k1 = min(n_steps - 1, (k0 + rec_every - 1) // rec_every * rec_every)
-            mujoco.mj_copyData(snap, m, d)
-            cb.snapshot()
+            if k0 == 0 or k0 - snap_k >= SNAPSHOT_STEPS:
+                mujoco.mj_copyData(snap, m, d)
+                cb.snapshot()
+                snap_k, saved = k0, keep()
             try:
                 mujoco.mj_step(m, d, k1 - k0 + 1)
             except Exception:
@@ -517,7 +533,8 @@ class _ClosedLoop:
             return n_steps
         mujoco.mj_copyData(d, m, snap)
         cb.restore()
-        return k0
+        back(saved)
+        return snap_k
 
     def _vector_columns(self) -> dict[str, list[str]]:
         """Column names of the recorded vectors: s per task row (``s_<task>[_<k>]``), tau per
@@ -717,6 +734,13 @@ class _Diagnostics:
         lower = mg < self.margin
         self.margin[lower] = mg[lower]
         self.margin_t[lower] = t
+
+    def saved(self):
+        """What :meth:`sample` changes (for a replay: vmsctl.simulate._ClosedLoop)."""
+        return self.margin.copy(), self.margin_t.copy(), self.bandwidth
+
+    def restore(self, saved) -> None:
+        self.margin[:], self.margin_t[:], self.bandwidth = saved
 
     def metrics(self) -> dict:
         """``sliding_margin_<task>`` (min over the samples) and ``sliding_margin_<task>_t``
