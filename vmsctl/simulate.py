@@ -694,6 +694,7 @@ class _Diagnostics:
         self.starts = np.cumsum([0, *exp.stack.dims[:-1]]).astype(np.intp)
         self.qfrc = np.zeros(exp.model.nv)
         self.nv, self.m = exp.model.nv, exp.stack.m
+        self._jb = self._jb_buf = None  # Jbar^+ of the last sample and the buffer it views
         if self.active and isinstance(ctl.law, CSMALaw) and K.HAVE_NUMBA \
                 and ctl._fast_path() is not None:
             self._preload_decomposition(len(exp.stack.dims))
@@ -730,10 +731,14 @@ class _Diagnostics:
             self.qfrc[:] = 0.0
         else:
             exp.plant.paper_to_qfrc(d, f, out=self.qfrc)
-        mg = task_margins(self._jbar_pinv(out), self.ks, self.starts, self.qfrc)
+        buf = getattr(out, "_out", None)  # the same fixed buffer at every sample: one view
+        if buf is None or buf is not self._jb_buf:
+            self._jb, self._jb_buf = self._jbar_pinv(out), buf
+        mg = task_margins(self._jb, self.ks, self.starts, self.qfrc)
         lower = mg < self.margin
-        self.margin[lower] = mg[lower]
-        self.margin_t[lower] = t
+        if lower.any():
+            self.margin[lower] = mg[lower]
+            self.margin_t[lower] = t
 
     def saved(self):
         """What :meth:`sample` changes (for a replay: vmsctl.simulate._ClosedLoop)."""
