@@ -524,16 +524,17 @@ class _ClosedLoop:
                 raise RuntimeError(f"chunked loop: {st[KC.CB_K]} steps, "
                                    f"{st[KC.CB_STAGE]} stages in the last, expected "
                                    f"{k1 + 1} and {nper}")
-            t_arr[k0:k1 + 1] = np.arange(k0, k1 + 1) * dt
             if k1 % rec_every == 0:
                 sample(k1, err_due if k1 % hold == 0 else err_between, cb.last_output())
             progress()
             k0 = k1 + 1
         else:
-            return n_steps
-        mujoco.mj_copyData(d, m, snap)
-        cb.restore()
-        back(saved)
+            snap_k = n_steps
+        if snap_k < n_steps:
+            mujoco.mj_copyData(d, m, snap)
+            cb.restore()
+            back(saved)
+        t_arr[:snap_k] = np.arange(snap_k) * dt  # k dt, as the per-step loop writes it
         return snap_k
 
     def _vector_columns(self) -> dict[str, list[str]]:
