@@ -599,9 +599,9 @@ class _RowColumns:
     """The chunked loop's time series: at each recorded step the arrays :meth:`_ClosedLoop._row`
     reads (x~, the ranks, s, tau, the residual and the saturation flags of the stage-1 output
     buffer; u is the loop's) copied into preallocated rows, and at the end the same columns
-    computed column by column with the same floating-point operations in the same order
-    (``math.hypot`` per row; sums left to right from 0), so that the series is the rows' byte
-    for byte (tests/test_chunked_loop.py)."""
+    computed column by column with the same operations on the same values (``math.hypot``
+    and Python's ``sum`` per row), so that the series is the rows' byte for byte
+    (tests/test_chunked_loop.py)."""
 
     _PARTS = ("s", "tau", "residual", "saturated")
 
@@ -640,16 +640,13 @@ class _RowColumns:
             cols[f"{key}_pos_err"] = list(map(math.hypot, e[0], e[1], e[2]))
             if pose:
                 cols[f"{key}_ori_err"] = list(map(math.hypot, e[3], e[4], e[5]))
-        act, ina = np.zeros(n), np.zeros(n)  # sum(...) of _row: left to right from 0
-        n_act = np.zeros(n, dtype=np.int64)
-        for i in joint_idx:
-            a, on = np.abs(err[:, offs[i]]), rk[:, i] > 0
-            act = act + np.where(on, a, 0.0)
-            ina = ina + np.where(on, 0.0, a)
-            n_act += on
-        cols["joint_active_err_l1"] = act.tolist()
-        cols["joint_inactive_err_l1"] = ina.tolist()
-        cols["n_active_joint_tasks"] = n_act.tolist()
+        # the sums as _row's: Python's sum over the same lists (its rounding is Python's own)
+        ej = np.abs(err[:, [offs[i] for i in joint_idx]]).tolist()
+        rj = rk[:, joint_idx].tolist()
+        pairs = [list(zip(ea, ra, strict=True)) for ea, ra in zip(ej, rj, strict=True)]
+        cols["joint_active_err_l1"] = [float(sum([a for a, r in pr if r > 0])) for pr in pairs]
+        cols["joint_inactive_err_l1"] = [float(sum([a for a, r in pr if r == 0])) for pr in pairs]
+        cols["n_active_joint_tasks"] = [sum(r > 0 for r in ra) for ra in rj]
         cols["rank_total"] = rk.sum(axis=1).tolist()
         p = self.parts
         s, tau, res = out[:, p["s"]], out[:, p["tau"]], out[:, p["residual"]]
@@ -663,10 +660,7 @@ class _RowColumns:
             for j, name in enumerate(names):
                 cols[name] = arr[:, j].tolist()
         for key, idx in (("thrust_l1", thr), ("torque_l1", mot)):
-            acc = np.zeros(n)
-            for a in idx:
-                acc = acc + np.abs(u[:, a])
-            cols[key] = acc.tolist()
+            cols[key] = [float(sum(r)) for r in np.abs(u[:, list(idx)]).tolist()]
         pn = self.loop.exp.plant.names
         for a, name in [*zip(thr, pn["thrusters"], strict=True),
                         *zip(mot, pn["motors"], strict=True)]:
