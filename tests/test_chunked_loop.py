@@ -118,3 +118,12 @@ def test_mj_step_exception_inside_a_chunk_is_the_per_step_loops(monkeypatch):
     assert a.status == "failed" and "mj_step failed here" in a.message
     assert a.metrics["n_steps"] == 24
     assert_same_job(a, b)
+
+
+def test_one_stage_per_step_integrator_is_the_per_step_loops(monkeypatch):
+    # Euler: one control-callback call per mj_step (the stage counts the steps by it)
+    c = conf(**{"scenario.duration": 0.205, "scenario.transient": 0.1,
+                "sim.integrator": "Euler", "sim.control": "sampled", "sim.control_rate": 200.0})
+    a, b = both(c, monkeypatch)
+    assert a.status == "ok" and a.metrics["callback_calls"] == 205
+    assert_same_job(a, b)
