@@ -44,6 +44,7 @@ from .controller import ControlOutput, Gains, ModelError
 from .diagnostics import boundary_layer_bandwidth, run_warnings, task_margins
 from .disturbances import make_disturbance
 from .errors import ConfigError
+from .kernels import callback as KC
 from .laws import CSMALaw, make_law
 from .plant import Plant
 from .recording import FrameRecorder
@@ -57,6 +58,12 @@ __all__ = ["RunResult", "Experiment", "run_experiment", "control_callback", "res
            "to_conf"]
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
+#: MuJoCo's control-callback calls per mj_step by integrator (mj_step: one mj_forward, RK4
+#: three more stages); the chunked loop runs for these (False: the per-step loop always)
+_STAGES_PER_STEP = {"RK4": 4, "Euler": 1, "implicit": 1, "implicitfast": 1}
+CHUNKED = True
+#: steps between the chunked loop's snapshots (the most a diverging run replays step by step)
+SNAPSHOT_STEPS = 100
 
 
 # ---------------------------------------------------------------------------- config helpers
@@ -313,8 +320,62 @@ class _ClosedLoop:
         if cb is not None and cb.advances_state:  # the compiled stage advances it itself
             advance_state = None
         frames = FrameRecorder.create(exp)  # None unless sim.video_fps > 0
+        # the compiled callback with nothing for Python to do per step: steps in chunks
+        chunked = (CHUNKED and cb is not None and frames is None and dist is None
+                   and advance_state is None and c.sim.integrator in _STAGES_PER_STEP)
+        if chunked:
+            cb.bind_run(u_arr, ee_pos, ee_ori, np.full(n_steps, np.nan),
+                        np.zeros(n_steps, np.int64), max_error, exp.hold,
+                        _STAGES_PER_STEP[c.sim.integrator])
+
+        def sample(k, err, out, ranks):  # the time-series row and the diagnostics at step k
+            rows.append(self._row(k * dt, err, out, ranks, offs, rec_tasks, joint_idx, thr,
+                                  mot, u_arr[k]))
+            if diag is not None:
+                diag.sample(k * dt, d, out)
+
+        def progress():
+            nonlocal next_progress
+            if d.time >= next_progress and not c.quiet:
+                wall = time.perf_counter() - wall0
+                eta = wall / d.time * (c.scenario.duration - d.time)
+                print(f"[{c.controller.name}] t={d.time:5.1f}/{c.scenario.duration:g} s  "
+                      f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
+                next_progress += c.sim.progress_every
+
+        def keep():  # what the chunked loop's replay puts back (_run_chunked)
+            return (colrec.n, diag.saved() if diag is not None else None, next_progress)
+
+        def back(saved):
+            nonlocal next_progress
+            colrec.n, dsaved, next_progress = saved
+            if diag is not None:
+                diag.restore(dsaved)
+
+        k_start = 0
+        if chunked:
+            colrec = _RowColumns(self, cb.fp, (n_steps - 1) // rec_every + 1)
+            last_buf = cb.arrays["last_out"]
+
+            def sample_chunk(k, err, out):  # sample() with the row as arrays (_RowColumns)
+                colrec.add(k, err, last_buf, out.ranks)
+                if diag is not None:
+                    diag.sample(k * dt, d, out)
+
         with installed:
-            for k in range(n_steps):
+            if chunked:
+                k_start = k_done = self._run_chunked(cb, n_steps, rec_every, max_error, t_arr,
+                                                     sample_chunk, progress, keep, back)
+                if colrec.n:
+                    cols = colrec.columns(dt, u_arr, offs, rec_tasks, joint_idx, thr, mot)
+                    if k_start < n_steps:  # the per-step loop appends the replayed rows
+                        rows = TimeSeries.from_columns(cols).rows
+                if k_start:  # the per-step loop goes on from here (a replay, or nothing)
+                    switches = int(cb.arrays["run_switch"][:k_start].sum())
+                    self.last = cb.last_output()
+                    ranks = self.last.ranks
+                    prev_ranks = ranks.tobytes()
+            for k in range(k_start, n_steps):
                 if frames is not None and k == frames.next_k:
                     frames.capture(k, qpos_v)  # the state at the step start
                 self.stage = 0
@@ -370,10 +431,7 @@ class _ClosedLoop:
                 prev_ranks = rk
                 k_done = k + 1
                 if k % rec_every == 0:
-                    rows.append(self._row(t, err, out, ranks, offs, rec_tasks, joint_idx,
-                                          thr, mot, u_arr[k]))
-                    if diag is not None:
-                        diag.sample(t, d, out)
+                    sample(k, err, out, ranks)
                 # divergence checks at the step end (a sum is non-finite iff an entry is)
                 if not math.isfinite(float(qpos_v.sum()) + float(qvel_v.sum())):
                     status, message = "diverged", f"non-finite state at t={t + dt:.4f} s"
@@ -387,19 +445,15 @@ class _ClosedLoop:
                                        f"sim.max_error={max_error} at t={t:.4f} s")
                 if status != "ok":
                     break
-                if d.time >= next_progress and not c.quiet:
-                    wall = time.perf_counter() - wall0
-                    eta = wall / d.time * (c.scenario.duration - d.time)
-                    print(f"[{c.controller.name}] t={d.time:5.1f}/{c.scenario.duration:g} s  "
-                          f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
-                    next_progress += c.sim.progress_every
+                progress()
         wall = time.perf_counter() - wall0
         if cb is not None:
             self.stage_calls += cb.calls
             exp.controller.n_evaluations += cb.evaluations
         if status == "failed" and self.error is not None:
             message = f"controller raised {type(self.error).__name__}: {self.error}"
-        ts = TimeSeries(rows)
+        ts = (TimeSeries.from_columns(cols) if chunked and k_start == n_steps and colrec.n
+              else TimeSeries(rows))
         metrics = compute_metrics(
             t_arr[:k_done], ee_pos[:k_done], ee_ori[:k_done], u_arr[:k_done], thr, mot,
             plant.ctrl_limits(), dt, c.scenario.transient, status,
@@ -429,6 +483,59 @@ class _ClosedLoop:
         fr = (frames.arrays(k_done, ee_pos, ee_ori, u_arr, status) if frames is not None
               else None)
         return RunResult(status, message, metrics, ts, fr)
+
+    def _run_chunked(self, cb, n_steps, rec_every, max_error, t_arr, sample, progress,
+                     keep, back) -> int:
+        """Step with ``mj_step(m, d, nstep)`` from one recorded step to the next (chunks end at
+        k = 0, rec_every, 2 rec_every, ... and n_steps - 1), the compiled stage writing each
+        step's records (:meth:`CompiledCallback.bind_run`), Python the row and diagnostics at
+        each chunk's end, as the per-step loop does at those steps. Gives the steps done:
+        n_steps, or, when anything could stop the run inside a chunk (the stage's stop, a
+        failed stage, an exception, the end checks of its last step), the step of the last
+        snapshot (one every :data:`SNAPSHOT_STEPS` steps at a chunk's start: MjData, the
+        callback's state and the loop's own, ``keep()``): all is put back there (``back``)
+        and the per-step loop replays from there, so that status, message, the step it stops
+        at and every record are the same."""
+        m, d = self.m, self.d
+        dt = m.opt.timestep
+        hold = self.exp.hold
+        snap, snap_k, saved = mujoco.MjData(m), 0, None
+        warn, qpos, qvel = d.warning.number, d.qpos, d.qvel
+        n_warn0 = int(warn.sum())
+        emax, st = cb.arrays["run_emax"], cb.state
+        err_due, err_between = cb.last_task_error, cb.last_error
+        nper = int(st[KC.CB_NPER])
+        k0 = 0
+        while k0 < n_steps:
+            k1 = min(n_steps - 1, (k0 + rec_every - 1) // rec_every * rec_every)
+            if k0 == 0 or k0 - snap_k >= SNAPSHOT_STEPS:
+                mujoco.mj_copyData(snap, m, d)
+                cb.snapshot()
+                snap_k, saved = k0, keep()
+            try:
+                mujoco.mj_step(m, d, k1 - k0 + 1)
+            except Exception:
+                break
+            if (st[KC.CB_STOP] or st[KC.CB_STATUS]
+                    or not math.isfinite(float(qpos.sum()) + float(qvel.sum()))
+                    or int(warn.sum()) > n_warn0 or not emax[k1] <= max_error):
+                break
+            if st[KC.CB_K] != k1 + 1 or st[KC.CB_STAGE] != nper:
+                raise RuntimeError(f"chunked loop: {st[KC.CB_K]} steps, "
+                                   f"{st[KC.CB_STAGE]} stages in the last, expected "
+                                   f"{k1 + 1} and {nper}")
+            if k1 % rec_every == 0:
+                sample(k1, err_due if k1 % hold == 0 else err_between, cb.last_output())
+            progress()
+            k0 = k1 + 1
+        else:
+            snap_k = n_steps
+        if snap_k < n_steps:
+            mujoco.mj_copyData(d, m, snap)
+            cb.restore()
+            back(saved)
+        t_arr[:snap_k] = np.arange(snap_k) * dt  # k dt, as the per-step loop writes it
+        return snap_k
 
     def _vector_columns(self) -> dict[str, list[str]]:
         """Column names of the recorded vectors: s per task row (``s_<task>[_<k>]``), tau per
@@ -488,6 +595,81 @@ class _ClosedLoop:
         return row
 
 
+class _RowColumns:
+    """The chunked loop's time series: at each recorded step the arrays :meth:`_ClosedLoop._row`
+    reads (x~, the ranks, s, tau, the residual and the saturation flags of the stage-1 output
+    buffer; u is the loop's) copied into preallocated rows, and at the end the same columns
+    computed column by column with the same operations on the same values (``math.hypot``
+    and Python's ``sum`` per row), so that the series is the rows' byte for byte
+    (tests/test_chunked_loop.py)."""
+
+    _PARTS = ("s", "tau", "residual", "saturated")
+
+    def __init__(self, loop: _ClosedLoop, fp, n_rows: int):
+        self.loop = loop
+        sl, o = {}, 0
+        for name in self._PARTS:
+            n = fp.layout[name][1]
+            sl[name] = slice(o, o + n)
+            o += n
+        self.parts = sl
+        self.idx = np.concatenate([np.arange(fp.layout[p][0], fp.layout[p][0] + fp.layout[p][1])
+                                   for p in self._PARTS])
+        self.k = np.zeros(n_rows, dtype=np.int64)
+        self.err = np.zeros((n_rows, fp.m))
+        self.ranks = np.zeros((n_rows, len(fp.dims)), dtype=np.int64)
+        self.out = np.zeros((n_rows, o))
+        self.n = 0
+
+    def add(self, k: int, err: np.ndarray, out_buf: np.ndarray, ranks: np.ndarray) -> None:
+        j = self.n
+        self.k[j] = k
+        self.err[j] = err
+        self.ranks[j] = ranks
+        np.take(out_buf, self.idx, out=self.out[j])
+        self.n = j + 1
+
+    def columns(self, dt, u_arr, offs, rec_tasks, joint_idx, thr, mot) -> dict[str, list]:
+        """name -> values, in the key order of :meth:`_ClosedLoop._row`."""
+        n = self.n
+        ks, err, rk, out = self.k[:n], self.err[:n], self.ranks[:n], self.out[:n]
+        u = u_arr[ks]
+        cols: dict[str, list] = {"t": [k * dt for k in ks.tolist()]}
+        for key, i, pose in rec_tasks:
+            e = [err[:, offs[i] + a].tolist() for a in range(6 if pose else 3)]
+            cols[f"{key}_pos_err"] = list(map(math.hypot, e[0], e[1], e[2]))
+            if pose:
+                cols[f"{key}_ori_err"] = list(map(math.hypot, e[3], e[4], e[5]))
+        # the sums as _row's: Python's sum over the same lists (its rounding is Python's own)
+        ej = np.abs(err[:, [offs[i] for i in joint_idx]]).tolist()
+        rj = rk[:, joint_idx].tolist()
+        pairs = [list(zip(ea, ra, strict=True)) for ea, ra in zip(ej, rj, strict=True)]
+        cols["joint_active_err_l1"] = [float(sum([a for a, r in pr if r > 0])) for pr in pairs]
+        cols["joint_inactive_err_l1"] = [float(sum([a for a, r in pr if r == 0])) for pr in pairs]
+        cols["n_active_joint_tasks"] = [sum(r > 0 for r in ra) for ra in rj]
+        cols["rank_total"] = rk.sum(axis=1).tolist()
+        p = self.parts
+        s, tau, res = out[:, p["s"]], out[:, p["tau"]], out[:, p["residual"]]
+        sat = out[:, p["saturated"]] != 0.0
+        cols["s_norm"] = [math.hypot(*r) for r in s.tolist()]
+        cols["tau_norm"] = [math.hypot(*r) for r in tau.tolist()]
+        cols["residual_norm"] = [math.hypot(*r) for r in res.tolist()]
+        cols["n_saturated"] = sat.sum(axis=1).tolist()
+        vc = self.loop._vector_columns()
+        for names, arr in ((vc["s"], s), (vc["tau"], tau), (vc["sat"], sat)):
+            for j, name in enumerate(names):
+                cols[name] = arr[:, j].tolist()
+        for key, idx in (("thrust_l1", thr), ("torque_l1", mot)):
+            cols[key] = [float(sum(r)) for r in np.abs(u[:, list(idx)]).tolist()]
+        pn = self.loop.exp.plant.names
+        for a, name in [*zip(thr, pn["thrusters"], strict=True),
+                        *zip(mot, pn["motors"], strict=True)]:
+            cols[f"u_{name}"] = u[:, a].tolist()
+        for i in range(rk.shape[1]):
+            cols[f"rank_{i}"] = rk[:, i].tolist()
+        return cols
+
+
 class _Diagnostics:
     """The sliding-condition margin (at the recorder's sample points) and the boundary-layer
     bandwidth (at the first sample) of :mod:`vmsctl.diagnostics`, for laws with a sliding
@@ -507,6 +689,7 @@ class _Diagnostics:
         self.starts = np.cumsum([0, *exp.stack.dims[:-1]]).astype(np.intp)
         self.qfrc = np.zeros(exp.model.nv)
         self.nv, self.m = exp.model.nv, exp.stack.m
+        self._jb = self._jb_buf = None  # Jbar^+ of the last sample and the buffer it views
         if self.active and isinstance(ctl.law, CSMALaw) and K.HAVE_NUMBA \
                 and ctl._fast_path() is not None:
             self._preload_decomposition(len(exp.stack.dims))
@@ -543,10 +726,21 @@ class _Diagnostics:
             self.qfrc[:] = 0.0
         else:
             exp.plant.paper_to_qfrc(d, f, out=self.qfrc)
-        mg = task_margins(self._jbar_pinv(out), self.ks, self.starts, self.qfrc)
+        buf = getattr(out, "_out", None)  # the same fixed buffer at every sample: one view
+        if buf is None or buf is not self._jb_buf:
+            self._jb, self._jb_buf = self._jbar_pinv(out), buf
+        mg = task_margins(self._jb, self.ks, self.starts, self.qfrc)
         lower = mg < self.margin
-        self.margin[lower] = mg[lower]
-        self.margin_t[lower] = t
+        if lower.any():
+            self.margin[lower] = mg[lower]
+            self.margin_t[lower] = t
+
+    def saved(self):
+        """What :meth:`sample` changes (for a replay: vmsctl.simulate._ClosedLoop)."""
+        return self.margin.copy(), self.margin_t.copy(), self.bandwidth
+
+    def restore(self, saved) -> None:
+        self.margin[:], self.margin_t[:], self.bandwidth = saved
 
     def metrics(self) -> dict:
         """``sliding_margin_<task>`` (min over the samples) and ``sliding_margin_<task>_t``
