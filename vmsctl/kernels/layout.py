@@ -21,6 +21,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from .carve import carve1, carve2
 from .jit import jit
 
 __all__ = ["OUT", "WORK", "CONTEXT", "O", "W", "CB", "context", "layout", "fused_layout", "Params",
@@ -165,19 +166,16 @@ def fused_layout(nv, m, nu):
 @jit
 def view1(buf, lay, k):
     """Slot k of a buffer as a vector."""
-    o = lay[k, 0]
-    return buf[o:o + lay[k, 1] * max(lay[k, 2], 1)]
+    return carve1(buf, lay[k, 0], lay[k, 1] * max(lay[k, 2], 1))
 
 
 @jit
 def view2(buf, lay, k):
     """Slot k of a buffer as its (rows, cols) matrix."""
-    o = lay[k, 0]
-    return buf[o:o + lay[k, 1] * lay[k, 2]].reshape((lay[k, 1], lay[k, 2]))
+    return carve2(buf, lay[k, 0], lay[k, 1], lay[k, 2])
 
 
 @jit
 def view_n(buf, lay, k, n0, n1):
     """The first n0 * n1 entries of slot k as an (n0, n1) matrix (a block's size)."""
-    o = lay[k, 0]
-    return buf[o:o + n0 * n1].reshape((n0, n1))
+    return carve2(buf, lay[k, 0], n0, n1)
