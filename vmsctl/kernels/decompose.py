@@ -98,10 +98,11 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
     (block diagonal). False if M is not positive definite.
 
     L, L^{-T}, Jtr, proj, projd, Lam, svs (the weighted singular values) are the workspace
-    slots of those names (:data:`~.layout.WORK`); Uw (r nmax x nmax): the blocks' left
-    singular vectors, kept between calls as the next call's starting basis where uval (r) is
-    1 (:func:`~.linalg.gram_svd`). Once d directions are retained, P = 0 and the remaining
-    tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped.
+    slots of those names (:data:`~.layout.WORK`; the workspace is created zeroed, and of the
+    block-diagonal proj, projd, Lam only the diagonal blocks are written); Uw (r nmax x
+    nmax): the blocks' left singular vectors, kept between calls as the next call's starting
+    basis where uval (r) is 1 (:func:`~.linalg.gram_svd`). Once d directions are retained,
+    P = 0 and the remaining tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped.
 
     ``rule`` (:data:`vmsctl.spectral.RULE_CODES`), ``band``: the rank rule. Under a
     continuous rule (damped/smooth; blocks of at most d rows) each block is
@@ -123,10 +124,15 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
         svs[a] = 0.0
         for c in range(d):
             Jtr[a, c] = 0.0
-        for c in range(m):
-            proj[a, c] = 0.0
-            projd[a, c] = 0.0
-            Lam[a, c] = 0.0
+    # proj, projd, Lam are block diagonal: only their diagonal blocks are ever written (the
+    # entries off them keep the zeros the workspace was created with)
+    for i in range(r):
+        o, n = offs[i], dims[i]
+        for a in range(n):
+            for c in range(n):
+                proj[o + a, o + c] = 0.0
+                projd[o + a, o + c] = 0.0
+                Lam[o + a, o + c] = 0.0
     if not chol(Mh, L):
         return False
     inv_lower_T(L, LiT)
