@@ -1,12 +1,17 @@
 """Views into the flat buffers without numba's reshape: :func:`carve1` / :func:`carve2` return
-buf[o:o+n] / buf[o:o+n0*n1] as a C-contiguous (n0, n1) matrix, the same array (data, shape,
-strides, owner) that slicing and ``reshape`` give, built directly.
+buf[o:o+n] / buf[o:o+n0*n1] as a C-contiguous (n0, n1) matrix, the data, shape and strides
+that slicing and ``reshape`` give, built directly, as a *borrowed* view: it holds no
+reference to the buffer's owner (no meminfo), so creating and dropping it costs no atomic
+reference-count update. Valid while the buffer is alive, i.e. within the kernel call that
+carved it (the kernels only keep views in locals); for compiled code only, never to be
+returned to Python.
 
 Why: ``buf[o:o+k].reshape((n0, n1))`` in compiled code calls numba's C helper
-``numba_attempt_nocopy_reshape`` (stride bookkeeping for the general case) and slicing
-normalises its bounds; the kernels take a few hundred views per evaluation, and those two
-were about 2-3 us of a ~35 us control stage (measured with perf, 2026-12-16). The bounds are
-checked here once (one comparison) instead.
+``numba_attempt_nocopy_reshape`` (stride bookkeeping for the general case), slicing
+normalises its bounds, and each view's owner reference is taken and released atomically; the
+kernels take some 150 views per evaluation, and these were about 3-4 us of a ~33 us control
+stage (measured with perf on the AIAUV, 2026-12-16). The bounds are checked here (one
+comparison) instead.
 """
 
 from __future__ import annotations
@@ -46,7 +51,9 @@ if HAVE_NUMBA:
             populate_array(ary, data=builder.gep(src.data, [off]),
                            shape=cgutils.pack_array(builder, dims, ty=intp),
                            strides=cgutils.pack_array(builder, strides, ty=intp),
-                           itemsize=itemsize, meminfo=src.meminfo, parent=src.parent)
+                           itemsize=itemsize,
+                           meminfo=cgutils.get_null_value(src.meminfo.type),
+                           parent=cgutils.get_null_value(src.parent.type))
             return impl_ret_borrowed(context, builder, retty, ary._getvalue())
         return codegen
 

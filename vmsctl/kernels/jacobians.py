@@ -14,30 +14,14 @@ __all__ = ["jac_rows", "jacdot_rows", "jac_point", "jacdot_point", "model_terms"
 
 
 @jit
-def _zero_off_chain(lastdof, dof_parent, ncol, out, ro):
-    """Zero the columns of out[ro:ro+6] that the chain of ``lastdof`` does not write: those
-    up to lastdof off the chain (a tree's other branches; dof_parent[i] < i), and
-    lastdof+1..ncol-1 (ncol = nv where the rows may hold another point's chain; lastdof+1
-    where they are known to be zero: never written since the workspace was zeroed)."""
-    i = lastdof
-    for c in range(lastdof, -1, -1):
-        if c == i:
-            i = dof_parent[i]
-            continue
-        for a in range(6):
-            out[ro + a, c] = 0.0
-    for a in range(6):
-        for c in range(lastdof + 1, ncol):
-            out[ro + a, c] = 0.0
-
-
-@jit
-def jac_rows(pts, pi, lastdof, root, dof_parent, cdof, subtree_com, out, ro, ncol):
+def jac_rows(pts, pi, lastdof, root, dof_parent, cdof, subtree_com, out, ro):
     """mj_jac of the world point pts[pi] attached to a body (its last chain dof): jp into
-    out[ro:ro+3], jr into out[ro+3:ro+6] (3 x nv each; the zero columns as
-    :func:`_zero_off_chain`, ``ncol``). Arrays and row offsets, no views (a view per call
-    costs two atomic reference-count updates)."""
-    _zero_off_chain(lastdof, dof_parent, ncol, out, ro)
+    out[ro:ro+3], jr into out[ro+3:ro+6] (3 x nv each). Arrays and row offsets, no views
+    (a view per call costs two atomic reference-count updates)."""
+    nv = out.shape[1]
+    for a in range(6):
+        for c in range(nv):
+            out[ro + a, c] = 0.0
     o0 = pts[pi, 0] - subtree_com[root, 0]
     o1 = pts[pi, 1] - subtree_com[root, 1]
     o2 = pts[pi, 2] - subtree_com[root, 2]
@@ -55,11 +39,13 @@ def jac_rows(pts, pi, lastdof, root, dof_parent, cdof, subtree_com, out, ro, nco
 
 @jit
 def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, dof_quat, dof_body, cdof,
-                 cdof_dot, cvel, subtree_com, out, ro, ncol):
+                 cdof_dot, cvel, subtree_com, out, ro):
     """mj_jacDot of the world point pts[pi] attached to ``body``: djp into out[ro:ro+3], djr
-    into out[ro+3:ro+6] (zero columns as :func:`jac_rows`). Each chain column is written
-    once as 0.0 + its terms: the values of accumulating into a zeroed row, as mj_jacDot."""
-    _zero_off_chain(lastdof, dof_parent, ncol, out, ro)
+    into out[ro+3:ro+6]."""
+    nv = out.shape[1]
+    for a in range(6):
+        for c in range(nv):
+            out[ro + a, c] = 0.0
     o0 = pts[pi, 0] - subtree_com[root, 0]
     o1 = pts[pi, 1] - subtree_com[root, 1]
     o2 = pts[pi, 2] - subtree_com[root, 2]
@@ -86,9 +72,9 @@ def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, dof_quat, dof_body, cd
         else:
             cd0, cd1, cd2 = cdof_dot[i, 0], cdof_dot[i, 1], cdof_dot[i, 2]
             cd3, cd4, cd5 = cdof_dot[i, 3], cdof_dot[i, 4], cdof_dot[i, 5]
-        out[ro + 3, i] = 0.0 + cd0
-        out[ro + 4, i] = 0.0 + cd1
-        out[ro + 5, i] = 0.0 + cd2
+        out[ro + 3, i] += cd0
+        out[ro + 4, i] += cd1
+        out[ro + 5, i] += cd2
         c0, c1, c2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
         t10 = cd1 * o2 - cd2 * o1
         t11 = cd2 * o0 - cd0 * o2
@@ -96,9 +82,9 @@ def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, dof_quat, dof_body, cd
         t20 = c1 * p5 - c2 * p4
         t21 = c2 * p3 - c0 * p5
         t22 = c0 * p4 - c1 * p3
-        out[ro, i] = 0.0 + (cd3 + t10 + t20)
-        out[ro + 1, i] = 0.0 + (cd4 + t11 + t21)
-        out[ro + 2, i] = 0.0 + (cd5 + t12 + t22)
+        out[ro, i] += cd3 + t10 + t20
+        out[ro + 1, i] += cd4 + t11 + t21
+        out[ro + 2, i] += cd5 + t12 + t22
         i = dof_parent[i]
 
 
@@ -106,8 +92,7 @@ def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, dof_quat, dof_body, cd
 def jac_point(point, lastdof, root, dof_parent, cdof, subtree_com, jp, jr):
     """mj_jac: jp, jr (3 x nv) of a world point attached to a body (its last chain dof)."""
     out = np.empty((6, jp.shape[1]))
-    jac_rows(point.reshape((1, 3)), 0, lastdof, root, dof_parent, cdof, subtree_com, out, 0,
-             jp.shape[1])
+    jac_rows(point.reshape((1, 3)), 0, lastdof, root, dof_parent, cdof, subtree_com, out, 0)
     jp[:, :] = out[:3]
     jr[:, :] = out[3:]
 
@@ -118,7 +103,7 @@ def jacdot_point(point, body, lastdof, root, dof_parent, dof_quat, dof_body, cdo
     """mj_jacDot: djp, djr (3 x nv) of a world point attached to ``body``."""
     out = np.empty((6, djp.shape[1]))
     jacdot_rows(point.reshape((1, 3)), 0, body, lastdof, root, dof_parent, dof_quat,
-                 dof_body, cdof, cdof_dot, cvel, subtree_com, out, 0, djp.shape[1])
+                 dof_body, cdof, cdof_dot, cvel, subtree_com, out, 0)
     djp[:, :] = out[:3]
     djr[:, :] = out[3:]
 
@@ -134,8 +119,8 @@ def _model_terms(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes,
     ns = geoms.shape[0] + boxes.shape[0]
     model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
                    grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
-                   geom_xpos, C, g, D, np.zeros((6 * nb, nv)), np.zeros((6 * nb, nv)),
-                   np.zeros((6 * ns, nv)), np.empty((3, 3)), np.empty((3, 3)))
+                   geom_xpos, C, g, D, np.empty((6 * nb, nv)), np.empty((6 * nb, nv)),
+                   np.empty((6 * ns, nv)), np.empty((3, 3)), np.empty((3, 3)))
 
 
 @jit
@@ -158,9 +143,7 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
     As the numpy reference does, C = P^T Q with the per-body rows P_b = [m Jp; Jr],
     Q_b = [dJp; I_w dJr + [w]x I_w Jr] stacked, and D = S^T S with S_g = [sqrt(b_lin) Jp;
     sqrt(b_ang) Jr] (one matrix product each). Workspaces P, Q (6 nb x nv), S (6 (ngeom +
-    nbox) x nv), Iw, WI (3 x 3): P, Q, S zeroed once by their owner (the fused path's
-    workspace is created zeroed); a row's columns past its body's last dof are never
-    written, so only the columns up to it are (re)written here."""
+    nbox) x nv), Iw, WI (3 x 3); every row of P, Q, S is written."""
     nv = qvel.shape[0]
     nb = bodies.shape[0]
     for a in range(nv):
@@ -169,9 +152,9 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
         b, last, root = bodies[bi, 0], bodies[bi, 1], bodies[bi, 2]
         mass = bfp[bi, 0]
         o = 6 * bi
-        jac_rows(xipos, b, last, root, dof_parent, cdof, subtree_com, P, o, last + 1)
+        jac_rows(xipos, b, last, root, dof_parent, cdof, subtree_com, P, o)
         jacdot_rows(xipos, b, b, last, root, dof_parent, dof_quat, dof_body, cdof, cdof_dot,
-                      cvel, subtree_com, Q, o, last + 1)
+                      cvel, subtree_com, Q, o)
         # world inertia R diag(I) R^T and [w]x Iw
         for a in range(3):
             for c in range(3):
@@ -211,12 +194,12 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
             last, root = geoms[gi, 2], geoms[gi, 3]
             bl, ba = gfp[gi, 0], gfp[gi, 1]
             jac_rows(geom_xpos, geoms[gi, 0], last, root, dof_parent, cdof, subtree_com,
-                     S, o, last + 1)
+                     S, o)
         else:
             last, root = boxes[gi - ng, 2], boxes[gi - ng, 3]
             bl, ba = bxfp[gi - ng, 0], bxfp[gi - ng, 1]
             jac_rows(xipos, boxes[gi - ng, 0], last, root, dof_parent, cdof, subtree_com,
-                       S, o, last + 1)
+                       S, o)
         sl, sa = np.sqrt(bl), np.sqrt(ba)
         for c in range(last + 1):
             for a in range(3):

@@ -107,9 +107,9 @@ def _stack(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, d
             _ref_acc(refk, tfp, ti, t, xdd, row, 1)
             continue
         jac_rows(site_xpos, idx, tasks[ti, 4], tasks[ti, 5], dof_parent, cdof,
-                   subtree_com, jw, 0, nv)
+                   subtree_com, jw, 0)
         jacdot_rows(site_xpos, idx, tasks[ti, 3], tasks[ti, 4], tasks[ti, 5], dof_parent,
-                     dof_quat, dof_body, cdof, cdof_dot, cvel, subtree_com, jwd, 0, nv)
+                     dof_quat, dof_body, cdof, cdof_dot, cvel, subtree_com, jwd, 0)
         ro = row
         if kind == TASK_POS or kind == TASK_POSE:
             _ref_eval(refk, tfp, ti, t, sw, 0, 3)
