@@ -10,7 +10,7 @@ import numpy as np
 from .jit import jit
 from .layout import W, view2
 
-__all__ = ["jac_rows", "jacdot_rows", "jac_point", "jacdot_point", "model_terms"]
+__all__ = ["jac_rows", "jacdot_rows", "dof_rates", "jac_point", "jacdot_point", "model_terms"]
 
 
 @jit
@@ -38,10 +38,33 @@ def jac_rows(pts, pi, lastdof, root, dof_parent, cdof, subtree_com, out, ro):
 
 
 @jit
-def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, dof_quat, dof_body, cdof,
-                 cdof_dot, cvel, subtree_com, out, ro):
+def dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd):
+    """cdd[i] (nv x 6): the rate of dof i's motion axis as mj_jacDot uses it, cdof_dot, or
+    for a quaternion dof crossMotion(cvel[dof_body], cdof). A point's Jacobian rate reads it
+    for every dof of its chain, so it is formed once per state (:func:`jacdot_rows`)."""
+    for i in range(cdof.shape[0]):
+        if dof_quat[i]:
+            vb = dof_body[i]
+            v0, v1, v2 = cvel[vb, 0], cvel[vb, 1], cvel[vb, 2]
+            v3, v4, v5 = cvel[vb, 3], cvel[vb, 4], cvel[vb, 5]
+            x0, x1, x2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
+            x3, x4, x5 = cdof[i, 3], cdof[i, 4], cdof[i, 5]
+            cdd[i, 0] = -v2 * x1 + v1 * x2
+            cdd[i, 1] = v2 * x0 - v0 * x2
+            cdd[i, 2] = -v1 * x0 + v0 * x1
+            cdd[i, 3] = -v2 * x4 + v1 * x5 + (-v5 * x1 + v4 * x2)
+            cdd[i, 4] = v2 * x3 - v0 * x5 + (v5 * x0 - v3 * x2)
+            cdd[i, 5] = -v1 * x3 + v0 * x4 + (-v4 * x0 + v3 * x1)
+        else:
+            for a in range(6):
+                cdd[i, a] = cdof_dot[i, a]
+
+
+@jit
+def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, cdd, cdof, cvel, subtree_com, out,
+                ro):
     """mj_jacDot of the world point pts[pi] attached to ``body``: djp into out[ro:ro+3], djr
-    into out[ro+3:ro+6]."""
+    into out[ro+3:ro+6]; cdd: the dofs' axis rates (:func:`dof_rates`)."""
     nv = out.shape[1]
     for a in range(6):
         for c in range(nv):
@@ -56,22 +79,8 @@ def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, dof_quat, dof_body, cd
     p5 = cvel[body, 5] - (o0 * w1 - o1 * w0)
     i = lastdof
     while i >= 0:
-        if dof_quat[i]:
-            # crossMotion(cvel[dof_body], cdof)
-            vb = dof_body[i]
-            v0, v1, v2 = cvel[vb, 0], cvel[vb, 1], cvel[vb, 2]
-            v3, v4, v5 = cvel[vb, 3], cvel[vb, 4], cvel[vb, 5]
-            x0, x1, x2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
-            x3, x4, x5 = cdof[i, 3], cdof[i, 4], cdof[i, 5]
-            cd0 = -v2 * x1 + v1 * x2
-            cd1 = v2 * x0 - v0 * x2
-            cd2 = -v1 * x0 + v0 * x1
-            cd3 = -v2 * x4 + v1 * x5 + (-v5 * x1 + v4 * x2)
-            cd4 = v2 * x3 - v0 * x5 + (v5 * x0 - v3 * x2)
-            cd5 = -v1 * x3 + v0 * x4 + (-v4 * x0 + v3 * x1)
-        else:
-            cd0, cd1, cd2 = cdof_dot[i, 0], cdof_dot[i, 1], cdof_dot[i, 2]
-            cd3, cd4, cd5 = cdof_dot[i, 3], cdof_dot[i, 4], cdof_dot[i, 5]
+        cd0, cd1, cd2 = cdd[i, 0], cdd[i, 1], cdd[i, 2]
+        cd3, cd4, cd5 = cdd[i, 3], cdd[i, 4], cdd[i, 5]
         out[ro + 3, i] += cd0
         out[ro + 4, i] += cd1
         out[ro + 5, i] += cd2
@@ -102,8 +111,10 @@ def jacdot_point(point, body, lastdof, root, dof_parent, dof_quat, dof_body, cdo
                   cdof_dot, cvel, subtree_com, djp, djr):
     """mj_jacDot: djp, djr (3 x nv) of a world point attached to ``body``."""
     out = np.empty((6, djp.shape[1]))
-    jacdot_rows(point.reshape((1, 3)), 0, body, lastdof, root, dof_parent, dof_quat,
-                 dof_body, cdof, cdof_dot, cvel, subtree_com, out, 0)
+    cdd = np.empty((cdof.shape[0], 6))
+    dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd)
+    jacdot_rows(point.reshape((1, 3)), 0, body, lastdof, root, dof_parent, cdd, cdof, cvel,
+                subtree_com, out, 0)
     djp[:, :] = out[:3]
     djr[:, :] = out[3:]
 
@@ -120,7 +131,8 @@ def _model_terms(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes,
     model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
                    grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
                    geom_xpos, C, g, D, np.empty((6 * nb, nv)), np.empty((6 * nb, nv)),
-                   np.empty((6 * ns, nv)), np.empty((3, 3)), np.empty((3, 3)))
+                   np.empty((6 * ns, nv)), np.empty((3, 3)), np.empty((3, 3)),
+                   np.empty((nv, 6)))
 
 
 @jit
@@ -131,21 +143,23 @@ def model_terms(tab, grav_on, gvec, st, C, g, D, ws, wl):
                    tab.gfp, tab.boxes, tab.bxfp, grav_on, gvec, st.qvel, st.xipos, st.ximat,
                    st.cdof, st.cdof_dot, st.cvel, st.subtree_com, st.geom_xpos, C, g, D,
                    view2(ws, wl, W.P), view2(ws, wl, W.Q), view2(ws, wl, W.S),
-                   view2(ws, wl, W.Iw), view2(ws, wl, W.WI))
+                   view2(ws, wl, W.Iw), view2(ws, wl, W.WI), view2(ws, wl, W.cdd))
 
 
 @jit
 def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
                     grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
-                    geom_xpos, C, g, D, P, Q, S, Iw, WI):
+                    geom_xpos, C, g, D, P, Q, S, Iw, WI, cdd):
     """C (body sum, see vmsctl.dynamics), g (gravity minus buoyancy) and D_lin.
 
     As the numpy reference does, C = P^T Q with the per-body rows P_b = [m Jp; Jr],
     Q_b = [dJp; I_w dJr + [w]x I_w Jr] stacked, and D = S^T S with S_g = [sqrt(b_lin) Jp;
     sqrt(b_ang) Jr] (one matrix product each). Workspaces P, Q (6 nb x nv), S (6 (ngeom +
-    nbox) x nv), Iw, WI (3 x 3); every row of P, Q, S is written."""
+    nbox) x nv), Iw, WI (3 x 3), cdd (nv x 6, :func:`dof_rates`); every row of P, Q, S is
+    written."""
     nv = qvel.shape[0]
     nb = bodies.shape[0]
+    dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd)
     for a in range(nv):
         g[a] = 0.0
     for bi in range(nb):
@@ -153,8 +167,7 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
         mass = bfp[bi, 0]
         o = 6 * bi
         jac_rows(xipos, b, last, root, dof_parent, cdof, subtree_com, P, o)
-        jacdot_rows(xipos, b, b, last, root, dof_parent, dof_quat, dof_body, cdof, cdof_dot,
-                      cvel, subtree_com, Q, o)
+        jacdot_rows(xipos, b, b, last, root, dof_parent, cdd, cdof, cvel, subtree_com, Q, o)
         # world inertia R diag(I) R^T and [w]x Iw
         for a in range(3):
             for c in range(3):

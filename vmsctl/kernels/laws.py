@@ -27,7 +27,7 @@ from ..baselines.sta import GSTALaw, STALaw
 from ..laws import CSMALaw, HydrodynamicLaw, SlidingModeLaw, StandardLaw
 from .jit import jit
 from .layout import O, W, view1, view2
-from .linalg import matvec
+from .linalg import gain_matvec, matvec
 
 __all__ = ["SLIDE_NONE", "SLIDE_SGN", "SLIDE_SAT", "SLIDE_GSTA", "COMPILED_LAWS", "switching",
            "velocities", "task_force", "torque", "law_inputs", "sta_force", "sta_advance",
@@ -144,7 +144,7 @@ def task_force(par, rk, out, ol, ws, wl):
                 s2 += proj[o + a, o + b] * s_[o + b]
             F[o + a] += s1
             ps[o + a] = s2
-    matvec(Kd, ps, kds)
+    gain_matvec(Kd, ps, kds)
     if slide == SLIDE_SGN or slide == SLIDE_SAT:
         for a in range(m):
             phi[a] = switching(slide, s_[a], eps)
@@ -155,7 +155,7 @@ def task_force(par, rk, out, ol, ws, wl):
                 for b in range(n):
                     s1 += proj[o + a, o + b] * phi[o + b]
                 pphi[o + a] = s1
-        matvec(Ks, pphi, kss)
+        gain_matvec(Ks, pphi, kss)
         for a in range(m):
             kds[a] += kss[a]
     for i in range(r):

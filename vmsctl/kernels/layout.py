@@ -83,6 +83,8 @@ WORK = (
     ("tG", "nmax", "nmax"), ("tT", "nmax", "nmax"), ("tUc", "nmax", "nmax"), ("tS", "nmax", 0),
     ("tn", "nmax", 0), ("tr", "nmax", 0), ("trd", "nmax", 0), ("tb", "nv", 0), ("tq", "nv", 0),
     ("tw", "nv", 0),
+    # the dofs' axis rates (jacobians.dof_rates), formed once per state for all Jacobian rates
+    ("cdd", "nv", 6),
 )
 
 # the kernel's inputs as records (numba passes a namedtuple of arrays as one argument; its

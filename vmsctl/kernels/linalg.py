@@ -7,7 +7,8 @@ import numpy as np
 
 from .jit import jit
 
-__all__ = ["retained", "retained_scalar", "chol", "inv_lower_T", "gram_svd", "matvec"]
+__all__ = ["retained", "retained_scalar", "chol", "inv_lower_T", "gram_svd", "matvec",
+           "gain_matvec"]
 
 
 @jit
@@ -187,3 +188,23 @@ def matvec(A, x, y):
             sacc += A[a, c] * x[c]
         y[a] = sacc
 
+
+
+@jit
+def gain_matvec(K, x, y):
+    """y = K x for a gain matrix K (m x m; :func:`vmsctl.hierarchy.block_gain` makes them
+    diagonal), bit for bit :func:`matvec`: where K is diagonal and x finite, every
+    off-diagonal term of a row's sum is a signed zero, so the sum 0.0 + ... is exactly
+    0.0 + K_aa x_a (m products instead of m^2); otherwise (a full K, or a NaN/inf in x that
+    0 * x would spread to every row) the full sums."""
+    m = x.shape[0]
+    full = False
+    for a in range(m):
+        full |= not np.isfinite(x[a])
+        for b in range(m):
+            full |= (K[a, b] != 0.0) and (a != b)
+    if full:
+        matvec(K, x, y)
+        return
+    for a in range(m):
+        y[a] = 0.0 + K[a, a] * x[a]

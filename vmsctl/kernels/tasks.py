@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jacobians import jac_rows, jacdot_rows
+from .jacobians import dof_rates, jac_rows, jacdot_rows
 from .jit import jit
 from .layout import W, view1, view2
+from .linalg import gain_matvec
 
 __all__ = ["TASK_JOINT", "TASK_POS", "TASK_ORI", "TASK_POSE", "REF_CONST", "REF_SIN",
            "stack", "reference_velocity"]
@@ -84,12 +85,23 @@ def _times_rd_t(sw, src, dst, tfp, ti, rd):
 @jit
 def _stack(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, dof_quat,
            dof_body, cdof, cdof_dot, cvel, subtree_com, J, Jd, err, xd, xdd, jw, jwd, sw):
+    """:func:`_stack_ws` with its dof-rate table allocated."""
+    _stack_ws(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, dof_quat,
+              dof_body, cdof, cdof_dot, cvel, subtree_com, J, Jd, err, xd, xdd, jw, jwd, sw,
+              np.empty((nv, 6)))
+
+
+@jit
+def _stack_ws(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, dof_quat,
+              dof_body, cdof, cdof_dot, cvel, subtree_com, J, Jd, err, xd, xdd, jw, jwd, sw,
+              cdd):
     """The task stack at one state: x~ (err), J, x_d_dot (xd), and along the flow dJ/dt (Jd)
     and x_d_ddot (xdd), as the tasks' ``jacobian_dot`` / ``desired_acceleration``. ``tasks``
     rows: [kind, row, site or qposadr, dof or the site's body, lastdof of the site's body,
     rootid, refkind]. Workspaces: jw, jwd (6 x nv) the site Jacobian [jp; jr] and its rate;
     sw (>= 48) x_d (3), E (9, row-major), E Rd^T (9), E_dot (9), E_dot Rd^T (9), omega,
-    omega_d."""
+    omega_d; cdd (nv x 6): the dofs' axis rates (jacobians.dof_rates)."""
+    dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd)
     for a in range(m):
         xd[a] = 0.0
         xdd[a] = 0.0
@@ -109,7 +121,7 @@ def _stack(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent, d
         jac_rows(site_xpos, idx, tasks[ti, 4], tasks[ti, 5], dof_parent, cdof,
                    subtree_com, jw, 0)
         jacdot_rows(site_xpos, idx, tasks[ti, 3], tasks[ti, 4], tasks[ti, 5], dof_parent,
-                     dof_quat, dof_body, cdof, cdof_dot, cvel, subtree_com, jwd, 0)
+                    cdd, cdof, cvel, subtree_com, jwd, 0)
         ro = row
         if kind == TASK_POS or kind == TASK_POSE:
             _ref_eval(refk, tfp, ti, t, sw, 0, 3)
@@ -256,14 +268,8 @@ def _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, K
                 sd += projd[o + a, o + b] * err[o + b] + proj[o + a, o + b] * ed[o + b]
             pe[o + a] = s
             ped[o + a] = sd
-    for a in range(m):
-        s1 = 0.0
-        s2 = 0.0
-        for b in range(m):
-            s1 += Kp[a, b] * pe[b]
-            s2 += Kp[a, b] * ped[b]
-        kpe[a] = s1
-        kped[a] = s2
+    gain_matvec(Kp, pe, kpe)
+    gain_matvec(Kp, ped, kped)
     for i in range(r):
         o, n = offs[i], dims[i]
         for a in range(n):
@@ -280,11 +286,11 @@ def _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, K
 
 @jit
 def stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl):
-    """:func:`_stack` on the records (:class:`~.layout.Params`, ``Tables``, ``State``)."""
-    _stack(par.tasks, par.tfp, J.shape[0], J.shape[1], t, st.qpos, st.qvel, st.site_xpos,
-           st.site_xmat, tab.dof_parent, tab.dof_quat, tab.dof_body, st.cdof, st.cdof_dot,
-           st.cvel, st.subtree_com, J, Jd, err, xd, xdd, view2(ws, wl, W.jw),
-           view2(ws, wl, W.jwd), view1(ws, wl, W.sw))
+    """:func:`_stack_ws` on the records (:class:`~.layout.Params`, ``Tables``, ``State``)."""
+    _stack_ws(par.tasks, par.tfp, J.shape[0], J.shape[1], t, st.qpos, st.qvel, st.site_xpos,
+              st.site_xmat, tab.dof_parent, tab.dof_quat, tab.dof_body, st.cdof, st.cdof_dot,
+              st.cvel, st.subtree_com, J, Jd, err, xd, xdd, view2(ws, wl, W.jw),
+              view2(ws, wl, W.jwd), view1(ws, wl, W.sw), view2(ws, wl, W.cdd))
 
 
 @jit
