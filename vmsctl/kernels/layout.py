@@ -21,6 +21,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from .carve import carve1, carve2
 from .jit import jit
 
 __all__ = ["OUT", "WORK", "CONTEXT", "O", "W", "CB", "context", "layout", "fused_layout", "Params",
@@ -82,6 +83,8 @@ WORK = (
     ("tG", "nmax", "nmax"), ("tT", "nmax", "nmax"), ("tUc", "nmax", "nmax"), ("tS", "nmax", 0),
     ("tn", "nmax", 0), ("tr", "nmax", 0), ("trd", "nmax", 0), ("tb", "nv", 0), ("tq", "nv", 0),
     ("tw", "nv", 0),
+    # the dofs' axis rates (jacobians.dof_rates), formed once per state for all Jacobian rates
+    ("cdd", "nv", 6),
 )
 
 # the kernel's inputs as records (numba passes a namedtuple of arrays as one argument; its
@@ -171,19 +174,16 @@ def fused_layout(nv, m, nu):
 @jit
 def view1(buf, lay, k):
     """Slot k of a buffer as a vector."""
-    o = lay[k, 0]
-    return buf[o:o + lay[k, 1] * max(lay[k, 2], 1)]
+    return carve1(buf, lay[k, 0], lay[k, 1] * max(lay[k, 2], 1))
 
 
 @jit
 def view2(buf, lay, k):
     """Slot k of a buffer as its (rows, cols) matrix."""
-    o = lay[k, 0]
-    return buf[o:o + lay[k, 1] * lay[k, 2]].reshape((lay[k, 1], lay[k, 2]))
+    return carve2(buf, lay[k, 0], lay[k, 1], lay[k, 2])
 
 
 @jit
 def view_n(buf, lay, k, n0, n1):
     """The first n0 * n1 entries of slot k as an (n0, n1) matrix (a block's size)."""
-    o = lay[k, 0]
-    return buf[o:o + n0 * n1].reshape((n0, n1))
+    return carve2(buf, lay[k, 0], n0, n1)
