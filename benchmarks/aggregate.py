@@ -30,6 +30,7 @@ this at the end of a multirun.
 from __future__ import annotations
 
 import argparse
+import copy
 import io
 import json
 import math
@@ -48,9 +49,10 @@ from vmsctl.diagnostics import warning_tags
 if TYPE_CHECKING:  # pandas is imported where tables are built: every job imports this
     import pandas as pd  # module (the Hydra callback), and most never aggregate
 
-__all__ = ["aggregate", "load_jobs", "build_table", "AggregateCallback", "PAPER_TABLE2",
-           "experiment_keys", "display_value", "FIG1_PANELS", "warning_notes",
-           "TABLE_COLUMNS", "METRIC_COLUMNS", "LAW_ORDER", "main"]
+__all__ = ["aggregate", "write_aggregate", "load_jobs", "load_job", "FileCache", "build_table",
+           "AggregateCallback", "PAPER_TABLE2", "experiment_keys", "display_value",
+           "FIG1_PANELS", "FIGURE_FILES", "write_figures", "warning_notes", "TABLE_COLUMNS",
+           "METRIC_COLUMNS", "LAW_ORDER", "main"]
 
 LAW_ORDER = ("standard", "hydrodynamic", "smc", "csma")
 EQUATIONS = {"standard": "(12)", "hydrodynamic": "(13)", "smc": "(14)", "csma": "(16)"}
@@ -112,43 +114,92 @@ def _parse_overrides(lines: list[str]) -> dict[str, str]:
     return out
 
 
-def _load_config(job_dir: Path, metrics: dict) -> dict:
-    cfg = _get(metrics, "provenance.config")
-    if isinstance(cfg, dict):
-        return cfg
-    raw = OmegaConf.load(job_dir / ".hydra" / "config.yaml")
+class FileCache:
+    """Parsed files kept between reads, each keyed by its path and (inode, size, mtime): a file
+    written again (atomically, so a new inode) is parsed again. The sweep's figure worker
+    (:mod:`benchmarks.aggregate_worker`) reads each job's files as the job ends, so that the
+    aggregation at the sweep's end parses only what changed; the results are the same as
+    reading every file at the end."""
+
+    def __init__(self) -> None:
+        self._files: dict[str, tuple[tuple[int, int, int], Any]] = {}
+
+    def get(self, path: Path, parse, fresh: bool = True) -> Any:
+        """``parse(path)``, or its kept result if ``path`` is unchanged (a deep copy unless
+        ``fresh=False``: for results nobody modifies, e.g. the time-series frames)."""
+        st = os.stat(path)
+        key = (st.st_ino, st.st_size, st.st_mtime_ns)
+        kept = self._files.get(str(path))
+        if kept is None or kept[0] != key:
+            kept = (key, parse(path))
+            self._files[str(path)] = kept
+        return copy.deepcopy(kept[1]) if fresh else kept[1]
+
+
+def _read(cache: FileCache | None, path: Path, parse, fresh: bool = True) -> Any:
+    return parse(path) if cache is None else cache.get(path, parse, fresh)
+
+
+def _json_file(path: Path) -> Any:
+    return json.loads(Path(path).read_text())
+
+
+def _yaml_container(path: Path) -> Any:
+    return OmegaConf.to_container(OmegaConf.load(path))
+
+
+def _config_file(path: Path) -> dict:
+    raw = OmegaConf.load(path)
     try:
         return OmegaConf.to_container(raw, resolve=True)
     except Exception:  # an interpolation only Hydra could resolve
         return OmegaConf.to_container(raw, resolve=False)
 
 
-def _job_num(job_dir: Path, fallback: int) -> int:
+def _job_num_file(path: Path) -> int | None:
+    num = OmegaConf.select(OmegaConf.load(path), "hydra.job.num", default=None)
+    return None if num is None else int(num)
+
+
+def _load_config(job_dir: Path, metrics: dict, cache: FileCache | None = None) -> dict:
+    cfg = _get(metrics, "provenance.config")
+    if isinstance(cfg, dict):
+        return cfg
+    return _read(cache, job_dir / ".hydra" / "config.yaml", _config_file)
+
+
+def _job_num(job_dir: Path, fallback: int, cache: FileCache | None = None) -> int:
     try:
-        hy = OmegaConf.load(job_dir / ".hydra" / "hydra.yaml")
-        return int(OmegaConf.select(hy, "hydra.job.num", default=fallback))
+        num = _read(cache, job_dir / ".hydra" / "hydra.yaml", _job_num_file)
+        return fallback if num is None else num
     except Exception:
         return int(job_dir.name) if job_dir.name.isdigit() else fallback
 
 
-def load_jobs(root: str | Path) -> list[Job]:
-    """Every job dir under ``root`` (``root`` itself included), in job-number order."""
+def load_job(job_dir: Path, fallback_num: int, cache: FileCache | None = None) -> Job:
+    """The :class:`Job` of one job dir (``fallback_num``: its number where its hydra.yaml
+    gives none); ``cache``: a :class:`FileCache` to read its files through."""
+    jd = Path(job_dir)
+    mfile = jd / "metrics.json"
+    if mfile.is_file():
+        metrics = _read(cache, mfile, _json_file)
+        metrics = {k: (math.nan if v is None and k in METRIC_COLUMNS else v)
+                   for k, v in metrics.items()}
+    else:
+        metrics = {k: math.nan for k in METRIC_COLUMNS}
+        metrics.update(status="missing", message="no metrics.json: the job did not finish")
+    ofile = jd / ".hydra" / "overrides.yaml"
+    ov = _read(cache, ofile, _yaml_container) if ofile.is_file() else []
+    return Job(jd, _load_config(jd, metrics, cache), _parse_overrides(ov or []), metrics,
+               _job_num(jd, fallback_num, cache))
+
+
+def load_jobs(root: str | Path, cache: FileCache | None = None) -> list[Job]:
+    """Every job dir under ``root`` (``root`` itself included), in job-number order;
+    ``cache``: a :class:`FileCache` to read the files through (same jobs, fewer parses)."""
     root = Path(root)
-    jobs: list[Job] = []
     dirs = sorted({p.parent.parent for p in root.rglob(".hydra/config.yaml")})
-    for i, jd in enumerate(dirs):
-        mfile = jd / "metrics.json"
-        if mfile.is_file():
-            metrics = json.loads(mfile.read_text())
-            metrics = {k: (math.nan if v is None and k in METRIC_COLUMNS else v)
-                       for k, v in metrics.items()}
-        else:
-            metrics = {k: math.nan for k in METRIC_COLUMNS}
-            metrics.update(status="missing", message="no metrics.json: the job did not finish")
-        ofile = jd / ".hydra" / "overrides.yaml"
-        ov = OmegaConf.to_container(OmegaConf.load(ofile)) if ofile.is_file() else []
-        jobs.append(Job(jd, _load_config(jd, metrics), _parse_overrides(ov or []), metrics,
-                        _job_num(jd, i)))
+    jobs = [load_job(jd, i, cache) for i, jd in enumerate(dirs)]
     jobs.sort(key=lambda j: (j.num, str(j.dir)))
     return jobs
 
@@ -336,7 +387,7 @@ def _labels(jobs: list[Job]) -> dict[Path, str]:
     return out
 
 
-def _timeseries(jobs: list[Job]) -> list[tuple[Job, pd.DataFrame]]:
+def _timeseries(jobs: list[Job], cache: FileCache | None = None) -> list[tuple[Job, pd.DataFrame]]:
     import pandas as pd
 
     out = []
@@ -344,7 +395,7 @@ def _timeseries(jobs: list[Job]) -> list[tuple[Job, pd.DataFrame]]:
         f = j.dir / "timeseries.csv.gz"
         if f.is_file():
             try:
-                df = pd.read_csv(f)
+                df = _read(cache, f, pd.read_csv, fresh=False)  # plotting does not modify it
             except (pd.errors.EmptyDataError, OSError):
                 continue
             if len(df) and "t" in df:
@@ -419,28 +470,22 @@ FIG1_PANELS = (
 )
 
 
-def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
-    """fig1.png/.pdf, fig2.png/.pdf and energy.png in ``out_dir``; returns the paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    labels = _labels(jobs)
-    jobs_ts = _timeseries(jobs)
-    transient = _transient(jobs)
-    common = _common_overrides(jobs)
-    sub = f"\n{common}" if common else ""
-    written: list[Path] = []
-    fig1 = _plot_panels(jobs_ts, labels, list(FIG1_PANELS), 2,
+def _fig1(jobs_ts, labels, sub: str, transient):
+    return _plot_panels(jobs_ts, labels, list(FIG1_PANELS), 2,
                         "Task errors (cf. Dyrhaug et al. 2023, Fig. 1)" + sub, transient)
-    fig2 = _plot_panels(jobs_ts, labels, [
+
+
+def _fig2(jobs_ts, labels, sub: str, transient):
+    return _plot_panels(jobs_ts, labels, [
         ("thrust_l1", "thruster forces,\n1-norm (N)", False),
         ("torque_l1", "joint torques,\n1-norm (N m)", False),
     ], 2, "Control inputs (cf. Dyrhaug et al. 2023, Fig. 2)" + sub, transient, row_height=3.6)
-    saves = [(fig, out_dir / f"{stem}.{ext}") for fig, stem in ((fig1, "fig1"), (fig2, "fig2"))
-             for ext in ("png", "pdf")]
-    # energy bar chart, ours only (the paper gives no numbers)
+
+
+def _energy_fig(jobs: list[Job], labels, sub: str):
+    """The energy bar chart, ours only (the paper gives no numbers)."""
+    import matplotlib.pyplot as plt
+
     ordered = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     names = [labels[j.dir] for j in ordered]
@@ -456,12 +501,99 @@ def write_figures(jobs: list[Job], out_dir: Path) -> list[Path]:
         ax.grid(True, axis="y", alpha=0.3)
     fig.suptitle("Energy proxy sum_k u[k]^2 dt" + sub)
     fig.tight_layout()
-    saves.append((fig, out_dir / "energy.png"))
-    _save_figs(saves)
+    return fig
+
+
+#: the figure files, in the order they are written
+FIGURE_FILES = ("fig1.png", "fig1.pdf", "fig2.png", "fig2.pdf", "energy.png")
+
+
+def write_figures(jobs: list[Job], out_dir: Path, cache: FileCache | None = None,
+                  parallel: bool = False) -> list[Path]:
+    """fig1.png/.pdf, fig2.png/.pdf and energy.png in ``out_dir``; returns the paths.
+
+    ``parallel``: Fig. 2 and the energy chart are drawn in a forked child while this process
+    draws Fig. 1 (and its PDF in another child, :func:`_save_figs`); each figure is the same
+    drawing calls on a figure of its own either way, so the files are the same (PNG bytes
+    equal; tested). Where no child can be started, or it fails, they are drawn here."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = _labels(jobs)
+    jobs_ts = _timeseries(jobs, cache)
+    transient = _transient(jobs)
+    common = _common_overrides(jobs)
+    sub = f"\n{common}" if common else ""
+    paths = [out_dir / name for name in FIGURE_FILES]
+
+    def others() -> list:
+        fig2 = _fig2(jobs_ts, labels, sub, transient)
+        return [(fig2, paths[2]), (fig2, paths[3]),
+                (_energy_fig(jobs, labels, sub), paths[4])]
+
+    child = -1
+    if parallel:
+        import matplotlib.backends.backend_pdf  # noqa: F401 - imported once, before the fork
+
+        child = _fork_call(lambda: _save_serially(others()), "Fig. 2 and the energy chart")
+    fig1 = _fig1(jobs_ts, labels, sub, transient)
+    saves = [(fig1, paths[0]), (fig1, paths[1])]
+    if child < 0:
+        saves += others()
+        _save_figs(saves)
+    else:
+        _save_figs(saves)
+        if not _child_wrote(child, paths[2:]):
+            rest = others()
+            _save_figs(rest)
+            saves += rest
     for fig in {id(f): f for f, _ in saves}.values():
         plt.close(fig)
-    written += [path for _, path in saves]
-    return written
+    return paths
+
+
+def _can_fork() -> bool:
+    """``os.fork`` is there and safe: Linux (not macOS), and no other thread runs (a lock one
+    of them holds would stay held in the child)."""
+    return hasattr(os, "fork") and sys.platform.startswith("linux") \
+        and threading.active_count() == 1
+
+
+def _fork_call(fn, what: str) -> int:
+    """Run ``fn()`` in a forked child process (which ends with exit status 0 if ``fn``
+    returned, 1 if it raised); returns the child's pid, or -1 where none was started
+    (:func:`_can_fork` false, or ``os.fork`` failed): the caller then does the work itself."""
+    if not _can_fork():
+        return -1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        pid = os.fork()
+    except OSError:
+        return -1
+    if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
+        code = 0
+        try:
+            fn()
+        except BaseException as exc:  # the parent does the work instead
+            print(f"vmsctl: {what} in a child process failed ({exc!r}); the parent "
+                  "writes them", file=sys.stderr, flush=True)
+            code = 1
+        os._exit(code)
+    return pid
+
+
+def _child_wrote(pid: int, paths) -> bool:
+    """Wait for child ``pid``; True if it ended with status 0 and every path is a file."""
+    _, status = os.waitpid(pid, 0)
+    return status == 0 and all(Path(p).is_file() for p in paths)
+
+
+def _save_serially(saves: list) -> None:
+    for fig, path in saves:
+        _save_fig(fig, path)
 
 
 def _save_figs(saves: list) -> None:
@@ -472,47 +604,36 @@ def _save_figs(saves: list) -> None:
     threads running), or the child fails, this process writes them itself."""
     pdfs = [(f, p) for f, p in saves if p.suffix == ".pdf"]
     pid = -1
-    # only without other threads (a lock one of them holds would stay held in the child)
-    if pdfs and hasattr(os, "fork") and sys.platform.startswith("linux") \
-            and threading.active_count() == 1:
+    if pdfs and _can_fork():
         import matplotlib.backends.backend_pdf  # noqa: F401 - imported before the fork
 
-        sys.stdout.flush()
-        sys.stderr.flush()
-        try:
-            pid = os.fork()
-        except OSError:
-            pid = -1
-        if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
-            code = 0
-            try:
-                for fig, path in pdfs:
-                    _save_fig(fig, path)
-            except BaseException as exc:  # the parent writes them instead
-                print(f"vmsctl: PDF figures in a child process failed ({exc!r}); the parent "
-                      "writes them", file=sys.stderr, flush=True)
-                code = 1
-            os._exit(code)
+        pid = _fork_call(lambda: _save_serially(pdfs), "PDF figures")
     if pid < 0:
-        for fig, path in saves:
-            _save_fig(fig, path)
+        _save_serially(saves)
         return
-    for fig, path in saves:
-        if path.suffix != ".pdf":
-            _save_fig(fig, path)
-    _, status = os.waitpid(pid, 0)
-    if status != 0 or not all(p.is_file() for _, p in pdfs):
-        for fig, path in pdfs:
-            _save_fig(fig, path)
+    _save_serially([(f, p) for f, p in saves if p.suffix != ".pdf"])
+    if not _child_wrote(pid, [p for _, p in pdfs]):
+        _save_serially(pdfs)
 
 
 def aggregate(directory: str | Path, figures: bool = True, quiet: bool = False) -> pd.DataFrame:
     """Build table2.{csv,md,tex} (and the figures) in ``directory`` from its job dirs; print
     the table unless ``quiet``; return it (with ``job`` and ``message`` columns)."""
+    df, text = write_aggregate(directory, figures)
+    if not quiet:
+        print(text, end="")
+    return df
+
+
+def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCache | None = None,
+                    parallel: bool = False) -> tuple[pd.DataFrame, str]:
+    """The files of :func:`aggregate`; returns the table and the text it prints. ``cache``:
+    read the job dirs through a :class:`FileCache`; ``parallel``: draw the figures in two
+    processes (:func:`write_figures`)."""
     root = Path(directory)
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: no such directory (expected a Hydra sweep dir)")
-    jobs = load_jobs(root)
+    jobs = load_jobs(root, cache)
     if not jobs:
         raise FileNotFoundError(f"{root}: no job dirs (no .hydra/config.yaml below it)")
     df = build_table(jobs, root=root)
@@ -529,32 +650,60 @@ def aggregate(directory: str | Path, figures: bool = True, quiet: bool = False) 
     _write_text(root / "table2.tex", f"% generated by benchmarks.aggregate from {root}\n"
                 + _latex(df) + "\n")
     if figures:
-        write_figures(jobs, root)
-    if not quiet:
-        print(md)
-        for n in notes:
-            print(n)
-        print(f"wrote {root}/table2.{{csv,md,tex}}" +
-              (", fig1.{png,pdf}, fig2.{png,pdf}, energy.png" if figures else ""))
-    return df
+        write_figures(jobs, root, cache, parallel)
+    lines = [md, *notes, f"wrote {root}/table2.{{csv,md,tex}}" +
+             (", fig1.{png,pdf}, fig2.{png,pdf}, energy.png" if figures else "")]
+    return df, "".join(line + "\n" for line in lines)
 
 
 # ---------------------------------------------------------------------------- Hydra callback
 class AggregateCallback(Callback):
     """Runs :func:`aggregate` on the sweep dir at the end of a multirun (``conf/config.yaml``:
-    ``hydra.callbacks.aggregate``). ``figures=false`` skips the figures."""
+    ``hydra.callbacks.aggregate``). ``figures=false`` skips the figures.
+
+    For Table 2 a worker process (:class:`benchmarks.aggregate_worker.AggregationWorker`) is
+    forked at the sweep's start: it imports pandas and matplotlib and reads each job's files
+    as the job ends (basic launcher: ``on_job_end`` runs in this process), then writes the
+    tables and figures at the end, the figures in two processes. Its files are the ones
+    :func:`aggregate` writes; where it cannot start or fails, :func:`aggregate` runs here.
+    ``VMSCTL_AGGREGATE_WORKER=0`` switches it off."""
 
     def __init__(self, figures: bool = True, kind: str = "table2",
                  threshold_cm: float | None = None) -> None:
         self.figures = figures
         self.kind = kind  # table2 | robustness | montecarlo (benchmarks.robustness)
         self.threshold_cm = threshold_cm
+        self._worker = None
+
+    def __getstate__(self) -> dict:
+        # launchers that pickle the callbacks into their workers (joblib, submitit): the
+        # worker belongs to this process only
+        state = dict(self.__dict__)
+        state["_worker"] = None
+        return state
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        if self.kind != "table2":
+            return
+        from benchmarks.aggregate_worker import AggregationWorker
+
+        self._worker = AggregationWorker.start()
+
+    def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
+        if self._worker is not None:
+            self._worker.job_done(OmegaConf.select(config, "hydra.runtime.output_dir"))
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         if self.kind != "table2":
             self._study(sweep_dir)
             return
+        worker, self._worker = self._worker, None
+        if worker is not None:
+            text = worker.aggregate(sweep_dir, self.figures)
+            if text is not None:
+                print(text, end="", flush=True)
+                return
         try:
             aggregate(sweep_dir, figures=self.figures)
         except Exception as exc:

@@ -1,0 +1,233 @@
+"""The Table 2 sweep's aggregation worker: tables and figures prepared while the jobs run.
+
+A basic sweep runs its jobs one after the other in one process, on one core; at its end
+:func:`benchmarks.aggregate.aggregate` imported pandas and matplotlib, read every job's files
+and drew the figures: ~3.5 s after the last job (issue 17). :class:`AggregationWorker` forks a
+process at the sweep's start (:meth:`AggregateCallback.on_multirun_start
+<benchmarks.aggregate.AggregateCallback>`) which
+
+1. imports pandas, tabulate and matplotlib (Agg, and its PDF backend) while the first job runs;
+2. reads each job's files (metrics.json, .hydra/*.yaml, timeseries.csv.gz) as the job ends
+   (:meth:`job_done`, from the callback's ``on_job_end``: in this process with the basic
+   launcher; a launcher that runs its jobs elsewhere sends nothing and all is read at the end)
+   into a :class:`benchmarks.aggregate.FileCache`, which parses a file again if it changed;
+3. at the sweep's end (:meth:`aggregate`) runs :func:`benchmarks.aggregate.write_aggregate`
+   on the sweep dir, every job dir found again as the serial path finds them, the figures in
+   two processes (``parallel=True``), and sends back the text to print.
+
+Only files go from the jobs to the worker, no state: the files it writes are the ones
+:func:`~benchmarks.aggregate.aggregate` writes in this process (tested). If the worker cannot
+start (no ``os.fork``, macOS, other threads running, ``VMSCTL_AGGREGATE_WORKER=0``), dies,
+reports an error or takes longer than :data:`TIMEOUT_S`, the caller aggregates in its own
+process as before, so no table or figure is lost; a failure of the worker is reported as one
+line on stderr.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import signal
+import sys
+import time
+from pathlib import Path
+
+from benchmarks import aggregate as agg
+
+__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S"]
+
+#: ``VMSCTL_AGGREGATE_WORKER=0`` (or false/no/off): aggregate at the sweep's end in the sweep's
+#: own process, as without the worker
+ENV = "VMSCTL_AGGREGATE_WORKER"
+#: seconds the sweep waits for the worker's files before it stops the worker and writes them
+TIMEOUT_S = 300.0
+
+
+class AggregationWorker:
+    """The parent's handle on a worker process (see the module docstring)."""
+
+    def __init__(self, pid: int, commands: int, results: int) -> None:
+        self.pid = pid
+        self._commands = commands  # write end of the command pipe
+        self._results = results  # read end of the result pipe
+        self._owner = os.getpid()
+
+    # ------------------------------------------------------------------ parent side
+    @classmethod
+    def start(cls) -> AggregationWorker | None:
+        """Fork the worker; None where it cannot start (the caller aggregates itself)."""
+        if os.environ.get(ENV, "1").strip().lower() in ("0", "false", "no", "off"):
+            return None
+        if not agg._can_fork():
+            return None
+        cmd_r, cmd_w = os.pipe()
+        res_r, res_w = os.pipe()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        parent = os.getpid()
+        try:
+            pid = os.fork()
+        except OSError:
+            for fd in (cmd_r, cmd_w, res_r, res_w):
+                os.close(fd)
+            return None
+        if pid == 0:  # pragma: no cover - the worker (coverage does not follow it)
+            os.close(cmd_w)
+            os.close(res_r)
+            code = 1
+            try:
+                code = _serve(cmd_r, res_w, parent)
+            finally:
+                os._exit(code)
+        os.close(cmd_r)
+        os.close(res_w)
+        return cls(pid, cmd_w, res_r)
+
+    def job_done(self, job_dir: str | Path | None) -> None:
+        """Tell the worker that the job of ``job_dir`` ended (its files are written)."""
+        if job_dir is None or os.getpid() != self._owner or self._commands < 0:
+            return
+        if not self._send({"op": "job", "dir": str(job_dir)}):
+            self._commands = -1  # the worker is gone; aggregate() says so
+
+    def aggregate(self, root: str | Path, figures: bool = True,
+                  timeout: float = TIMEOUT_S) -> str | None:
+        """Have the worker write the tables (and figures) of ``root``; returns the text to
+        print, or None if it failed (one line on stderr says why; the worker is gone, and the
+        caller writes the files itself)."""
+        if os.getpid() != self._owner:
+            return None
+        why = None
+        try:
+            if self._commands < 0 or not self._send(
+                    {"op": "aggregate", "dir": str(root), "figures": bool(figures)}):
+                why = "it ended early"
+            else:
+                reply, why = self._reply(timeout)
+            if why is None:
+                why = self._check(reply, Path(root), figures)
+        finally:
+            status = self._close()
+        if why is None and status not in (0, None):
+            why = f"exit status {status}"
+        if why is not None:
+            print(f"vmsctl: the aggregation worker failed ({why}); aggregating in this process",
+                  file=sys.stderr, flush=True)
+            return None
+        return reply[len(b"ok\n"):].decode("utf-8")
+
+    def _send(self, msg: dict) -> bool:
+        data = (json.dumps(msg) + "\n").encode("utf-8")
+        try:
+            while data:
+                data = data[os.write(self._commands, data):]
+        except OSError:  # EPIPE: the worker ended
+            return False
+        return True
+
+    def _reply(self, timeout: float) -> tuple[bytes, str | None]:
+        """Everything the worker writes until it closes the pipe; (data, why it failed)."""
+        chunks = []
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return b"", f"no answer within {timeout:g} s"
+            ready, _, _ = select.select([self._results], [], [], left)
+            if ready:
+                chunk = os.read(self._results, 1 << 16)
+                if not chunk:
+                    return b"".join(chunks), None
+                chunks.append(chunk)
+
+    @staticmethod
+    def _check(reply: bytes, root: Path, figures: bool) -> str | None:
+        if not reply.startswith(b"ok\n"):
+            return reply.decode("utf-8", "replace").strip() or "no answer"
+        names = ["table2.csv", "table2.md", "table2.tex"]
+        names += list(agg.FIGURE_FILES) if figures else []
+        missing = [n for n in names if not (root / n).is_file()]
+        return f"missing {', '.join(missing)}" if missing else None
+
+    def _close(self) -> int | None:
+        """Close the pipes and reap the worker (killed if it still runs); its exit status
+        (None if someone else reaped it)."""
+        for fd in (self._commands, self._results):
+            if fd >= 0:
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+        self._commands = self._results = -1
+        try:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid == 0:  # still running: a timeout or an interrupt
+                os.kill(self.pid, signal.SIGKILL)
+                _, status = os.waitpid(self.pid, 0)
+        except ChildProcessError:
+            return None
+        return os.waitstatus_to_exitcode(status)
+
+
+# ---------------------------------------------------------------------------- worker side
+def _serve(commands: int, results: int, parent: int) -> int:  # pragma: no cover - a child
+    """The worker's loop: warm up, prefetch each finished job, aggregate on request. Ends when
+    it has answered, or when the parent is gone (end of the pipe, or a new parent)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's; it stops us
+    cache = agg.FileCache()
+    try:
+        _warm_up()
+        buf = b""
+        while True:
+            ready, _, _ = select.select([commands], [], [], 1.0)
+            if not ready:
+                if os.getppid() != parent:
+                    return 0
+                continue
+            chunk = os.read(commands, 1 << 16)
+            if not chunk:
+                return 0
+            buf += chunk
+            while b"\n" in buf:
+                line, buf = buf.split(b"\n", 1)
+                msg = json.loads(line)
+                if msg["op"] == "job":
+                    _prefetch(cache, Path(msg["dir"]))
+                elif msg["op"] == "aggregate":
+                    _, text = agg.write_aggregate(msg["dir"], msg["figures"], cache,
+                                                  parallel=True)
+                    _write_all(results, b"ok\n" + text.encode("utf-8"))
+                    return 0
+    except BaseException as exc:
+        _write_all(results, f"{type(exc).__name__}: {exc}".encode("utf-8", "replace"))
+        return 1
+
+
+def _warm_up() -> None:  # pragma: no cover - a child
+    """What the end would import first (~0.7 s on this machine)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.backends.backend_pdf  # noqa: F401
+    import matplotlib.pyplot  # noqa: F401
+    import pandas  # noqa: F401
+    import tabulate  # noqa: F401
+
+
+def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover - a child
+    """Read one finished job's files into ``cache`` (a failure here is only a lost head
+    start: the end reads again, and reports what the serial path would)."""
+    try:
+        job = agg.load_job(job_dir, 0, cache)
+        agg._timeseries([job], cache)
+    except Exception:
+        pass
+
+
+def _write_all(fd: int, data: bytes) -> None:  # pragma: no cover - a child
+    try:
+        while data:
+            data = data[os.write(fd, data):]
+    except OSError:
+        pass
