@@ -687,7 +687,7 @@ class AggregateCallback(Callback):
             return
         from benchmarks.aggregate_worker import AggregationWorker
 
-        self._worker = AggregationWorker.start()
+        self._worker = AggregationWorker.start(self.figures)
 
     def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
         if self._worker is not None:

@@ -55,8 +55,9 @@ class AggregationWorker:
 
     # ------------------------------------------------------------------ parent side
     @classmethod
-    def start(cls) -> AggregationWorker | None:
-        """Fork the worker; None where it cannot start (the caller aggregates itself)."""
+    def start(cls, figures: bool = True) -> AggregationWorker | None:
+        """Fork the worker (``figures``: it imports matplotlib too); None where it cannot
+        start (the caller aggregates itself)."""
         if os.environ.get(ENV, "1").strip().lower() in ("0", "false", "no", "off"):
             return None
         if not agg._can_fork():
@@ -77,7 +78,7 @@ class AggregationWorker:
             os.close(res_r)
             code = 1
             try:
-                code = _serve(cmd_r, res_w, parent)
+                code = _serve(cmd_r, res_w, parent, figures)
             finally:
                 os._exit(code)
         os.close(cmd_r)
@@ -171,13 +172,14 @@ class AggregationWorker:
 
 
 # ---------------------------------------------------------------------------- worker side
-def _serve(commands: int, results: int, parent: int) -> int:  # pragma: no cover - a child
+def _serve(commands: int, results: int, parent: int,
+           figures: bool = True) -> int:  # pragma: no cover - a child
     """The worker's loop: warm up, prefetch each finished job, aggregate on request. Ends when
     it has answered, or when the parent is gone (end of the pipe, or a new parent)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's; it stops us
     cache = agg.FileCache()
     try:
-        _warm_up()
+        _warm_up(figures)
         buf = b""
         while True:
             ready, _, _ = select.select([commands], [], [], 1.0)
@@ -204,15 +206,17 @@ def _serve(commands: int, results: int, parent: int) -> int:  # pragma: no cover
         return 1
 
 
-def _warm_up() -> None:  # pragma: no cover - a child
+def _warm_up(figures: bool = True) -> None:  # pragma: no cover - a child
     """What the end would import first (~0.7 s on this machine)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.backends.backend_pdf  # noqa: F401
-    import matplotlib.pyplot  # noqa: F401
     import pandas  # noqa: F401
     import tabulate  # noqa: F401
+
+    if figures:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.backends.backend_pdf  # noqa: F401
+        import matplotlib.pyplot  # noqa: F401
 
 
 def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover - a child

@@ -16,6 +16,8 @@ Measures, in one run on this machine (one process, one core unless stated):
 - ``sweep_wall_s_basic`` / ``sweep_wall_s_joblib``: the Table 2 sweep (4 laws) through the real
   Hydra launchers, basic and joblib (2 workers), with ``scenario.duration`` = --sweep-duration
   (0 skips them); ``sweep_duration_s`` records which duration was measured;
+  ``sweep_end_s_basic``: the basic sweep's end, from its last job's ``metrics.json`` to the
+  process's exit (the tables, the figures, the exit);
 - ``cli_job_wall_s``: ``python -m benchmarks.run controller=csma`` (the 20 s paper job) timed
   as a user runs it, process start to exit, best of 3; ``cli_job_rtf`` = 20 s / that;
   ``cli_startup_s``: the same command for a 0.1 s job (start-up, composition, model, compiled
@@ -136,6 +138,13 @@ def compiled_stage_us() -> float:
 
 
 def sweep_wall(launcher: str, duration: float) -> float:
+    return sweep_times(launcher, duration)["wall_s"]
+
+
+def sweep_times(launcher: str, duration: float) -> dict[str, float]:
+    """The Table 2 sweep through ``launcher``: ``wall_s`` (process start to exit) and
+    ``end_s``, the sweep's end: from its last job's end (the newest ``metrics.json``, written
+    last by each job) to the process's exit: the aggregation (tables, figures) and exit."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "benchmarks.run", "-m", "experiment=table2",
                f"scenario.duration={duration}", f"scenario.transient={min(5.0, duration / 2)}",
@@ -144,7 +153,10 @@ def sweep_wall(launcher: str, duration: float) -> float:
             cmd.append(f"hydra/launcher={launcher}")
         t0 = time.perf_counter()
         subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
-        return time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        exit_time = time.time()
+        last = max(f.stat().st_mtime for f in Path(tmp).glob("*/metrics.json"))
+        return {"wall_s": wall, "end_s": exit_time - last}
 
 
 CLI_REPEATS = 3
@@ -291,7 +303,9 @@ def main(argv: list[str] | None = None) -> dict:
         rep["cli_startup_phases"] = cli_startup_phases()
     if a.sweep_duration > 0:
         rep["sweep_duration_s"] = a.sweep_duration
-        rep["sweep_wall_s_basic"] = sweep_wall("basic", a.sweep_duration)
+        basic = sweep_times("basic", a.sweep_duration)
+        rep["sweep_wall_s_basic"] = basic["wall_s"]
+        rep["sweep_end_s_basic"] = basic["end_s"]
         rep["sweep_wall_s_joblib"] = sweep_wall("joblib", a.sweep_duration)
     emit_report(rep, a.out)
     return rep
