@@ -415,15 +415,38 @@ def _style(jobs_ts, labels):
     return out
 
 
+def _panels_layout(npanels: int, ncols: int, row_height: float) -> tuple[tuple, dict]:
+    """``plt.subplots``' arguments for ``npanels`` panels in ``ncols`` columns."""
+    nrows = math.ceil(npanels / ncols)
+    return (nrows, ncols), {"figsize": (6.0 * ncols, row_height * nrows), "sharex": True,
+                            "squeeze": False}
+
+
+#: figures made ahead of need by :func:`prepare_figures`, keyed by their ``plt.subplots``
+#: arguments
+_READY: dict[tuple, list] = {}
+
+
+def _layout_key(args: tuple, kwargs: dict) -> tuple:
+    return args, tuple(sorted(kwargs.items()))
+
+
+def _subplots(args: tuple, kwargs: dict):
+    """``plt.subplots(*args, **kwargs)``, or a figure :func:`prepare_figures` made with them."""
+    ready = _READY.get(_layout_key(args, kwargs))
+    if ready:
+        return ready.pop()
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(*args, **kwargs)
+
+
 def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.8):
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    nrows = math.ceil(len(panels) / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(6.0 * ncols, row_height * nrows), sharex=True,
-                             squeeze=False)
+    fig, axes = _subplots(*_panels_layout(len(panels), ncols, row_height))
     style = _style(jobs_ts, labels)
     for ax, (col, ylabel, log) in zip(axes.flat, panels, strict=False):
         positive = False
@@ -468,6 +491,35 @@ FIG1_PANELS = (
     ("joint_active_err_l1", "active joint errors,\n1-norm (rad)", True),
     ("joint_inactive_err_l1", "inactive joint errors,\n1-norm (rad)", True),
 )
+
+
+#: the layouts of Figs. 1 and 2 and the ticks made ahead for each of their axes: (x major,
+#: y major, y minor); Fig. 1's log axes draw ~40-50 minor ticks each, a 20 s run's x axis 11
+_PREPARED = ((len(FIG1_PANELS), 2, 2.8, (12, 10, 48)), (2, 2, 3.6, (12, 10, 0)))
+
+
+def prepare_figures() -> None:
+    """Make Fig. 1's and Fig. 2's empty figures and their axes' tick objects ahead of need (the
+    sweep's worker does it while the jobs run, :mod:`benchmarks.aggregate_worker`). Making the
+    ~400 ticks of Fig. 1 is about half of building it (measured 0.45-0.68 s -> 0.22-0.27 s CPU,
+    incl. its ``tight_layout``). A tick made ahead is the object a draw would make
+    (``Axis.get_major_ticks``: from the axis' tick parameters, which later ``set_tick_params``
+    calls, e.g. ``grid``, apply to made and new ticks alike); ticks a draw does not need stay
+    unused. The figures' bytes are the same (tested)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    for npanels, ncols, row_height, (xmaj, ymaj, ymin) in _PREPARED:
+        args, kwargs = _panels_layout(npanels, ncols, row_height)
+        fig, axes = plt.subplots(*args, **kwargs)
+        for ax in axes.flat:
+            ax.xaxis.get_major_ticks(xmaj)
+            ax.yaxis.get_major_ticks(ymaj)
+            if ymin:
+                ax.yaxis.get_minor_ticks(ymin)
+        _READY.setdefault(_layout_key(args, kwargs), []).append((fig, axes))
 
 
 def _fig1(jobs_ts, labels, sub: str, transient):

@@ -6,7 +6,9 @@ and drew the figures: ~3.5 s after the last job (issue 17). :class:`AggregationW
 process at the sweep's start (:meth:`AggregateCallback.on_multirun_start
 <benchmarks.aggregate.AggregateCallback>`) which
 
-1. imports pandas, tabulate and matplotlib (Agg, and its PDF backend) while the first job runs;
+1. imports pandas, tabulate and matplotlib (Agg, and its PDF backend) and makes the empty
+   figures of Figs. 1-2 with their tick objects (:func:`benchmarks.aggregate.prepare_figures`)
+   while the first job runs;
 2. reads each job's files (metrics.json, .hydra/*.yaml, timeseries.csv.gz) as the job ends
    (:meth:`job_done`, from the callback's ``on_job_end``: in this process with the basic
    launcher; a launcher that runs its jobs elsewhere sends nothing and all is read at the end)
@@ -207,7 +209,9 @@ def _serve(commands: int, results: int, parent: int,
 
 
 def _warm_up(figures: bool = True) -> None:  # pragma: no cover - a child
-    """What the end would import first (~0.7 s on this machine)."""
+    """What the end would do first: the imports (~0.7 s on this machine) and, for the
+    figures, their empty figures and tick objects (:func:`benchmarks.aggregate.prepare_figures`,
+    ~0.3 s)."""
     import pandas  # noqa: F401
     import tabulate  # noqa: F401
 
@@ -217,6 +221,8 @@ def _warm_up(figures: bool = True) -> None:  # pragma: no cover - a child
         matplotlib.use("Agg")
         import matplotlib.backends.backend_pdf  # noqa: F401
         import matplotlib.pyplot  # noqa: F401
+
+        agg.prepare_figures()
 
 
 def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover - a child

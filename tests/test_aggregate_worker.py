@@ -40,6 +40,7 @@ def _job(root: Path, num: int, law: str, pos: float) -> Path:
     cols = {"t": t, "thrust_l1": 10 + np.sin(t + num), "torque_l1": 3 + np.cos(t * num)}
     for i, (col, _, _) in enumerate(agg.FIG1_PANELS):
         cols[col] = 0.1 * (i + 1) * decay + 1e-4
+    cols["joint_inactive_err_l1"] = 0.0 * t  # no positive value: a linear panel
     pd.DataFrame(cols).to_csv(d / "timeseries.csv.gz", index=False)
     return d
 
@@ -210,3 +211,22 @@ def test_the_callback_pickles_without_its_worker(sweep):
         assert cb._worker is not None
     finally:
         cb._worker._close()
+
+
+def test_prepared_figures_are_the_ones_drawn(sweep):
+    root, _ = sweep
+    jobs = agg.load_jobs(root)
+    agg.prepare_figures()
+    made = {k: [f for f, _ in v] for k, v in agg._READY.items()}
+    assert len(made) == 2 and all(len(v) == 1 for v in made.values())
+    fig1_key = agg._layout_key(*agg._panels_layout(len(agg.FIG1_PANELS), 2, 2.8))
+    assert len(made[fig1_key][0].axes[0].yaxis.minorTicks) == 48  # ticks made ahead
+    labels, jts = agg._labels(jobs), agg._timeseries(jobs)
+    fig1 = agg._fig1(jts, labels, "", agg._transient(jobs))
+    fig2 = agg._fig2(jts, labels, "", agg._transient(jobs))
+    assert fig1 is made[fig1_key][0] and fig2 in [f for v in made.values() for f in v]
+    assert not any(agg._READY.values())  # each used once; the next draw makes its own
+    import matplotlib.pyplot as plt
+
+    plt.close(fig1)
+    plt.close(fig2)
