@@ -37,13 +37,16 @@ from pathlib import Path
 
 from benchmarks import aggregate as agg
 
-__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S"]
+__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV"]
 
 #: ``VMSCTL_AGGREGATE_WORKER=0`` (or false/no/off): aggregate at the sweep's end in the sweep's
 #: own process, as without the worker
 ENV = "VMSCTL_AGGREGATE_WORKER"
 #: seconds the sweep waits for the worker's files before it stops the worker and writes them
 TIMEOUT_S = 300.0
+#: ``VMSCTL_AGGREGATE_TRACE=1``: the worker prints its warm-up's CPU time and the end's wall
+#: and CPU time (one line on stderr)
+TRACE_ENV = "VMSCTL_AGGREGATE_TRACE"
 
 
 class AggregationWorker:
@@ -181,7 +184,9 @@ def _serve(commands: int, results: int, parent: int,
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's; it stops us
     cache = agg.FileCache()
     try:
+        c0 = _cpu()
         _warm_up(figures)
+        warm = _cpu() - c0
         buf = b""
         while True:
             ready, _, _ = select.select([commands], [], [], 1.0)
@@ -199,13 +204,23 @@ def _serve(commands: int, results: int, parent: int,
                 if msg["op"] == "job":
                     _prefetch(cache, Path(msg["dir"]))
                 elif msg["op"] == "aggregate":
+                    t0, c0 = time.perf_counter(), _cpu()
                     _, text = agg.write_aggregate(msg["dir"], msg["figures"], cache,
                                                   parallel=True)
                     _write_all(results, b"ok\n" + text.encode("utf-8"))
+                    if os.environ.get(TRACE_ENV):
+                        print(f"vmsctl: aggregation worker: warm-up {warm:.2f} s CPU; at the "
+                              f"end {time.perf_counter() - t0:.2f} s wall, {_cpu() - c0:.2f} s "
+                              "CPU (with its children)", file=sys.stderr, flush=True)
                     return 0
     except BaseException as exc:
         _write_all(results, f"{type(exc).__name__}: {exc}".encode("utf-8", "replace"))
         return 1
+
+
+def _cpu() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _warm_up(figures: bool = True) -> None:  # pragma: no cover - a child
