@@ -33,10 +33,12 @@ if HAVE_NUMBA:
     from numba.core import cgutils, types
     from numba.core.imputils import impl_ret_borrowed
     from numba.extending import intrinsic
-    from numba.np.arrayobj import make_array, populate_array
 
     def _codegen(ndim):
         def codegen(context, builder, sig, args):
+            # imported when compiling only: numba.np.arrayobj costs a job ~60 ms to import
+            from numba.np.arrayobj import make_array, populate_array
+
             bufty, retty = sig.args[0], sig.return_type
             src = make_array(bufty)(context, builder, args[0])
             intp = context.get_value_type(types.intp)
