@@ -16,9 +16,8 @@ clock:
   kernels' modules);
 - ``experiment``: :class:`vmsctl.simulate.Experiment` (validation, MJCF compile, task stack,
   controller);
-- ``numba_cache``: :mod:`vmsctl._numba_cache` (numba's target context, the cached stage
-  cfunc and, for CSMA, the decomposition kernel; the first load imports what the cached code's
-  environments name: numba.np.*, hence scipy.linalg for BLAS/LAPACK);
+- ``numba_cache``: :mod:`vmsctl._numba_cache` (numba's target context and runtime, the cached
+  stage cfunc and, for CSMA, the decomposition kernel; scipy's Cython BLAS/LAPACK modules);
 - ``compiled_callback``: the rest of :meth:`vmsctl._callback.CompiledCallback.build` (the
   forwarder, the probes, the context);
 - ``run``: the closed loop minus the above;
@@ -130,7 +129,9 @@ def main() -> None:
     out["total"] = {"wall_ms": round((time.perf_counter() - _T0) * 1e3, 1),
                     "cpu_ms": round((time.process_time() - _C0) * 1e3, 1)}
     print("STARTUP_PHASES " + json.dumps(out), flush=True)
-    run._exit_now(0)  # as benchmarks.run's __main__: no interpreter teardown
+    from benchmarks._hydra_fast import exit_now
+
+    exit_now(0)  # as benchmarks.run's __main__: no interpreter teardown
 
 
 if __name__ == "__main__":
