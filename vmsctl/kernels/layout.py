@@ -173,13 +173,14 @@ def fused_layout(nv, m, nu):
 
 @jit
 def view1(buf, lay, k):
-    """Slot k of a buffer as a vector."""
+    """Slot k of a buffer as a vector (a borrowed view, :mod:`.carve`: for compiled callers
+    only, never returned to Python)."""
     return carve1(buf, lay[k, 0], lay[k, 1] * max(lay[k, 2], 1))
 
 
 @jit
 def view2(buf, lay, k):
-    """Slot k of a buffer as its (rows, cols) matrix."""
+    """Slot k of a buffer as its (rows, cols) matrix (borrowed, as :func:`view1`)."""
     return carve2(buf, lay[k, 0], lay[k, 1], lay[k, 2])
 
 
