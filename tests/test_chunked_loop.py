@@ -1,4 +1,4 @@
-"""The chunked closed loop (vmsctl.simulate._ClosedLoop._run_chunked) against the per-step loop.
+"""The chunked closed loop (vmsctl.loop._ClosedLoop._run_chunked) against the per-step loop.
 
 With the compiled callback the loop steps ``mj_step(m, d, nstep)`` from one recorded step to
 the next, the compiled stage recording each step; a chunk in which anything could stop the run
@@ -13,7 +13,7 @@ import json
 import mujoco
 import pytest
 
-from vmsctl import simulate
+from vmsctl import loop
 from vmsctl.config import ExperimentConf
 from vmsctl.simulate import Experiment
 
@@ -40,7 +40,7 @@ def job_bytes(r) -> tuple[str, str]:
 def both(c: ExperimentConf, monkeypatch, prepare=None):
     out = {}
     for chunked in (True, False):
-        monkeypatch.setattr(simulate, "CHUNKED", chunked)
+        monkeypatch.setattr(loop, "CHUNKED", chunked)
         exp = Experiment(c)
         if prepare is not None:
             prepare(exp)

@@ -9,7 +9,7 @@ cached on disk. Per stage
 it applies the disturbance, rebuilds M from MuJoCo's sparse inertia (``mj_fullM``'s result,
 bit for bit), runs :func:`vmsctl.kernels.fused_evaluate` and writes ``ctrl``; at the first
 stage of a step it copies the output to the buffer the recorder reads. This is the same
-computation as the Python callback of :class:`vmsctl.simulate._ClosedLoop` (held equal by
+computation as the Python callback of :class:`vmsctl.loop._ClosedLoop` (held equal by
 ``tests/test_fast_path.py``) without the per-stage Python calls.
 
 How the C callback finds its arrays: :data:`_SLOT` (one per process, its address compiled
