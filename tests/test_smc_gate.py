@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 from benchmarks import regress
-from vmsctl.simulate import _decay_rate, compute_metrics
+from vmsctl.recorder import _decay_rate, compute_metrics
 
 BASELINES = Path(__file__).resolve().parent.parent / "benchmarks" / "baselines"
 

@@ -166,7 +166,7 @@ class _Diagnostics:
             self.margin_t[lower] = t
 
     def saved(self):
-        """What :meth:`sample` changes (for a replay: vmsctl.simulate._ClosedLoop)."""
+        """What :meth:`sample` changes (for a replay: vmsctl.loop._ClosedLoop)."""
         return self.margin.copy(), self.margin_t.copy(), self.bandwidth
 
     def restore(self, saved) -> None:
