@@ -265,16 +265,6 @@ class CompiledCallback:
         self.state[KC.CB_CHUNKED] = 0
 
     @property
-    def stopped(self) -> bool:
-        """Whether the chunked stage stopped (see :meth:`bind_run`)."""
-        return bool(self.state[KC.CB_STOP])
-
-    @property
-    def steps(self) -> int:
-        """Steps the chunked stage has begun."""
-        return int(self.state[KC.CB_K])
-
-    @property
     def advances_state(self) -> bool:
         """Whether the compiled stage advances the law's integral state itself (then the
         simulation loop must not call the law's ``advance``)."""
