@@ -57,7 +57,13 @@ def lsq_clip(actfp, out, ol, ws, wl):
     B, tau, u = view2(out, ol, O.B), view1(out, ol, O.tau), view1(out, ol, O.u)
     G, LG, yv = view2(ws, wl, W.G), view2(ws, wl, W.LG), view1(ws, wl, W.yv)
     nv, nu = B.shape
-    np.dot(B, B.T, G)
+    # B B^T with B^T copied out: a plain product runs OpenBLAS's small kernel, the same
+    # sums bit for bit as the general path (packing) a transposed factor takes
+    BT = view2(ws, wl, W.BT)
+    for c in range(nu):
+        for a in range(nv):
+            BT[c, a] = B[a, c]
+    np.dot(B, BT, G)
     if not chol(G, LG):
         return False
     dmin = LG[0, 0]
@@ -82,7 +88,7 @@ def lsq_clip(actfp, out, ol, ws, wl):
     for c in range(nu):
         sacc = 0.0
         for a in range(nv):
-            sacc += B[a, c] * yv[a]
+            sacc += BT[c, a] * yv[a]
         u[c] = sacc
     finish(B, tau, u, actfp, out, ol)
     return True

@@ -164,7 +164,14 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
         G[a, a] *= 0.5
         for c in range(a + 1, d):
             G[a, c] = 0.0
-    np.dot(LiT, G.T, Wd)
+    # Phi^T into E1 (free until V_k V_k^T below): LiT Phi^T as a plain product. OpenBLAS
+    # runs a transposed second factor (np.dot(LiT, G.T)) through its general path (packing,
+    # about 2.5x slower at 14 x 14); the small kernel's sums are the same, bit for bit
+    # (checked on random 14 x 14 and n x 14 x n products; the jobs byte-identical)
+    for a in range(d):
+        for c in range(d):
+            E1[a, c] = G[c, a]
+    np.dot(LiT, E1, Wd)
     for a in range(d):
         for c in range(d):
             Wd[a, c] = -Wd[a, c]
@@ -263,12 +270,14 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
                 for c in range(d):
                     Jtr[o, c] = A[0, c]
                 Lam[o, o] = i2
-                for a in range(d):
+                for a in range(d):  # two loops: fewer arrays each (LLVM vectorises)
                     va = Vt[0, a]
+                    for c in range(d):
+                        Ptil[a, c] -= va * Vt[0, c]
+                for a in range(d):
                     xa = A[0, a] * i2
                     pa = pt[a] * i2
                     for c in range(d):
-                        Ptil[a, c] -= va * Vt[0, c]
                         Ptd[a, c] -= xa * pt[c] + pa * A[0, c]
                 removed += 1
             continue
@@ -315,28 +324,34 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
                 Vs[j, c] = Vt[j, c] / sj
             for a in range(n):
                 US[a, j] = U[a, j] * sj
-        for c in range(d):
-            for a in range(n):
-                s = 0.0
-                for j in range(k):
-                    s += Vs[j, c] * U[a, j]
-                Ainv[c, o + a] = s
+        # (the sums below run over j innermost-but-one, over a row of d or n entries
+        # innermost: every entry's sum is the same terms added in the same order from 0.0)
+        for j in range(k):  # U^T (n x n, in Ucp: free after gram_svd)
+            for b in range(n):
+                Ucp[j, b] = U[b, j]
         for a in range(n):
+            for c in range(d):
+                pt[c] = 0.0
+            for j in range(k):
+                uaj = U[a, j]
+                for c in range(d):
+                    pt[c] += Vs[j, c] * uaj
+            for c in range(d):
+                Ainv[c, o + a] = pt[c]
             for c in range(d):
                 Jtr[o + a, c] = 0.0
             for j in range(k):
                 uaj = US[a, j]
                 for c in range(d):
                     Jtr[o + a, c] += uaj * Vt[j, c]
-            for b in range(n):
-                s1 = 0.0
-                s2 = 0.0
-                for j in range(k):
-                    uu = U[a, j] * U[b, j]
-                    s1 += uu / SS[j]
-                    s2 += uu
-                proj[o + a, o + b] = s2
-                Lam[o + a, o + b] = s1
+            # proj and Lam's diagonal blocks were zeroed above
+            for j in range(k):
+                uaj = U[a, j]
+                ssj = SS[j]
+                for b in range(n):
+                    uu = uaj * Ucp[j, b]
+                    Lam[o + a, o + b] += uu / ssj
+                    proj[o + a, o + b] += uu
         block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
                     Xd, Qd, Yw, Bw, Hw, ws, wl)
         np.dot(Vt[:k].T, Vt[:k], E1)  # V_k V_k^T

@@ -186,14 +186,24 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
             WI[1, c] = w2 * Iw[0, c] - w0 * Iw[2, c]
             WI[2, c] = -w1 * Iw[0, c] + w0 * Iw[1, c]
         wg = bfp[bi, 4]
+        # the 3 x 3 factors in locals, one pass per output (column by column, as before)
+        i00, i01, i02 = Iw[0, 0], Iw[0, 1], Iw[0, 2]
+        i10, i11, i12 = Iw[1, 0], Iw[1, 1], Iw[1, 2]
+        i20, i21, i22 = Iw[2, 0], Iw[2, 1], Iw[2, 2]
+        k00, k01, k02 = WI[0, 0], WI[0, 1], WI[0, 2]
+        k10, k11, k12 = WI[1, 0], WI[1, 1], WI[1, 2]
+        k20, k21, k22 = WI[2, 0], WI[2, 1], WI[2, 2]
         for c in range(last + 1):
             d0, d1, d2 = Q[o + 3, c], Q[o + 4, c], Q[o + 5, c]
             r0, r1, r2 = P[o + 3, c], P[o + 4, c], P[o + 5, c]
-            for a in range(3):
-                Q[o + 3 + a, c] = (Iw[a, 0] * d0 + Iw[a, 1] * d1 + Iw[a, 2] * d2
-                                   + WI[a, 0] * r0 + WI[a, 1] * r1 + WI[a, 2] * r2)
-            if grav_on:
-                g[c] -= wg * (P[o, c] * gvec[0] + P[o + 1, c] * gvec[1] + P[o + 2, c] * gvec[2])
+            Q[o + 3, c] = i00 * d0 + i01 * d1 + i02 * d2 + k00 * r0 + k01 * r1 + k02 * r2
+            Q[o + 4, c] = i10 * d0 + i11 * d1 + i12 * d2 + k10 * r0 + k11 * r1 + k12 * r2
+            Q[o + 5, c] = i20 * d0 + i21 * d1 + i22 * d2 + k20 * r0 + k21 * r1 + k22 * r2
+        if grav_on:
+            g0, g1, g2 = gvec[0], gvec[1], gvec[2]
+            for c in range(last + 1):
+                g[c] -= wg * (P[o, c] * g0 + P[o + 1, c] * g1 + P[o + 2, c] * g2)
+        for c in range(last + 1):
             P[o, c] *= mass
             P[o + 1, c] *= mass
             P[o + 2, c] *= mass

@@ -112,11 +112,12 @@ def task_force(par, rk, out, ol, ws, wl):
             KJ[a, c] += KJt[a, c]
     # H v_x
     matvec(KJ, vx, X1)
-    for a in range(m):
-        sacc = 0.0
-        for c in range(nv):
-            sacc += Jp[c, a] * X1[c]
-        F[a] = sacc
+    for a in range(m):  # F = Jbar^+T X1 row by row of Jbar^+ (per F[a] the order over c)
+        F[a] = 0.0
+    for c in range(nv):
+        x1c = X1[c]
+        for a in range(m):
+            F[a] += Jp[c, a] * x1c
     # + H_d (v_r - v_x), block by block
     if not use_vr:
         for i in range(r):
@@ -128,11 +129,14 @@ def task_force(par, rk, out, ol, ws, wl):
                 for b in range(n):
                     sa += KJ[c, o + b] * (vr[o + b] - vx[o + b])
                 Xi[c] = sa
+            for a in range(n):  # (ps: scratch here, written below)
+                ps[o + a] = 0.0
+            for c in range(nv):
+                xic = Xi[c]
+                for a in range(n):
+                    ps[o + a] += Jp[c, o + a] * xic
             for a in range(n):
-                sacc = 0.0
-                for c in range(nv):
-                    sacc += Jp[c, o + a] * Xi[c]
-                F[o + a] += sacc
+                F[o + a] += ps[o + a]
     # + Lambda vr_dot - K_d s - K_s phi(s), K_x = P K'_x P
     for i in range(r):
         o, n = offs[i], dims[i]

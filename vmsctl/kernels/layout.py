@@ -85,6 +85,8 @@ WORK = (
     ("tw", "nv", 0),
     # the dofs' axis rates (jacobians.dof_rates), formed once per state for all Jacobian rates
     ("cdd", "nv", 6),
+    # B^T for the allocation's B B^T as a plain product (allocation.lsq_clip)
+    ("BT", "nu", "nv"),
 )
 
 # the kernel's inputs as records (numba passes a namedtuple of arrays as one argument; its

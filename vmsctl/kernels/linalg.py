@@ -8,7 +8,7 @@ import numpy as np
 from .jit import jit
 
 __all__ = ["retained", "retained_scalar", "chol", "inv_lower_T", "gram_svd", "matvec",
-           "gain_matvec"]
+           "gain_matvec", "gain_matvec_d", "gain_is_diagonal"]
 
 
 @jit
@@ -92,20 +92,23 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
                 sacc += A[a, c] * A[b, c]
             G[a, b] = sacc
             G[b, a] = sacc
-    if warm:
+    if warm:  # (the sums over k row by row: per entry the same terms in the same order)
         for a in range(n):  # T = G U
             for b in range(n):
-                sacc = 0.0
-                for k in range(n):
-                    sacc += G[a, k] * U[k, b]
-                T[a, b] = sacc
+                T[a, b] = 0.0
+            for k in range(n):
+                gak = G[a, k]
+                for b in range(n):
+                    T[a, b] += gak * U[k, b]
         for a in range(n):  # G = U^T T (symmetric)
             for b in range(a + 1):
-                sacc = 0.0
-                for k in range(n):
-                    sacc += U[k, a] * T[k, b]
-                G[a, b] = sacc
-                G[b, a] = sacc
+                G[a, b] = 0.0
+            for k in range(n):
+                uka = U[k, a]
+                for b in range(a + 1):
+                    G[a, b] += uka * T[k, b]
+            for b in range(a):
+                G[b, a] = G[a, b]
     else:
         for a in range(n):
             for b in range(n):
@@ -126,17 +129,22 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
                     t = -1.0 / (-theta + np.sqrt(1.0 + theta * theta))
                 cs = 1.0 / np.sqrt(1.0 + t * t)
                 sn = cs * t
-                # G <- R^T G R with R the (p, q) rotation [[c, s], [-s, c]]
+                # G <- R^T G R with R the (p, q) rotation [[c, s], [-s, c]]: columns p, q
+                # (G R), then rows p, q (R^T (G R)). G stays exactly symmetric (it starts
+                # so), so off p, q the rows' entries are the columns' (the same operations
+                # on the same operands): copied; only the new G_pp, G_qq are computed.
                 for k in range(n):
                     gkp = G[k, p]
                     gkq = G[k, q]
                     G[k, p] = cs * gkp - sn * gkq
                     G[k, q] = sn * gkp + cs * gkq
+                gpp = cs * G[p, p] - sn * G[q, p]
+                gqq = sn * G[p, q] + cs * G[q, q]
                 for k in range(n):
-                    gpk = G[p, k]
-                    gqk = G[q, k]
-                    G[p, k] = cs * gpk - sn * gqk
-                    G[q, k] = sn * gpk + cs * gqk
+                    G[p, k] = G[k, p]
+                    G[q, k] = G[k, q]
+                G[p, p] = gpp
+                G[q, q] = gqq
                 G[p, q] = 0.0
                 G[q, p] = 0.0
                 for k in range(n):
@@ -167,11 +175,14 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
             U[i, jj] = Ucp[i, j]
         if sj > 0.0:
             inv = 1.0 / sj
+            for c in range(d):  # row by row of A (contiguous), per entry the order over i
+                Vt[jj, c] = 0.0
+            for i in range(n):
+                uij = Ucp[i, j]
+                for c in range(d):
+                    Vt[jj, c] += uij * A[i, c]
             for c in range(d):
-                sacc = 0.0
-                for i in range(n):
-                    sacc += Ucp[i, j] * A[i, c]
-                Vt[jj, c] = sacc * inv
+                Vt[jj, c] *= inv
         else:
             for c in range(d):
                 Vt[jj, c] = 0.0
@@ -191,20 +202,37 @@ def matvec(A, x, y):
 
 
 @jit
+def gain_is_diagonal(K):
+    """Whether the gain matrix K has no nonzero entry off its diagonal (counted with
+    branch-free integer sums, which LLVM vectorises)."""
+    m = K.shape[0]
+    nz = 0
+    for a in range(m):
+        for b in range(m):
+            nz += 1 if K[a, b] != 0.0 else 0
+        nz -= 1 if K[a, a] != 0.0 else 0
+    return nz == 0
+
+
+@jit
+def gain_matvec_d(K, diag, x, y):
+    """:func:`gain_matvec` with K's diagonality (:func:`gain_is_diagonal`) known."""
+    m = x.shape[0]
+    bad = 0
+    for a in range(m):  # a NaN or inf in x (abs(x) <= max float is False for both)
+        bad += 0 if abs(x[a]) <= 1.7976931348623157e308 else 1
+    if not diag or bad != 0:
+        matvec(K, x, y)
+        return
+    for a in range(m):
+        y[a] = 0.0 + K[a, a] * x[a]
+
+
+@jit
 def gain_matvec(K, x, y):
     """y = K x for a gain matrix K (m x m; :func:`vmsctl.hierarchy.block_gain` makes them
     diagonal), bit for bit :func:`matvec`: where K is diagonal and x finite, every
     off-diagonal term of a row's sum is a signed zero, so the sum 0.0 + ... is exactly
     0.0 + K_aa x_a (m products instead of m^2); otherwise (a full K, or a NaN/inf in x that
     0 * x would spread to every row) the full sums."""
-    m = x.shape[0]
-    full = False
-    for a in range(m):
-        full |= not np.isfinite(x[a])
-        for b in range(m):
-            full |= (K[a, b] != 0.0) and (a != b)
-    if full:
-        matvec(K, x, y)
-        return
-    for a in range(m):
-        y[a] = 0.0 + K[a, a] * x[a]
+    gain_matvec_d(K, gain_is_diagonal(K), x, y)

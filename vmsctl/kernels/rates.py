@@ -108,26 +108,37 @@ def block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd
             Lb[a, b] = Lam[o + a, o + b]
     np.dot(Xdc, Xp, Zc)  # Z = X_dot X^+
     np.dot(Lb, Xdc, Qc)  # Q^T = Lambda_i X_dot
-    np.dot(Xr, Qc.T, XQ)  # X Q
-    # H = Z^T (I - Pi_U) - Z - X Q
+    # X Q = Xr (Q^T)^T with Q (d x n) copied out (into Q2's slot, free until E below): a
+    # plain product is OpenBLAS's small kernel, the same sums bit for bit as the general
+    # path a transposed factor takes (see decompose.decompose_with_rates)
+    QcT = view_n(ws, wl, W.Q2, d, n)
+    for c in range(d):
+        for a in range(n):
+            QcT[c, a] = Qc[a, c]
+    np.dot(Xr, QcT, XQ)  # X Q
+    # H = Z^T (I - Pi_U) - Z - X Q; the sums over j row by row (per entry the same order)
     for a in range(n):
         for b in range(n):
-            sacc = Zc[b, a]
-            for j in range(n):
-                sacc -= Zc[j, a] * proj[o + j, o + b]
-            Hc[a, b] = sacc - Zc[a, b] - XQ[a, b]
+            Hc[a, b] = Zc[b, a]
+        for j in range(n):
+            zja = Zc[j, a]
+            for b in range(n):
+                Hc[a, b] -= zja * proj[o + j, o + b]
+        for b in range(n):
+            Hc[a, b] = Hc[a, b] - Zc[a, b] - XQ[a, b]
     # X^+_dot = X^+ H + Q
     np.dot(Xp, Hc, Xpd)
     for c in range(d):
         for b in range(n):
-            Ainvd[c, o + b] = Xpd[c, b] + Qc[b, c]
+            Ainvd[c, o + b] = Xpd[c, b] + QcT[c, b]
     # Pi_U_dot = (I - Pi_U) Z + ((I - Pi_U) Z)^T
     for a in range(n):
         for b in range(n):
-            sacc = Zc[a, b]
-            for j in range(n):
-                sacc -= proj[o + a, o + j] * Zc[j, b]
-            B[a, b] = sacc
+            B[a, b] = Zc[a, b]
+        for j in range(n):
+            paj = proj[o + a, o + j]
+            for b in range(n):
+                B[a, b] -= paj * Zc[j, b]
     for a in range(n):
         for b in range(n):
             projd[o + a, o + b] = B[a, b] + B[b, a]

@@ -10,7 +10,7 @@ import numpy as np
 from .jacobians import dof_rates, jac_rows, jacdot_rows
 from .jit import jit
 from .layout import W, view1, view2
-from .linalg import gain_matvec
+from .linalg import gain_is_diagonal, gain_matvec_d
 
 __all__ = ["TASK_JOINT", "TASK_POS", "TASK_ORI", "TASK_POSE", "REF_CONST", "REF_SIN",
            "stack", "reference_velocity"]
@@ -247,12 +247,15 @@ def _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, K
                     sd -= Jd[o + a, c] * z[c] + J[o + a, c] * zd[c]
                 y[o + a] = s
                 yd[o + a] = sd
-            for a in range(n):
-                ya = y[o + a]
-                yda = yd[o + a]
-                for c in range(d):
-                    z[c] += Jp[c, o + a] * ya
-                    zd[c] += Jpd[c, o + a] * ya + Jp[c, o + a] * yda
+            for c in range(d):  # row c of Jp, Jpd contiguous; per z[c] the order over a
+                zc = z[c]
+                zdc = zd[c]
+                for a in range(n):
+                    ya = y[o + a]
+                    zc += Jp[c, o + a] * ya
+                    zdc += Jpd[c, o + a] * ya + Jp[c, o + a] * yd[o + a]
+                z[c] = zc
+                zd[c] = zdc
     for a in range(m):
         sacc = -xd[a]
         for c in range(d):
@@ -268,8 +271,9 @@ def _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, K
                 sd += projd[o + a, o + b] * err[o + b] + proj[o + a, o + b] * ed[o + b]
             pe[o + a] = s
             ped[o + a] = sd
-    gain_matvec(Kp, pe, kpe)
-    gain_matvec(Kp, ped, kped)
+    dk = gain_is_diagonal(Kp)
+    gain_matvec_d(Kp, dk, pe, kpe)
+    gain_matvec_d(Kp, dk, ped, kped)
     for i in range(r):
         o, n = offs[i], dims[i]
         for a in range(n):
