@@ -62,12 +62,14 @@ def fused_evaluate(par, tab, st, t, buf):
         for c in range(nv):
             Mh[a, c] = s_I * M0[a, c]
     model_terms(tab, ip[IP_GRAVITY], fsc[5:8], st, Ch, g, D, ws, wl)
-    for a in range(nv):  # M_hat_dot = s_I (C + C^T) (4b), from the plant's C before scaling
-        for c in range(nv):  # (x + y == y + x exactly: Md is exactly symmetric)
-            Md[a, c] = s_I * (Ch[a, c] + Ch[c, a])
-    for a in range(nv):
-        for c in range(nv):
-            Ch[a, c] *= s_C
+    for a in range(nv):  # M_hat_dot = s_I (C + C^T) (4b), from the plant's C before scaling,
+        for c in range(a, nv):  # by pairs (a, c), (c, a): x + y == y + x exactly
+            cac, cca = Ch[a, c], Ch[c, a]
+            md = s_I * (cac + cca)
+            Md[a, c] = md
+            Md[c, a] = md
+            Ch[a, c] = cac * s_C
+            Ch[c, a] = cca * s_C
 
     if view1(ws, wl, W.tsp)[0] != 0.0:  # a task-space baseline (taskspace.py): the task
         stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl)  # stack, the law, no hierarchy

@@ -129,14 +129,11 @@ def task_force(par, rk, out, ol, ws, wl):
                 for b in range(n):
                     sa += KJ[c, o + b] * (vr[o + b] - vx[o + b])
                 Xi[c] = sa
-            for a in range(n):  # (ps: scratch here, written below)
-                ps[o + a] = 0.0
-            for c in range(nv):
-                xic = Xi[c]
-                for a in range(n):
-                    ps[o + a] += Jp[c, o + a] * xic
             for a in range(n):
-                F[o + a] += ps[o + a]
+                sacc = 0.0
+                for c in range(nv):
+                    sacc += Jp[c, o + a] * Xi[c]
+                F[o + a] += sacc
     # + Lambda vr_dot - K_d s - K_s phi(s), K_x = P K'_x P
     for i in range(r):
         o, n = offs[i], dims[i]

@@ -92,23 +92,20 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
                 sacc += A[a, c] * A[b, c]
             G[a, b] = sacc
             G[b, a] = sacc
-    if warm:  # (the sums over k row by row: per entry the same terms in the same order)
+    if warm:
         for a in range(n):  # T = G U
             for b in range(n):
-                T[a, b] = 0.0
-            for k in range(n):
-                gak = G[a, k]
-                for b in range(n):
-                    T[a, b] += gak * U[k, b]
+                sacc = 0.0
+                for k in range(n):
+                    sacc += G[a, k] * U[k, b]
+                T[a, b] = sacc
         for a in range(n):  # G = U^T T (symmetric)
             for b in range(a + 1):
-                G[a, b] = 0.0
-            for k in range(n):
-                uka = U[k, a]
-                for b in range(a + 1):
-                    G[a, b] += uka * T[k, b]
-            for b in range(a):
-                G[b, a] = G[a, b]
+                sacc = 0.0
+                for k in range(n):
+                    sacc += U[k, a] * T[k, b]
+                G[a, b] = sacc
+                G[b, a] = sacc
     else:
         for a in range(n):
             for b in range(n):

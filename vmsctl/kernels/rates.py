@@ -116,16 +116,13 @@ def block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd
         for a in range(n):
             QcT[c, a] = Qc[a, c]
     np.dot(Xr, QcT, XQ)  # X Q
-    # H = Z^T (I - Pi_U) - Z - X Q; the sums over j row by row (per entry the same order)
+    # H = Z^T (I - Pi_U) - Z - X Q
     for a in range(n):
         for b in range(n):
-            Hc[a, b] = Zc[b, a]
-        for j in range(n):
-            zja = Zc[j, a]
-            for b in range(n):
-                Hc[a, b] -= zja * proj[o + j, o + b]
-        for b in range(n):
-            Hc[a, b] = Hc[a, b] - Zc[a, b] - XQ[a, b]
+            sacc = Zc[b, a]
+            for j in range(n):
+                sacc -= Zc[j, a] * proj[o + j, o + b]
+            Hc[a, b] = sacc - Zc[a, b] - XQ[a, b]
     # X^+_dot = X^+ H + Q
     np.dot(Xp, Hc, Xpd)
     for c in range(d):
@@ -134,11 +131,10 @@ def block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd
     # Pi_U_dot = (I - Pi_U) Z + ((I - Pi_U) Z)^T
     for a in range(n):
         for b in range(n):
-            B[a, b] = Zc[a, b]
-        for j in range(n):
-            paj = proj[o + a, o + j]
-            for b in range(n):
-                B[a, b] -= paj * Zc[j, b]
+            sacc = Zc[a, b]
+            for j in range(n):
+                sacc -= proj[o + a, o + j] * Zc[j, b]
+            B[a, b] = sacc
     for a in range(n):
         for b in range(n):
             projd[o + a, o + b] = B[a, b] + B[b, a]

@@ -247,15 +247,12 @@ def _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, K
                     sd -= Jd[o + a, c] * z[c] + J[o + a, c] * zd[c]
                 y[o + a] = s
                 yd[o + a] = sd
-            for c in range(d):  # row c of Jp, Jpd contiguous; per z[c] the order over a
-                zc = z[c]
-                zdc = zd[c]
-                for a in range(n):
-                    ya = y[o + a]
-                    zc += Jp[c, o + a] * ya
-                    zdc += Jpd[c, o + a] * ya + Jp[c, o + a] * yd[o + a]
-                z[c] = zc
-                zd[c] = zdc
+            for a in range(n):
+                ya = y[o + a]
+                yda = yd[o + a]
+                for c in range(d):
+                    z[c] += Jp[c, o + a] * ya
+                    zd[c] += Jpd[c, o + a] * ya + Jp[c, o + a] * yda
     for a in range(m):
         sacc = -xd[a]
         for c in range(d):
