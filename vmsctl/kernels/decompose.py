@@ -341,7 +341,7 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
                 uaj = US[a, j]
                 for c in range(d):
                     Jtr[o + a, c] += uaj * Vt[j, c]
-            for b in range(n):
+            for b in range(a + 1):  # symmetric: U_aj U_bj == U_bj U_aj, entry (b, a) is (a, b)
                 s1 = 0.0
                 s2 = 0.0
                 for j in range(k):
@@ -350,6 +350,8 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
                     s2 += uu
                 proj[o + a, o + b] = s2
                 Lam[o + a, o + b] = s1
+                proj[o + b, o + a] = s2
+                Lam[o + b, o + a] = s1
         block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
                     Xd, Qd, Yw, Bw, Hw, ws, wl)
         np.dot(Vt[:k].T, Vt[:k], E1)  # V_k V_k^T

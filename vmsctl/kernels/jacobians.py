@@ -5,12 +5,15 @@ to 1e-12), and from them the body sums C (Coriolis), g (gravity minus buoyancy) 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .jit import jit
 from .layout import W, view2
 
-__all__ = ["jac_rows", "jacdot_rows", "dof_rates", "jac_point", "jacdot_point", "model_terms"]
+__all__ = ["jac_rows", "jacdot_rows", "jac_jacdot_rows", "dof_rates", "jac_point",
+           "jacdot_point", "model_terms"]
 
 
 @jit
@@ -98,6 +101,51 @@ def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, cdd, cdof, cvel, subtr
 
 
 @jit
+def jac_jacdot_rows(pts, pi, body, lastdof, root, dof_parent, cdd, cdof, cvel, subtree_com,
+                    J, rj, Jd, rd):
+    """:func:`jac_rows` into J[rj:rj+6] and :func:`jacdot_rows` into Jd[rd:rd+6] of the same
+    point in one walk of its chain (the same operations on every entry)."""
+    nv = J.shape[1]
+    for a in range(6):
+        for c in range(nv):
+            J[rj + a, c] = 0.0
+    for a in range(6):
+        for c in range(nv):
+            Jd[rd + a, c] = 0.0
+    o0 = pts[pi, 0] - subtree_com[root, 0]
+    o1 = pts[pi, 1] - subtree_com[root, 1]
+    o2 = pts[pi, 2] - subtree_com[root, 2]
+    w0, w1, w2 = cvel[body, 0], cvel[body, 1], cvel[body, 2]
+    p3 = cvel[body, 3] - (o1 * w2 - o2 * w1)
+    p4 = cvel[body, 4] - (o2 * w0 - o0 * w2)
+    p5 = cvel[body, 5] - (o0 * w1 - o1 * w0)
+    i = lastdof
+    while i >= 0:
+        c0, c1, c2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
+        J[rj + 3, i] = c0
+        J[rj + 4, i] = c1
+        J[rj + 5, i] = c2
+        J[rj, i] = cdof[i, 3] + (c1 * o2 - c2 * o1)
+        J[rj + 1, i] = cdof[i, 4] + (c2 * o0 - c0 * o2)
+        J[rj + 2, i] = cdof[i, 5] + (c0 * o1 - c1 * o0)
+        cd0, cd1, cd2 = cdd[i, 0], cdd[i, 1], cdd[i, 2]
+        cd3, cd4, cd5 = cdd[i, 3], cdd[i, 4], cdd[i, 5]
+        Jd[rd + 3, i] += cd0
+        Jd[rd + 4, i] += cd1
+        Jd[rd + 5, i] += cd2
+        t10 = cd1 * o2 - cd2 * o1
+        t11 = cd2 * o0 - cd0 * o2
+        t12 = cd0 * o1 - cd1 * o0
+        t20 = c1 * p5 - c2 * p4
+        t21 = c2 * p3 - c0 * p5
+        t22 = c0 * p4 - c1 * p3
+        Jd[rd, i] += cd3 + t10 + t20
+        Jd[rd + 1, i] += cd4 + t11 + t21
+        Jd[rd + 2, i] += cd5 + t12 + t22
+        i = dof_parent[i]
+
+
+@jit
 def jac_point(point, lastdof, root, dof_parent, cdof, subtree_com, jp, jr):
     """mj_jac: jp, jr (3 x nv) of a world point attached to a body (its last chain dof)."""
     out = np.empty((6, jp.shape[1]))
@@ -162,12 +210,16 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
     dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd)
     for a in range(nv):
         g[a] = 0.0
-    for bi in range(nb):
+    for bi in range(nb):  # the bodies' COM Jacobians (P unscaled yet: _damping_rows reads it)
         b, last, root = bodies[bi, 0], bodies[bi, 1], bodies[bi, 2]
+        jac_jacdot_rows(xipos, b, b, last, root, dof_parent, cdd, cdof, cvel, subtree_com,
+                        P, 6 * bi, Q, 6 * bi)
+    _damping_rows(bodies, dof_parent, geoms, gfp, boxes, bxfp, xipos, cdof, subtree_com,
+                  geom_xpos, P, S)
+    for bi in range(nb):
+        b, last = bodies[bi, 0], bodies[bi, 1]
         mass = bfp[bi, 0]
         o = 6 * bi
-        jac_rows(xipos, b, last, root, dof_parent, cdof, subtree_com, P, o)
-        jacdot_rows(xipos, b, b, last, root, dof_parent, cdd, cdof, cvel, subtree_com, Q, o)
         # world inertia R diag(I) R^T and [w]x Iw
         for a in range(3):
             for c in range(3):
@@ -208,25 +260,53 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
             P[o + 1, c] *= mass
             P[o + 2, c] *= mass
     np.dot(P.T, Q, C)
-    # linear damping: geoms (ellipsoid model) at their centres, boxes at the body COM
+    np.dot(S.T, S, D)
+
+
+@jit
+def _same_point(pts, pi, xipos, b):
+    """Whether pts[pi] is xipos[b] bit for bit (equal, and equal signs: -0.0 is not +0.0)."""
+    for k in range(3):
+        x, y = pts[pi, k], xipos[b, k]
+        if not (x == y and math.copysign(1.0, x) == math.copysign(1.0, y)):
+            return False
+    return True
+
+
+@jit
+def _damping_rows(bodies, dof_parent, geoms, gfp, boxes, bxfp, xipos, cdof, subtree_com,
+                  geom_xpos, P, S):
+    """S's rows (linear damping, :func:`model_terms_ws`): geoms (ellipsoid model) at their
+    centres, boxes at the body COM, [sqrt(b_lin) Jp; sqrt(b_ang) Jr]. A point that is its
+    body's COM bit for bit (the boxes; on the AIAUV half the geoms) copies the body's
+    unscaled rows of P, which :func:`jac_rows` would recompute to the same bits."""
+    nb = bodies.shape[0]
+    nv = S.shape[1]
     ng = geoms.shape[0]
     nx = boxes.shape[0]
     for gi in range(ng + nx):
         o = 6 * gi
         if gi < ng:
+            pts, pi, body = geom_xpos, geoms[gi, 0], geoms[gi, 1]
             last, root = geoms[gi, 2], geoms[gi, 3]
             bl, ba = gfp[gi, 0], gfp[gi, 1]
-            jac_rows(geom_xpos, geoms[gi, 0], last, root, dof_parent, cdof, subtree_com,
-                     S, o)
         else:
+            pts, pi, body = xipos, boxes[gi - ng, 0], boxes[gi - ng, 1]
             last, root = boxes[gi - ng, 2], boxes[gi - ng, 3]
             bl, ba = bxfp[gi - ng, 0], bxfp[gi - ng, 1]
-            jac_rows(xipos, boxes[gi - ng, 0], last, root, dof_parent, cdof, subtree_com,
-                       S, o)
+        src = -1
+        for bi in range(nb):
+            if bodies[bi, 0] == body and bodies[bi, 1] == last and bodies[bi, 2] == root:
+                src = bi
+                break
+        if src >= 0 and _same_point(pts, pi, xipos, body):
+            for a in range(6):
+                for c in range(nv):
+                    S[o + a, c] = P[6 * src + a, c]
+        else:
+            jac_rows(pts, pi, last, root, dof_parent, cdof, subtree_com, S, o)
         sl, sa = np.sqrt(bl), np.sqrt(ba)
         for c in range(last + 1):
             for a in range(3):
                 S[o + a, c] *= sl
                 S[o + 3 + a, c] *= sa
-    np.dot(S.T, S, D)
-

@@ -144,10 +144,7 @@ def block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd
         for c in range(d):
             Q2[a, c] = Xdc[a, c] - Q2[a, c]
     np.dot(Xp, Q2, Ec)
-    for a in range(d):
-        for c in range(a, d):
-            e = Ec[a, c] + Ec[c, a]
-            Ptd[a, c] -= e
-            if c != a:
-                Ptd[c, a] -= e
+    for a in range(d):  # every entry once, row by row (x + y == y + x: E + E^T exactly
+        for c in range(d):  # symmetric, as the pairs (a, c), (c, a) gave it)
+            Ptd[a, c] -= Ec[a, c] + Ec[c, a]
 

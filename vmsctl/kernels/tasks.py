@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jacobians import dof_rates, jac_rows, jacdot_rows
+from .jacobians import dof_rates, jac_jacdot_rows
 from .jit import jit
 from .layout import W, view1, view2
 from .linalg import gain_is_diagonal, gain_matvec_d
@@ -118,10 +118,8 @@ def _stack_ws(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent
             _ref_vel(refk, tfp, ti, t, xd, row, 1)
             _ref_acc(refk, tfp, ti, t, xdd, row, 1)
             continue
-        jac_rows(site_xpos, idx, tasks[ti, 4], tasks[ti, 5], dof_parent, cdof,
-                   subtree_com, jw, 0)
-        jacdot_rows(site_xpos, idx, tasks[ti, 3], tasks[ti, 4], tasks[ti, 5], dof_parent,
-                    cdd, cdof, cvel, subtree_com, jwd, 0)
+        jac_jacdot_rows(site_xpos, idx, tasks[ti, 3], tasks[ti, 4], tasks[ti, 5],
+                        dof_parent, cdd, cdof, cvel, subtree_com, jw, 0, jwd, 0)
         ro = row
         if kind == TASK_POS or kind == TASK_POSE:
             _ref_eval(refk, tfp, ti, t, sw, 0, 3)
