@@ -136,11 +136,13 @@ def write_json_atomic(path: Path, obj: dict) -> None:
 
 def _write_timeseries(path: Path, series) -> None:
     """``timeseries.csv.gz``: ``series`` (a :class:`vmsctl.timeseries.TimeSeries`, or a
-    DataFrame) as ``DataFrame.to_csv(index=False)`` text, gzip-compressed."""
+    DataFrame) as ``DataFrame.to_csv(index=False)`` text, gzip-compressed at level 1 (a 20 s
+    paper job's 2.5 MB of text: 0.03 s and 1.09 MB, against 0.15 s and 1.01 MB at level 6;
+    issue 17)."""
     import gzip
 
     text = series.to_csv() if hasattr(series, "rows") else series.to_csv(index=False)
-    write_atomic(path, gzip.compress(text.encode("utf-8"), compresslevel=6, mtime=0))
+    write_atomic(path, gzip.compress(text.encode("utf-8"), compresslevel=1, mtime=0))
 
 
 def _write_frames(path: Path, frames: dict | None) -> None:

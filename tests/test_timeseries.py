@@ -26,6 +26,27 @@ def test_regular_rows_are_written_as_pandas_writes_them():
     assert ts.to_csv() == _pandas_csv(rows)
 
 
+def test_floats_of_every_magnitude_are_written_as_pandas_writes_them():
+    """The float writer (Python's repr) against pandas on 20000 doubles from random bit
+    patterns (every exponent, subnormals, NaN payloads, infinities) and numbers near the
+    positional/scientific switch."""
+    import numpy as np
+
+    bits = np.random.default_rng(17).integers(0, 2**63, 20000, dtype=np.uint64)
+    bits[::2] |= np.uint64(1 << 63)  # negative half
+    vals = bits.view(np.float64).tolist()
+    vals += [1e16, 9999999999999998.0, 1e15, 1e-4, 1e-5, 5e-324, 1.7976931348623157e308,
+             123456789012345678.0, -0.0]
+    rows = [{"k": k, "x": v} for k, v in enumerate(vals)]
+    ts = TimeSeries(rows)
+    assert ts._fast_csv() is not None
+    assert ts.to_csv() == _pandas_csv(rows)
+    # one column: pandas writes a NaN as '""' (an empty line would be no row): pandas' own way
+    lone = [{"x": v} for v in (1.0, math.nan)]
+    assert TimeSeries(lone)._fast_csv() is None
+    assert TimeSeries(lone).to_csv() == _pandas_csv(lone)
+
+
 @pytest.mark.parametrize("rows", [
     [{"t": 0.0, "a": 1.0}, {"t": 1.0, "b": 2.0}],  # keys differ between rows
     [{"t": 0.0, "a": 1}, {"t": 1.0, "a": 2.5}],  # int and float in one column

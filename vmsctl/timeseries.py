@@ -3,8 +3,9 @@
 The closed loop (:mod:`vmsctl.simulate`) appends one dict per recorded step. A job only needs
 those rows as ``timeseries.csv.gz``, so :meth:`TimeSeries.to_csv` writes them directly, with
 the bytes ``pandas.DataFrame(rows).to_csv(index=False)`` gives (held equal by
-``tests/test_timeseries.py``): a float column as numpy's shortest round-trip text
-(``ndarray.astype(str)``, what pandas does for float64), NaN as an empty field, an int column
+``tests/test_timeseries.py``): a float column as the shortest round-trip text (Python's
+``repr``, the same text as numpy's ``ndarray.astype(str)`` that pandas writes for float64),
+NaN as an empty field, an int column
 as ``str(int)``, a bool column as ``True``/``False``. Rows of other shapes (keys differing
 between rows, mixed types in a column, names that would need quoting) go through pandas
 itself, so the file is always what pandas would write. :attr:`TimeSeries.frame` is the
@@ -15,8 +16,6 @@ imports pandas.
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
-
-import numpy as np
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -98,6 +97,8 @@ class TimeSeries:
             if text is None:
                 return None
             cols.append(text)
+        if len(cols) == 1 and "" in cols[0]:  # pandas quotes a lone empty field ('""')
+            return None
         header = ",".join(str(k) for k in keys)
         body = "\n".join(",".join(fields) for fields in zip(*cols, strict=True))
         return header + "\n" + body + "\n"
@@ -108,13 +109,12 @@ def _column_text(values: list) -> list[str] | None:
     type otherwise (mixed types, None, numpy scalars)."""
     kinds = {type(v) for v in values}
     if kinds == {float}:
-        arr = np.array(values, dtype=np.float64)
-        text = arr.astype(str)
-        nan = np.isnan(arr)
-        if nan.any():
-            text = text.astype(object)
-            text[nan] = ""
-        return text.tolist()
+        # Python's repr of a float is numpy's shortest round-trip text (what pandas writes,
+        # ``ndarray.astype(str)``), at about half its cost; NaN is written as an empty field
+        text = list(map(float.__repr__, values))
+        if "nan" in text:
+            text = ["" if f == "nan" else f for f in text]
+        return text
     if kinds == {int}:
         return [str(v) for v in values]
     if kinds == {bool}:
