@@ -292,11 +292,13 @@ def _schema() -> DictConfig:
     return OmegaConf.structured(ExperimentConf)
 
 
-def _validate(container: dict) -> None:
+def _validate(container: dict) -> DictConfig:
     """Raise ConfigError for what Hydra lets through: keys added with ``+`` that the schema does
-    not know, and a law name not registered in :data:`vmsctl.laws.LAWS`."""
+    not know, and a law name not registered in :data:`vmsctl.laws.LAWS`. Returns the container
+    merged onto the schema (a structured config of :class:`vmsctl.config.ExperimentConf`,
+    which :func:`vmsctl.simulate.to_conf` converts without merging again)."""
     try:
-        OmegaConf.merge(_schema(), container)
+        merged = OmegaConf.merge(_schema(), container)
     except OmegaConfBaseException as exc:
         key = str(getattr(exc, "full_key", None) or "config")
         value = OmegaConf.select(OmegaConf.create(container), key, default=None)
@@ -311,6 +313,7 @@ def _validate(container: dict) -> None:
     name = container.get("controller", {}).get("name")
     if name not in LAWS:
         raise ConfigError("controller.name", name, f"one of {sorted(LAWS)} (vmsctl.laws.LAWS)")
+    return merged
 
 
 def _resolves_to_none(sets: DictConfig, name: str) -> bool:
@@ -408,9 +411,9 @@ def build_experiment(container: dict):
     building raised)."""
     from vmsctl.simulate import Experiment
 
-    _validate(container)
+    merged = _validate(container)
     try:
-        return Experiment(container)
+        return Experiment(merged)
     except VmsctlError:
         raise
     except (ValueError, TypeError) as exc:

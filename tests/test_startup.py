@@ -296,6 +296,26 @@ def test_the_validation_schema_is_the_stored_one_or_converted(monkeypatch):
     assert OmegaConf.get_type(run._schema()) is ExperimentConf
 
 
+@pytest.mark.parametrize("overrides", [
+    ["controller=csma"], ["controller=sta", "plant=uvms", "scenario=uvms"],
+    ["controller=osc", "plant=space", "scenario=space", "sim.record_every=5", "disturbance=waves"],
+    ["controller=smc", "model_error=none", "disturbance=none", "sensing=noisy"],
+])
+def test_the_validated_merge_is_the_experiment_config(overrides):
+    """A job converts its validation's merge onto the schema (one merge per job, not two):
+    the same ExperimentConf as converting the resolved container itself."""
+    from hydra import compose, initialize_config_dir
+
+    import benchmarks
+    import benchmarks.run as run
+    from vmsctl.simulate import to_conf
+
+    with initialize_config_dir(str(benchmarks.CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=overrides)
+    container = run._resolve(cfg)
+    assert to_conf(run._validate(container)) == to_conf(container)
+
+
 def test_git_look_ups_at_once_give_what_one_by_one_give(tmp_path, monkeypatch):
     """provenance's four git commands run at the same time: the outputs of one at a time
     (a failing command and a missing git give None)."""

@@ -55,13 +55,17 @@ PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 # ---------------------------------------------------------------------------- config helpers
 def to_conf(cfg) -> ExperimentConf:
-    """An :class:`ExperimentConf` from a dataclass, dict or DictConfig (types checked)."""
+    """An :class:`ExperimentConf` from a dataclass, dict or DictConfig (types checked; a
+    structured config of ExperimentConf, e.g. ``benchmarks.run._validate``'s merge onto the
+    schema, is converted as it is)."""
     if isinstance(cfg, ExperimentConf):
         return cfg
-    from omegaconf import OmegaConf
+    from omegaconf import DictConfig, OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
     try:
+        if isinstance(cfg, DictConfig) and OmegaConf.get_type(cfg) is ExperimentConf:
+            return OmegaConf.to_object(cfg)
         merged = OmegaConf.merge(OmegaConf.structured(ExperimentConf), cfg)
         return OmegaConf.to_object(merged)
     except OmegaConfBaseException as exc:
