@@ -128,6 +128,45 @@ def test_a_checked_sweep_config_is_handed_to_the_launcher_once(monkeypatch):
     assert Sweeper.validate_batch_is_legal.__module__ == "hydra.plugins.sweeper"
 
 
+def test_config_files_parsed_once_compose_what_hydra_composes(tmp_path):
+    """A sweep's compositions with the config files kept (``config_files_parsed_once``) are
+    Hydra's own, key for key and flag for flag; a kept file is read again once it changed; a
+    composition cannot change what the next one gets; all is restored after."""
+    import shutil
+    import time
+
+    from hydra import compose, initialize_config_dir
+    from hydra._internal.core_plugins.file_config_source import FileConfigSource
+    from omegaconf import OmegaConf
+
+    import benchmarks
+    import benchmarks._hydra_fast as hf
+
+    conf = tmp_path / "conf"
+    shutil.copytree(benchmarks.CONF_DIR, conf)
+    jobs = [["experiment=table2", f"controller={c}"] for c in ("standard", "csma", "smc")]
+    jobs += [["controller=sta", "plant=uvms", "scenario=uvms"], ["controller=csma"]]
+
+    def composed(overrides):
+        cfg = compose("config", overrides=overrides, return_hydra_config=True)
+        return OmegaConf.to_yaml(cfg), OmegaConf.is_struct(cfg), OmegaConf.is_readonly(cfg)
+
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        want = [composed(o) for o in jobs]
+        load = FileConfigSource.load_config
+        with hf.config_files_parsed_once():
+            got = [composed(o) for o in jobs]
+            cfg = compose("config", overrides=["controller=csma"])
+            cfg.controller.name = "changed by a job"  # not what the next composition gets
+            assert composed(["controller=csma"]) == want[-1]
+            paper = conf / "scenario" / "paper.yaml"
+            time.sleep(0.01)
+            paper.write_text(paper.read_text().replace("duration: 20.0", "duration: 21.0"))
+            assert compose("config").scenario.duration == 21.0
+        assert FileConfigSource.load_config is load
+    assert got == want
+
+
 def test_the_light_cache_load_runs_the_cached_stage_bit_for_bit(tmp_path):
     """In a fresh process the compiled stage comes from numba's cache without numba's context
     refresh (vmsctl._callback._cached_cfunc), and its run equals the Python callback's bit
