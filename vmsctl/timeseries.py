@@ -5,8 +5,7 @@ those rows as ``timeseries.csv.gz``, so :meth:`TimeSeries.to_csv` writes them di
 the bytes ``pandas.DataFrame(rows).to_csv(index=False)`` gives (held equal by
 ``tests/test_timeseries.py``): a float column as the shortest round-trip text (Python's
 ``repr``, the same text as numpy's ``ndarray.astype(str)`` that pandas writes for float64),
-NaN as an empty field, an int column
-as ``str(int)``, a bool column as ``True``/``False``. Rows of other shapes (keys differing
+NaN as an empty field, an int column as ``str(int)``, a bool column as ``True``/``False``. Rows of other shapes (keys differing
 between rows, mixed types in a column, names that would need quoting) go through pandas
 itself, so the file is always what pandas would write. :attr:`TimeSeries.frame` is the
 DataFrame, built (and pandas imported) only when asked for: a job of ``benchmarks.run`` never
@@ -89,34 +88,23 @@ class TimeSeries:
     @staticmethod
     def _csv_text(keys: tuple, columns: list[list]) -> str | None:
         if not columns or not columns[0] \
-                or any(any(c in str(k) for c in _NEEDS_QUOTES) for k in keys):
+                or any(any(c in str(k) for c in _NEEDS_QUOTES) for k in keys) \
+                or not all(map(_regular_column, columns)):
             return None
-        cols = []
-        for values in columns:
-            text = _column_text(values)
-            if text is None:
+        # every field is its value's repr: a float's shortest round-trip text (the same as
+        # numpy's ``ndarray.astype(str)``, which pandas writes for float64), ``str`` of an int,
+        # True/False; written row by row (about half the time of column by column)
+        lines = [",".join(map(repr, row)) for row in zip(*columns, strict=True)]
+        if any("nan" in line for line in lines):  # NaN is an empty field ("nan" is no other
+            if len(columns) == 1:  # field's text); pandas quotes a lone empty one: its way
                 return None
-            cols.append(text)
-        if len(cols) == 1 and "" in cols[0]:  # pandas quotes a lone empty field ('""')
-            return None
-        header = ",".join(str(k) for k in keys)
-        body = "\n".join(",".join(fields) for fields in zip(*cols, strict=True))
-        return header + "\n" + body + "\n"
+            lines = [",".join("" if f == "nan" else f for f in line.split(","))
+                     if "nan" in line else line for line in lines]
+        return ",".join(str(k) for k in keys) + "\n" + "\n".join(lines) + "\n"
 
 
-def _column_text(values: list) -> list[str] | None:
-    """The fields of one column as pandas writes them, or None for a column pandas would
-    type otherwise (mixed types, None, numpy scalars)."""
+def _regular_column(values: list) -> bool:
+    """A column pandas writes as the fast writer does: all Python floats, all ints or all
+    bools (not mixed types, None, numpy scalars)."""
     kinds = {type(v) for v in values}
-    if kinds == {float}:
-        # Python's repr of a float is numpy's shortest round-trip text (what pandas writes,
-        # ``ndarray.astype(str)``), at about half its cost; NaN is written as an empty field
-        text = list(map(float.__repr__, values))
-        if "nan" in text:
-            text = ["" if f == "nan" else f for f in text]
-        return text
-    if kinds == {int}:
-        return [str(v) for v in values]
-    if kinds == {bool}:
-        return ["True" if v else "False" for v in values]
-    return None
+    return len(kinds) == 1 and next(iter(kinds)) in (float, int, bool)
