@@ -3,9 +3,9 @@
 The closed loop (:mod:`vmsctl.simulate`) appends one dict per recorded step. A job only needs
 those rows as ``timeseries.csv.gz``, so :meth:`TimeSeries.to_csv` writes them directly, with
 the bytes ``pandas.DataFrame(rows).to_csv(index=False)`` gives (held equal by
-``tests/test_timeseries.py``): a float column as numpy's shortest round-trip text
-(``ndarray.astype(str)``, what pandas does for float64), NaN as an empty field, an int column
-as ``str(int)``, a bool column as ``True``/``False``. Rows of other shapes (keys differing
+``tests/test_timeseries.py``): a float column as the shortest round-trip text (Python's
+``repr``, the same text as numpy's ``ndarray.astype(str)`` that pandas writes for float64),
+NaN as an empty field, an int column as ``str(int)``, a bool column as ``True``/``False``. Rows of other shapes (keys differing
 between rows, mixed types in a column, names that would need quoting) go through pandas
 itself, so the file is always what pandas would write. :attr:`TimeSeries.frame` is the
 DataFrame, built (and pandas imported) only when asked for: a job of ``benchmarks.run`` never
@@ -15,8 +15,6 @@ imports pandas.
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
-
-import numpy as np
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -90,33 +88,23 @@ class TimeSeries:
     @staticmethod
     def _csv_text(keys: tuple, columns: list[list]) -> str | None:
         if not columns or not columns[0] \
-                or any(any(c in str(k) for c in _NEEDS_QUOTES) for k in keys):
+                or any(any(c in str(k) for c in _NEEDS_QUOTES) for k in keys) \
+                or not all(map(_regular_column, columns)):
             return None
-        cols = []
-        for values in columns:
-            text = _column_text(values)
-            if text is None:
+        # every field is its value's repr: a float's shortest round-trip text (the same as
+        # numpy's ``ndarray.astype(str)``, which pandas writes for float64), ``str`` of an int,
+        # True/False; written row by row (about half the time of column by column)
+        lines = [",".join(map(repr, row)) for row in zip(*columns, strict=True)]
+        if any("nan" in line for line in lines):  # NaN is an empty field ("nan" is no other
+            if len(columns) == 1:  # field's text); pandas quotes a lone empty one: its way
                 return None
-            cols.append(text)
-        header = ",".join(str(k) for k in keys)
-        body = "\n".join(",".join(fields) for fields in zip(*cols, strict=True))
-        return header + "\n" + body + "\n"
+            lines = [",".join("" if f == "nan" else f for f in line.split(","))
+                     if "nan" in line else line for line in lines]
+        return ",".join(str(k) for k in keys) + "\n" + "\n".join(lines) + "\n"
 
 
-def _column_text(values: list) -> list[str] | None:
-    """The fields of one column as pandas writes them, or None for a column pandas would
-    type otherwise (mixed types, None, numpy scalars)."""
+def _regular_column(values: list) -> bool:
+    """A column pandas writes as the fast writer does: all Python floats, all ints or all
+    bools (not mixed types, None, numpy scalars)."""
     kinds = {type(v) for v in values}
-    if kinds == {float}:
-        arr = np.array(values, dtype=np.float64)
-        text = arr.astype(str)
-        nan = np.isnan(arr)
-        if nan.any():
-            text = text.astype(object)
-            text[nan] = ""
-        return text.tolist()
-    if kinds == {int}:
-        return [str(v) for v in values]
-    if kinds == {bool}:
-        return ["True" if v else "False" for v in values]
-    return None
+    return len(kinds) == 1 and next(iter(kinds)) in (float, int, bool)
