@@ -128,6 +128,10 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
             for b in range(n):
                 U[a, b] = 0.0
             U[a, a] = 1.0
+    UT = Ucp  # U^T during the sweeps (rows contiguous)
+    for a in range(n):
+        for b in range(n):
+            UT[a, b] = U[b, a]
     for _sweep in range(60):
         rotated = False
         for p in range(n - 1):
@@ -143,31 +147,35 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
                     t = -1.0 / (-theta + np.sqrt(1.0 + theta * theta))
                 cs = 1.0 / np.sqrt(1.0 + t * t)
                 sn = cs * t
-                # G <- R^T G R with R the (p, q) rotation [[c, s], [-s, c]]: columns p, q
-                # (G R), then rows p, q (R^T (G R)). G stays exactly symmetric (it starts
-                # so), so off p, q the rows' entries are the columns' (the same operations
-                # on the same operands): copied; only the new G_pp, G_qq are computed.
+                # G <- R^T G R with R the (p, q) rotation [[c, s], [-s, c]]. G stays exactly
+                # symmetric (it starts so), so the columns' update G R equals the rows'
+                # (the same operations on the same operands): rows p, q (contiguous), copied
+                # to the columns; then the new G_pp, G_qq. U's columns as rows of U^T (in
+                # Ucp during the sweeps).
                 for k in range(n):
-                    gkp = G[k, p]
-                    gkq = G[k, q]
-                    G[k, p] = cs * gkp - sn * gkq
-                    G[k, q] = sn * gkp + cs * gkq
-                gpp = cs * G[p, p] - sn * G[q, p]
-                gqq = sn * G[p, q] + cs * G[q, q]
+                    gpk = G[p, k]
+                    gqk = G[q, k]
+                    G[p, k] = cs * gpk - sn * gqk
+                    G[q, k] = sn * gpk + cs * gqk
+                gpp = cs * G[p, p] - sn * G[p, q]
+                gqq = sn * G[q, p] + cs * G[q, q]
                 for k in range(n):
-                    G[p, k] = G[k, p]
-                    G[q, k] = G[k, q]
+                    G[k, p] = G[p, k]
+                    G[k, q] = G[q, k]
                 G[p, p] = gpp
                 G[q, q] = gqq
                 G[p, q] = 0.0
                 G[q, p] = 0.0
                 for k in range(n):
-                    ukp = U[k, p]
-                    ukq = U[k, q]
-                    U[k, p] = cs * ukp - sn * ukq
-                    U[k, q] = sn * ukp + cs * ukq
+                    ukp = UT[p, k]
+                    ukq = UT[q, k]
+                    UT[p, k] = cs * ukp - sn * ukq
+                    UT[q, k] = sn * ukp + cs * ukq
         if not rotated:
             break
+    for a in range(n):
+        for b in range(n):
+            U[a, b] = UT[b, a]
     for i in range(n):
         nrm[i] = np.sqrt(G[i, i]) if G[i, i] > 0.0 else 0.0
     # stable descending order (as argsort(-nrm, kind="mergesort")): insertion sort
@@ -200,8 +208,6 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
         else:
             for c in range(d):
                 Vt[jj, c] = 0.0
-
-
 
 
 @jit
