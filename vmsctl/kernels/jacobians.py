@@ -5,8 +5,6 @@ to 1e-12), and from them the body sums C (Coriolis), g (gravity minus buoyancy) 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .jit import jit
@@ -210,16 +208,12 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
     dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd)
     for a in range(nv):
         g[a] = 0.0
-    for bi in range(nb):  # the bodies' COM Jacobians (P unscaled yet: _damping_rows reads it)
-        b, last, root = bodies[bi, 0], bodies[bi, 1], bodies[bi, 2]
-        jac_jacdot_rows(xipos, b, b, last, root, dof_parent, cdd, cdof, cvel, subtree_com,
-                        P, 6 * bi, Q, 6 * bi)
-    _damping_rows(bodies, dof_parent, geoms, gfp, boxes, bxfp, xipos, cdof, subtree_com,
-                  geom_xpos, P, S)
     for bi in range(nb):
-        b, last = bodies[bi, 0], bodies[bi, 1]
+        b, last, root = bodies[bi, 0], bodies[bi, 1], bodies[bi, 2]
         mass = bfp[bi, 0]
         o = 6 * bi
+        jac_jacdot_rows(xipos, b, b, last, root, dof_parent, cdd, cdof, cvel, subtree_com,
+                        P, o, Q, o)
         # world inertia R diag(I) R^T and [w]x Iw
         for a in range(3):
             for c in range(3):
@@ -255,58 +249,29 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
             g0, g1, g2 = gvec[0], gvec[1], gvec[2]
             for c in range(last + 1):
                 g[c] -= wg * (P[o, c] * g0 + P[o + 1, c] * g1 + P[o + 2, c] * g2)
-        for c in range(last + 1):
-            P[o, c] *= mass
-            P[o + 1, c] *= mass
-            P[o + 2, c] *= mass
+        for a in range(3):  # row by row (contiguous)
+            for c in range(last + 1):
+                P[o + a, c] *= mass
     np.dot(P.T, Q, C)
-    np.dot(S.T, S, D)
-
-
-@jit
-def _same_point(pts, pi, xipos, b):
-    """Whether pts[pi] is xipos[b] bit for bit (equal, and equal signs: -0.0 is not +0.0)."""
-    for k in range(3):
-        x, y = pts[pi, k], xipos[b, k]
-        if not (x == y and math.copysign(1.0, x) == math.copysign(1.0, y)):
-            return False
-    return True
-
-
-@jit
-def _damping_rows(bodies, dof_parent, geoms, gfp, boxes, bxfp, xipos, cdof, subtree_com,
-                  geom_xpos, P, S):
-    """S's rows (linear damping, :func:`model_terms_ws`): geoms (ellipsoid model) at their
-    centres, boxes at the body COM, [sqrt(b_lin) Jp; sqrt(b_ang) Jr]. A point that is its
-    body's COM bit for bit (the boxes; on the AIAUV half the geoms) copies the body's
-    unscaled rows of P, which :func:`jac_rows` would recompute to the same bits."""
-    nb = bodies.shape[0]
-    nv = S.shape[1]
+    # linear damping: geoms (ellipsoid model) at their centres, boxes at the body COM
     ng = geoms.shape[0]
     nx = boxes.shape[0]
     for gi in range(ng + nx):
         o = 6 * gi
         if gi < ng:
-            pts, pi, body = geom_xpos, geoms[gi, 0], geoms[gi, 1]
             last, root = geoms[gi, 2], geoms[gi, 3]
             bl, ba = gfp[gi, 0], gfp[gi, 1]
+            jac_rows(geom_xpos, geoms[gi, 0], last, root, dof_parent, cdof, subtree_com,
+                     S, o)
         else:
-            pts, pi, body = xipos, boxes[gi - ng, 0], boxes[gi - ng, 1]
             last, root = boxes[gi - ng, 2], boxes[gi - ng, 3]
             bl, ba = bxfp[gi - ng, 0], bxfp[gi - ng, 1]
-        src = -1
-        for bi in range(nb):
-            if bodies[bi, 0] == body and bodies[bi, 1] == last and bodies[bi, 2] == root:
-                src = bi
-                break
-        if src >= 0 and _same_point(pts, pi, xipos, body):
-            for a in range(6):
-                for c in range(nv):
-                    S[o + a, c] = P[6 * src + a, c]
-        else:
-            jac_rows(pts, pi, last, root, dof_parent, cdof, subtree_com, S, o)
+            jac_rows(xipos, boxes[gi - ng, 0], last, root, dof_parent, cdof, subtree_com,
+                       S, o)
         sl, sa = np.sqrt(bl), np.sqrt(ba)
-        for c in range(last + 1):
-            for a in range(3):
+        for a in range(3):  # row by row (contiguous)
+            for c in range(last + 1):
                 S[o + a, c] *= sl
+            for c in range(last + 1):
                 S[o + 3 + a, c] *= sa
+    np.dot(S.T, S, D)
