@@ -5,11 +5,11 @@ those rows as ``timeseries.csv.gz``, so :meth:`TimeSeries.to_csv` writes them di
 the bytes ``pandas.DataFrame(rows).to_csv(index=False)`` gives (held equal by
 ``tests/test_timeseries.py``): a float column as the shortest round-trip text (Python's
 ``repr``, the same text as numpy's ``ndarray.astype(str)`` that pandas writes for float64),
-NaN as an empty field, an int column as ``str(int)``, a bool column as ``True``/``False``. Rows of other shapes (keys differing
-between rows, mixed types in a column, names that would need quoting) go through pandas
-itself, so the file is always what pandas would write. :attr:`TimeSeries.frame` is the
-DataFrame, built (and pandas imported) only when asked for: a job of ``benchmarks.run`` never
-imports pandas.
+NaN as an empty field, an int column as ``str(int)``, a bool column as ``True``/``False``.
+Rows of other shapes (keys differing between rows, mixed types in a column, names that would
+need quoting) go through pandas itself, so the file is always what pandas would write.
+:attr:`TimeSeries.frame` is the DataFrame, built (and pandas imported) only when asked for: a
+job of ``benchmarks.run`` never imports pandas.
 """
 
 from __future__ import annotations
