@@ -53,7 +53,8 @@ if TYPE_CHECKING:  # pandas is imported where tables are built: every job import
 
 __all__ = ["aggregate", "write_aggregate", "load_jobs", "load_job", "FileCache", "build_table",
            "AggregateCallback", "PAPER_TABLE2", "experiment_keys", "display_value",
-           "FIG1_PANELS", "FIGURE_FILES", "write_figures", "warning_notes", "TABLE_COLUMNS",
+           "FIG1_PANELS", "FIGURE_FILES", "write_figures", "draw_ahead", "expected_jobs",
+           "warning_notes", "TABLE_COLUMNS",
            "METRIC_COLUMNS", "LAW_ORDER", "main"]
 
 LAW_ORDER = ("standard", "hydrodynamic", "smc", "csma")
@@ -352,11 +353,15 @@ def _write_text(path: Path, text: str) -> None:
     write_atomic(path, text.encode("utf-8"))
 
 
-def _save_fig(fig, path: Path) -> None:
+def _save_fig(fig, path: Path, bbox=None) -> None:
+    """``fig`` into ``path`` (PNG at 150 dpi, or PDF), cropped to its tight bbox, or to
+    ``bbox`` where its layout was planned ahead (:func:`benchmarks.figure_layout.save`: the
+    same bytes)."""
+    from benchmarks.figure_layout import save
     from benchmarks.run import write_atomic
 
     buf = io.BytesIO()
-    fig.savefig(buf, format=path.suffix.lstrip("."), dpi=150, bbox_inches="tight")
+    save(fig, buf, path.suffix.lstrip("."), bbox)
     write_atomic(path, buf.getvalue())
 
 
@@ -443,7 +448,14 @@ def _subplots(args: tuple, kwargs: dict):
     return plt.subplots(*args, **kwargs)
 
 
-def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.8):
+#: tight_layout's rect of Figs. 1-2: the top 5 % for the legend and the title
+_PANELS_RECT = (0, 0, 1, 0.95)
+
+
+def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.8,
+                 layout=True):
+    """One panel per ``(column, y label, log)`` of ``panels``, a line per job in each;
+    ``layout=False``: the figure before its ``tight_layout(rect=_PANELS_RECT)``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -473,7 +485,8 @@ def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.
         fig.legend(handles, labs, loc="upper center", ncol=min(4, len(handles)),
                    bbox_to_anchor=(0.5, 1.0), frameon=False)
     fig.suptitle(title, y=1.04)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    if layout:
+        fig.tight_layout(rect=_PANELS_RECT)
     return fig
 
 
@@ -524,20 +537,23 @@ def prepare_figures() -> None:
         _READY.setdefault(_layout_key(args, kwargs), []).append((fig, axes))
 
 
-def _fig1(jobs_ts, labels, sub: str, transient):
+def _fig1(jobs_ts, labels, sub: str, transient, layout=True):
     return _plot_panels(jobs_ts, labels, list(FIG1_PANELS), 2,
-                        "Task errors (cf. Dyrhaug et al. 2023, Fig. 1)" + sub, transient)
+                        "Task errors (cf. Dyrhaug et al. 2023, Fig. 1)" + sub, transient,
+                        layout=layout)
 
 
-def _fig2(jobs_ts, labels, sub: str, transient):
+def _fig2(jobs_ts, labels, sub: str, transient, layout=True):
     return _plot_panels(jobs_ts, labels, [
         ("thrust_l1", "thruster forces,\n1-norm (N)", False),
         ("torque_l1", "joint torques,\n1-norm (N m)", False),
-    ], 2, "Control inputs (cf. Dyrhaug et al. 2023, Fig. 2)" + sub, transient, row_height=3.6)
+    ], 2, "Control inputs (cf. Dyrhaug et al. 2023, Fig. 2)" + sub, transient, row_height=3.6,
+        layout=layout)
 
 
-def _energy_fig(jobs: list[Job], labels, sub: str):
-    """The energy bar chart, ours only (the paper gives no numbers)."""
+def _energy_fig(jobs: list[Job], labels, sub: str, layout=True):
+    """The energy bar chart, ours only (the paper gives no numbers); ``layout=False``: before
+    its ``tight_layout()``."""
     import matplotlib.pyplot as plt
 
     ordered = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
@@ -554,58 +570,155 @@ def _energy_fig(jobs: list[Job], labels, sub: str):
         ax.set_ylabel(f"{key.replace('_', ' ')} ({unit})")
         ax.grid(True, axis="y", alpha=0.3)
     fig.suptitle("Energy proxy sum_k u[k]^2 dt" + sub)
-    fig.tight_layout()
+    if layout:
+        fig.tight_layout()
     return fig
 
 
 #: the figure files, in the order they are written
 FIGURE_FILES = ("fig1.png", "fig1.pdf", "fig2.png", "fig2.pdf", "energy.png")
+#: each figure's name, files and ``tight_layout`` rect (None: the default)
+_FIGURES = {"fig1": (FIGURE_FILES[:2], _PANELS_RECT), "fig2": (FIGURE_FILES[2:4], _PANELS_RECT),
+            "energy": (FIGURE_FILES[4:], None)}
+
+
+def _build(name: str, jobs: list[Job], jobs_ts, labels, sub: str, transient):
+    """Figure ``name`` of :data:`_FIGURES`, before its layout."""
+    if name == "fig1":
+        return _fig1(jobs_ts, labels, sub, transient, layout=False)
+    if name == "fig2":
+        return _fig2(jobs_ts, labels, sub, transient, layout=False)
+    return _energy_fig(jobs, labels, sub, layout=False)
+
+
+def _figure_inputs(jobs: list[Job], cache: FileCache | None = None, jobs_ts=None) -> tuple:
+    """What :func:`_build` draws from: ``(jobs, jobs_ts, labels, subtitle, transient)``."""
+    common = _common_overrides(jobs)
+    if jobs_ts is None:
+        jobs_ts = _timeseries(jobs, cache)
+    return jobs, jobs_ts, _labels(jobs), f"\n{common}" if common else "", _transient(jobs)
+
+
+class _Figures:
+    """The figures of one :func:`write_figures` call, each built on first use, in whichever
+    process asks (a child forked later inherits what is built), and laid out by its layout
+    planned ahead where that still holds (:func:`benchmarks.figure_layout.apply`), else by
+    its ``tight_layout`` as the serial path does."""
+
+    def __init__(self, inputs: tuple, out_dir: Path, ahead: dict | None) -> None:
+        self._inputs, self._out, self._ahead = inputs, out_dir, ahead or {}
+        self._built: dict[str, tuple] = {}  # name -> (figure, crop boxes or None)
+        self._laid: set[str] = set()
+
+    def planned(self, name: str) -> bool:
+        """Build figure ``name``; True if its planned layout holds."""
+        from benchmarks import figure_layout
+
+        if name not in self._built:
+            fig = _build(name, *self._inputs)
+            self._built[name] = (fig, figure_layout.apply(fig, self._ahead.get(name)))
+        return self._built[name][1] is not None
+
+    def saves(self, files) -> list:
+        """``(figure, path, crop box or None)`` per file of ``files``, laid out."""
+        from benchmarks import figure_layout
+
+        out = []
+        for f in files:
+            name = next(n for n, (fs, _) in _FIGURES.items() if f in fs)
+            if not self.planned(name) and name not in self._laid:
+                figure_layout.tight_layout(self._built[name][0], _FIGURES[name][1])
+            self._laid.add(name)
+            fig, boxes = self._built[name]
+            out.append((fig, self._out / f, (boxes or {}).get(Path(f).suffix.lstrip("."))))
+        return out
+
+    def close(self) -> None:
+        import matplotlib.pyplot as plt
+
+        for fig, _ in self._built.values():
+            plt.close(fig)
 
 
 def write_figures(jobs: list[Job], out_dir: Path, cache: FileCache | None = None,
-                  parallel: bool = False) -> list[Path]:
+                  parallel: bool = False, ahead: dict | None = None) -> list[Path]:
     """fig1.png/.pdf, fig2.png/.pdf and energy.png in ``out_dir``; returns the paths.
 
-    ``parallel``: Fig. 2 and the energy chart are drawn in a forked child while this process
-    draws Fig. 1 (and its PDF in another child, :func:`_save_figs`); each figure is the same
-    drawing calls on a figure of its own either way, so the files are the same (PNG bytes
-    equal; tested). Where no child can be started, or it fails, they are drawn here."""
+    ``ahead``: the figures' layouts planned before the last job ended (:func:`draw_ahead`); a
+    figure whose layout key is unchanged is laid out and cropped by its plan: one drawing pass
+    per file instead of four (:mod:`benchmarks.figure_layout`; the same bytes, tested).
+    ``parallel``: the files are drawn in three processes, this one Fig. 1's PNG, a child
+    Fig. 1's PDF, another Fig. 2, the energy chart beside the shorter; else the PDFs in one
+    child (:func:`_save_figs`). Each figure is the same drawing calls on a figure of its own in
+    any process, so the files are the same (PNG bytes equal; tested). Where no child can be
+    started, or one fails, its files are drawn here."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+    figs = _Figures(_figure_inputs(jobs, cache), out_dir, ahead)
+    try:
+        if not parallel:
+            _save_figs(figs.saves(FIGURE_FILES))
+            return [out_dir / f for f in FIGURE_FILES]
+        import matplotlib.backends.backend_pdf  # noqa: F401 - imported once, before the forks
+
+        # Fig. 2 in one process (built once); the energy chart beside Fig. 1's PDF where
+        # Fig. 1's layout was planned (cheap now), else beside Fig. 2 (Fig. 1's layout first)
+        ours, fig2, pdf = ["fig1.png"], ["fig2.png", "fig2.pdf"], ["fig1.pdf"]
+        (pdf if figs.planned("fig1") else fig2).append("energy.png")
+        children = [_fork_files(figs, fig2)]
+        saves = figs.saves(ours)  # laid out before the next fork: its child inherits it
+        children.append(_fork_files(figs, pdf))
+        _save_serially(saves)
+        for pid, files in children:
+            if pid < 0 or not _child_wrote(pid, [out_dir / f for f in files]):
+                _save_serially(figs.saves(files))
+    finally:
+        figs.close()
+    return [out_dir / f for f in FIGURE_FILES]
+
+
+def _fork_files(figs: _Figures, files: list[str]) -> tuple[int, list[str]]:
+    """``files`` drawn in a forked child (its pid, -1 if none started), and ``files``."""
+    return _fork_call(lambda: _save_serially(figs.saves(files)), ", ".join(files)), files
+
+
+def draw_ahead(root: str | Path, pending: str | Path, cache: FileCache | None = None) -> dict:
+    """The layouts of the figures of ``root`` as they will be if the job of ``pending`` (just
+    started, its ``.hydra`` files written) is the last, planned while it runs
+    (:func:`benchmarks.figure_layout.plan`): each figure built from the finished jobs' files
+    and, for the pending job, its label and empty lines (the columns the others have, an
+    energy of 0). ``{figure name: Layout}``; empty where there is nothing to plan.
+    :func:`write_figures` uses a layout only if the finished figure's key is the planned one."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import pandas as pd
 
-    labels = _labels(jobs)
-    jobs_ts = _timeseries(jobs, cache)
-    transient = _transient(jobs)
-    common = _common_overrides(jobs)
-    sub = f"\n{common}" if common else ""
-    paths = [out_dir / name for name in FIGURE_FILES]
+    from benchmarks import figure_layout
 
-    def others() -> list:
-        fig2 = _fig2(jobs_ts, labels, sub, transient)
-        return [(fig2, paths[2]), (fig2, paths[3]),
-                (_energy_fig(jobs, labels, sub), paths[4])]
-
-    child = -1
-    if parallel:
-        import matplotlib.backends.backend_pdf  # noqa: F401 - imported once, before the fork
-
-        child = _fork_call(lambda: _save_serially(others()), "Fig. 2 and the energy chart")
-    fig1 = _fig1(jobs_ts, labels, sub, transient)
-    saves = [(fig1, paths[0]), (fig1, paths[1])]
-    if child < 0:
-        saves += others()
-        _save_figs(saves)
-    else:
-        _save_figs(saves)
-        if not _child_wrote(child, paths[2:]):
-            rest = others()
-            _save_figs(rest)
-            saves += rest
-    for fig in {id(f): f for f, _ in saves}.values():
-        plt.close(fig)
-    return paths
+    jobs = load_jobs(root, cache)
+    target = Path(pending).resolve()
+    job = next((j for j in jobs if j.dir.resolve() == target), None)
+    jobs_ts = [(j, df) for j, df in _timeseries(jobs, cache) if j is not job]
+    if job is None or not jobs_ts:
+        return {}
+    columns = list(dict.fromkeys(c for _, df in jobs_ts for c in df.columns))
+    empty = pd.DataFrame({c: pd.Series(dtype=float) for c in columns})
+    jobs_ts.append((job, empty))
+    jobs_ts.sort(key=lambda p: (_law_rank(p[0].controller), p[0].num))
+    inputs = _figure_inputs(jobs, jobs_ts=jobs_ts)
+    out = {}
+    for name, (files, rect) in _FIGURES.items():
+        fig = _build(name, *inputs)
+        try:
+            out[name] = figure_layout.plan(fig, rect,
+                                           tuple(Path(f).suffix.lstrip(".") for f in files))
+        finally:
+            plt.close(fig)
+    return out
 
 
 def _can_fork() -> bool:
@@ -646,17 +759,18 @@ def _child_wrote(pid: int, paths) -> bool:
 
 
 def _save_serially(saves: list) -> None:
-    for fig, path in saves:
-        _save_fig(fig, path)
+    for fig, path, bbox in saves:
+        _save_fig(fig, path, bbox)
 
 
 def _save_figs(saves: list) -> None:
-    """Save each ``(figure, path)`` of ``saves``; the PDFs in a forked child process while this
-    one writes the PNGs (the two formats draw the same figure independently, so on two cores
-    the figures take about the PNGs' time instead of the sum). The files are the ones
+    """Save each ``(figure, path, crop box or None)`` of ``saves`` (:func:`_save_fig`); the
+    PDFs in a forked child process while this one writes the PNGs (the two formats draw the
+    same figure independently, so on two cores the figures take about the PNGs' time instead
+    of the sum). The files are the ones
     :func:`_save_fig` writes one by one. Where ``os.fork`` is missing (or unsafe: macOS, other
     threads running), or the child fails, this process writes them itself."""
-    pdfs = [(f, p) for f, p in saves if p.suffix == ".pdf"]
+    pdfs = [(f, p, b) for f, p, b in saves if p.suffix == ".pdf"]
     pid = -1
     if pdfs and _can_fork():
         import matplotlib.backends.backend_pdf  # noqa: F401 - imported before the fork
@@ -665,8 +779,8 @@ def _save_figs(saves: list) -> None:
     if pid < 0:
         _save_serially(saves)
         return
-    _save_serially([(f, p) for f, p in saves if p.suffix != ".pdf"])
-    if not _child_wrote(pid, [p for _, p in pdfs]):
+    _save_serially([(f, p, b) for f, p, b in saves if p.suffix != ".pdf"])
+    if not _child_wrote(pid, [p for _, p, _ in pdfs]):
         _save_serially(pdfs)
 
 
@@ -680,10 +794,11 @@ def aggregate(directory: str | Path, figures: bool = True, quiet: bool = False) 
 
 
 def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCache | None = None,
-                    parallel: bool = False) -> tuple[pd.DataFrame, str]:
+                    parallel: bool = False, ahead: dict | None = None
+                    ) -> tuple[pd.DataFrame, str]:
     """The files of :func:`aggregate`; returns the table and the text it prints. ``cache``:
     read the job dirs through a :class:`FileCache`; ``parallel``: draw the figures in two
-    processes (:func:`write_figures`)."""
+    processes; ``ahead``: their layouts planned ahead (:func:`write_figures`)."""
     root = Path(directory)
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: no such directory (expected a Hydra sweep dir)")
@@ -704,7 +819,7 @@ def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCach
     _write_text(root / "table2.tex", f"% generated by benchmarks.aggregate from {root}\n"
                 + _latex(df) + "\n")
     if figures:
-        write_figures(jobs, root, cache, parallel)
+        write_figures(jobs, root, cache, parallel, ahead)
     lines = [md, *notes, f"wrote {root}/table2.{{csv,md,tex}}" +
              (", fig1.{png,pdf}, fig2.{png,pdf}, energy.png" if figures else "")]
     return df, "".join(line + "\n" for line in lines)
@@ -728,6 +843,7 @@ class AggregateCallback(Callback):
         self.kind = kind  # table2 | robustness | montecarlo (benchmarks.robustness)
         self.threshold_cm = threshold_cm
         self._worker = None
+        self._last_job: int | None = None
 
     def __getstate__(self) -> dict:
         # launchers that pickle the callbacks into their workers (joblib, submitit): the
@@ -742,6 +858,14 @@ class AggregateCallback(Callback):
         from benchmarks.aggregate_worker import AggregationWorker
 
         self._worker = AggregationWorker.start(self.figures)
+        jobs = expected_jobs(config) if self._worker is not None else None
+        self._last_job = None if jobs is None else jobs - 1
+
+    def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
+        if self._worker is not None and self.figures and self._last_job is not None \
+                and OmegaConf.select(config, "hydra.job.num") == self._last_job:
+            self._worker.draw_ahead(config.hydra.sweep.dir,
+                                    OmegaConf.select(config, "hydra.runtime.output_dir"))
 
     def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
         if self._worker is not None:
@@ -778,6 +902,29 @@ class AggregateCallback(Callback):
                   f"the job dirs are intact, rerun: python -m benchmarks.robustness "
                   f"{sweep_dir} --kind {self.kind}", file=sys.stderr, flush=True)
             raise
+
+
+_BASIC_SWEEPER = "hydra._internal.core_plugins.basic_sweeper.BasicSweeper"
+
+
+def expected_jobs(config: DictConfig) -> int | None:
+    """How many jobs the multirun of ``config`` launches, where its sweeper is Hydra's basic
+    one (the product of its swept values, as the sweeper expands them: its ``params`` and the
+    command line's overrides); None for another sweeper or what cannot be parsed (e.g. a
+    ``glob`` sweep). Only a hint: it tells the aggregation worker which job is the last."""
+    try:
+        sweeper = OmegaConf.select(config, "hydra.sweeper")
+        if sweeper is None or sweeper.get("_target_") != _BASIC_SWEEPER:
+            return None
+        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        params = [f"{k}={v}" for k, v in (sweeper.get("params") or {}).items()]
+        task = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
+        overrides = OverridesParser.create().parse_overrides(params + task)
+        return sum(len(batch) for batch in BasicSweeper.split_arguments(overrides, None))
+    except Exception:
+        return None
 
 
 # ---------------------------------------------------------------------------- CLI

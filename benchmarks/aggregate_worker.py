@@ -13,9 +13,16 @@ process at the sweep's start (:meth:`AggregateCallback.on_multirun_start
    (:meth:`job_done`, from the callback's ``on_job_end``: in this process with the basic
    launcher; a launcher that runs its jobs elsewhere sends nothing and all is read at the end)
    into a :class:`benchmarks.aggregate.FileCache`, which parses a file again if it changed;
-3. at the sweep's end (:meth:`aggregate`) runs :func:`benchmarks.aggregate.write_aggregate`
+3. at the start of the sweep's last job (:meth:`draw_ahead`, from the callback's
+   ``on_job_start`` where the sweeper says how many jobs it launches) plans the figures'
+   layouts with that job's lines still empty (:func:`benchmarks.aggregate.draw_ahead`,
+   :mod:`benchmarks.figure_layout`: the ~400 tick labels' extents of Fig. 1 measured three
+   times over), then makes fresh empty figures for the end;
+4. at the sweep's end (:meth:`aggregate`) runs :func:`benchmarks.aggregate.write_aggregate`
    on the sweep dir, every job dir found again as the serial path finds them, the figures in
-   two processes (``parallel=True``), and sends back the text to print.
+   three processes (``parallel=True``), each figure laid out by its plan where the finished
+   figure's layout key is the planned one (the last job's lines inside the others' limits),
+   else as the serial path does, and sends back the text to print.
 
 Only files go from the jobs to the worker, no state: the files it writes are the ones
 :func:`~benchmarks.aggregate.aggregate` writes in this process (tested). If the worker cannot
@@ -96,6 +103,14 @@ class AggregationWorker:
             return
         if not self._send({"op": "job", "dir": str(job_dir)}):
             self._commands = -1  # the worker is gone; aggregate() says so
+
+    def draw_ahead(self, root: str | Path, job_dir: str | Path | None) -> None:
+        """Tell the worker that the job of ``job_dir`` (under the sweep dir ``root``), just
+        started, is the sweep's last: it plans the figures' layouts while the job runs."""
+        if job_dir is None or os.getpid() != self._owner or self._commands < 0:
+            return
+        if not self._send({"op": "ahead", "root": str(root), "dir": str(job_dir)}):
+            self._commands = -1
 
     def aggregate(self, root: str | Path, figures: bool = True,
                   timeout: float = TIMEOUT_S) -> str | None:
@@ -183,10 +198,12 @@ def _serve(commands: int, results: int, parent: int,
     it has answered, or when the parent is gone (end of the pipe, or a new parent)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's; it stops us
     cache = agg.FileCache()
+    ahead: dict = {}
     try:
         c0 = _cpu()
         _warm_up(figures)
         warm = _cpu() - c0
+        planned = 0.0
         buf = b""
         while True:
             ready, _, _ = select.select([commands], [], [], 1.0)
@@ -203,15 +220,21 @@ def _serve(commands: int, results: int, parent: int,
                 msg = json.loads(line)
                 if msg["op"] == "job":
                     _prefetch(cache, Path(msg["dir"]))
+                elif msg["op"] == "ahead" and figures:
+                    c0 = _cpu()
+                    ahead = _plan_ahead(cache, Path(msg["root"]), Path(msg["dir"]))
+                    planned = _cpu() - c0
                 elif msg["op"] == "aggregate":
                     t0, c0 = time.perf_counter(), _cpu()
                     _, text = agg.write_aggregate(msg["dir"], msg["figures"], cache,
-                                                  parallel=True)
+                                                  parallel=True, ahead=ahead)
                     _write_all(results, b"ok\n" + text.encode("utf-8"))
                     if os.environ.get(TRACE_ENV):
-                        print(f"vmsctl: aggregation worker: warm-up {warm:.2f} s CPU; at the "
-                              f"end {time.perf_counter() - t0:.2f} s wall, {_cpu() - c0:.2f} s "
-                              "CPU (with its children)", file=sys.stderr, flush=True)
+                        print(f"vmsctl: aggregation worker: warm-up {warm:.2f} s CPU; "
+                              f"layouts ahead ({', '.join(ahead) or 'none'}) {planned:.2f} s "
+                              f"CPU; at the end {time.perf_counter() - t0:.2f} s wall, "
+                              f"{_cpu() - c0:.2f} s CPU (with its children)",
+                              file=sys.stderr, flush=True)
                     return 0
     except BaseException as exc:
         _write_all(results, f"{type(exc).__name__}: {exc}".encode("utf-8", "replace"))
@@ -248,6 +271,22 @@ def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover 
         agg._timeseries([job], cache)
     except Exception:
         pass
+
+
+def _plan_ahead(cache: agg.FileCache, root: Path,
+                job_dir: Path) -> dict:  # pragma: no cover - a child
+    """:func:`benchmarks.aggregate.draw_ahead` for the last job ``job_dir``, then fresh empty
+    figures for the end (:func:`benchmarks.aggregate.prepare_figures`). A failure here is
+    only a lost head start (no plan: the end lays the figures out as the serial path does)."""
+    try:
+        ahead = agg.draw_ahead(root, job_dir, cache)
+    except Exception:
+        ahead = {}
+    try:
+        agg.prepare_figures()
+    except Exception:
+        pass
+    return ahead
 
 
 def _write_all(fd: int, data: bytes) -> None:  # pragma: no cover - a child

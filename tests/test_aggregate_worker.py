@@ -163,15 +163,15 @@ def test_a_failed_figure_child_is_drawn_by_its_parent(sweep, capfd, monkeypatch)
     jobs = agg.load_jobs(root)
     me, real = os.getpid(), agg._energy_fig
 
-    def energy_here_only(*a):
+    def energy_here_only(*a, **kw):
         if os.getpid() != me:
             raise RuntimeError("child broke")
-        return real(*a)
+        return real(*a, **kw)
 
     monkeypatch.setattr(agg, "_energy_fig", energy_here_only)
     capfd.readouterr()
     agg.write_figures(jobs, root, parallel=True)
-    assert "Fig. 2 and the energy chart in a child process failed" in capfd.readouterr().err
+    assert "energy.png in a child process failed" in capfd.readouterr().err
     ours = {n: (root / n).read_bytes() for n in agg.FIGURE_FILES}
     agg.write_figures(jobs, root)  # serial
     _same_files(ours, {n: (root / n).read_bytes() for n in agg.FIGURE_FILES})

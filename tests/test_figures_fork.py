@@ -24,7 +24,8 @@ def _figs():
 
 
 def _write(tmp, figs, tag):
-    saves = [(f, tmp / f"{tag}{i}.{ext}") for i, f in enumerate(figs) for ext in ("png", "pdf")]
+    saves = [(f, tmp / f"{tag}{i}.{ext}", None) for i, f in enumerate(figs)
+             for ext in ("png", "pdf")]
     agg._save_figs(saves)
     return saves
 
@@ -40,12 +41,12 @@ def test_forked_pdfs_and_pngs_equal_serial_saves(tmp_path, monkeypatch):
     figs = _figs()
     forked = _write(tmp_path, figs, "fork")
     assert forks == [1]  # the PDFs were drawn in a child
-    for _, path in forked:
+    for _, path, _ in forked:
         assert path.stat().st_size > 500, path
         assert path.read_bytes()[:4] == (b"%PDF" if path.suffix == ".pdf" else b"\x89PNG")
     monkeypatch.delattr(os, "fork")  # no fork: every file written here
     serial = _write(tmp_path, figs, "serial")
-    for (_, a), (_, b) in zip(forked, serial, strict=True):
+    for (_, a, _), (_, b, _) in zip(forked, serial, strict=True):
         if a.suffix == ".png":
             assert a.read_bytes() == b.read_bytes()
         else:  # a PDF differs only in its creation date
@@ -60,7 +61,7 @@ def test_a_failed_fork_writes_every_file_here(tmp_path, monkeypatch):
 
     monkeypatch.setattr(os, "fork", no_fork)
     figs = _figs()
-    for _, path in _write(tmp_path, figs, "x"):
+    for _, path, _ in _write(tmp_path, figs, "x"):
         assert path.stat().st_size > 500
     for f in figs:
         plt.close(f)
