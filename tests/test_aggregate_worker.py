@@ -230,3 +230,134 @@ def test_prepared_figures_are_the_ones_drawn(sweep):
 
     plt.close(fig1)
     plt.close(fig2)
+
+
+# ------------------------------------------------------------------ layouts planned ahead
+def _inside_job(root: Path, num: int) -> Path:
+    """A csma job whose every series lies inside job 0's and job 1's (the planned limits
+    hold), energies below theirs."""
+    d = _job(root, num, "csma", 0.5)
+    df = pd.read_csv(d / "timeseries.csv.gz")
+    ref = [pd.read_csv(root / str(k) / "timeseries.csv.gz") for k in (0, 1)]
+    for col in df.columns.drop("t"):
+        lo, hi = min(r[col].min() for r in ref), max(r[col].max() for r in ref)
+        df[col] = lo + 0.5 * (hi - lo) * (df[col] - df[col].min()) / max(np.ptp(df[col]), 1e-12)
+    df.to_csv(d / "timeseries.csv.gz", index=False)
+    return d
+
+
+def _plan_then_finish(root: Path, last: Path) -> dict:
+    """draw_ahead as the worker runs it at the last job's start (its metrics and time series
+    not there yet), then the job's files back."""
+    hidden = {n: (last / n).read_bytes() for n in ("metrics.json", "timeseries.csv.gz")}
+    for n in hidden:
+        (last / n).unlink()
+    agg.prepare_figures()
+    cache = agg.FileCache()
+    ahead = agg.draw_ahead(root, last, cache)
+    for n, data in hidden.items():
+        (last / n).write_bytes(data)
+    return ahead
+
+
+def _planned(root: Path, ahead: dict) -> dict[str, bool]:
+    import matplotlib.pyplot as plt
+
+    figs = agg._Figures(agg._figure_inputs(agg.load_jobs(root)), root, ahead)
+    out = {name: figs.planned(name) for name in ("fig1", "fig2", "energy")}
+    figs.close()
+    plt.close("all")
+    return out
+
+
+def test_layouts_planned_ahead_give_the_serial_files(tmp_path, capsys):
+    root = tmp_path / "sweep"
+    for i, law in enumerate(("standard", "smc")):
+        _job(root, i, law, 1.0 + i)
+    last = _inside_job(root, 2)
+    ahead = _plan_then_finish(root, last)
+    assert set(ahead) == {"fig1", "fig2", "energy"}
+    assert set(ahead["fig1"].bboxes) == {"png", "pdf"} and set(ahead["energy"].bboxes) == {"png"}
+    assert _planned(root, ahead) == {"fig1": True, "fig2": True, "energy": True}
+    agg.write_figures(agg.load_jobs(root), root, parallel=True, ahead=ahead)
+    ours = {n: (root / n).read_bytes() for n in agg.FIGURE_FILES}
+    serial, _ = _serial(root, capsys)
+    _same_files(ours, {n: serial[n] for n in agg.FIGURE_FILES})
+
+
+def test_a_last_job_beyond_the_planned_limits_is_laid_out_again(sweep, capsys):
+    root, dirs = sweep  # the last job (csma) decays fastest: Fig. 1's lower limits move
+    ahead = _plan_then_finish(root, dirs[-1])
+    planned = _planned(root, ahead)
+    assert planned["fig1"] is False and planned["energy"] is False  # its energy is the largest
+    agg.write_figures(agg.load_jobs(root), root, parallel=True, ahead=ahead)
+    ours = {n: (root / n).read_bytes() for n in agg.FIGURE_FILES}
+    serial, _ = _serial(root, capsys)
+    _same_files(ours, {n: serial[n] for n in agg.FIGURE_FILES})
+
+
+def test_a_planned_crop_box_is_the_one_savefig_finds(sweep):
+    import io
+
+    import matplotlib.pyplot as plt
+
+    from benchmarks import figure_layout
+
+    jobs = agg.load_jobs(sweep[0])
+    inputs = agg._figure_inputs(jobs)
+    fig = agg._build("fig1", *inputs)
+    layout = figure_layout.plan(fig, agg._PANELS_RECT, ("png", "pdf"))
+    again = agg._build("fig1", *inputs)
+    assert figure_layout.apply(again, layout) == layout.bboxes
+    for fmt in ("png", "pdf"):
+        tight, given = io.BytesIO(), io.BytesIO()
+        figure_layout.save(fig, tight, fmt)
+        figure_layout.save(again, given, fmt, layout.bboxes[fmt])
+        if fmt == "png":
+            assert tight.getvalue() == given.getvalue()
+        else:
+            _same_files({"f.pdf": tight.getvalue()}, {"f.pdf": given.getvalue()})
+    other = agg._build("fig1", *agg._figure_inputs(jobs[:-1]))  # a legend entry fewer
+    assert figure_layout.apply(other, layout) is None
+    plt.close("all")
+
+
+def test_the_callback_plans_at_the_last_jobs_start(sweep, capfd, monkeypatch):
+    root, dirs = sweep
+    monkeypatch.setenv("VMSCTL_AGGREGATE_TRACE", "1")
+    sweeper = {"_target_": "hydra._internal.core_plugins.basic_sweeper.BasicSweeper",
+               "params": {"controller": ",".join(LAWS)}}
+
+    def config(job=None, num=None):
+        c = _config(root, job)
+        c.hydra.sweeper = sweeper
+        c.hydra.overrides = {"task": ["experiment=table2"]}
+        c.hydra.job = {"num": num}
+        return c
+
+    cb = agg.AggregateCallback()
+    cb.on_multirun_start(config())
+    assert cb._last_job == len(LAWS) - 1
+    for i, d in enumerate(dirs):  # (the files are there at the start: the plan leaves the
+        cb.on_job_start(config(d, i))  # pending job's lines empty all the same)
+        cb.on_job_end(config(d, i), job_return=None)
+    capfd.readouterr()
+    cb.on_multirun_end(config())
+    out, err = capfd.readouterr()
+    assert "layouts ahead (fig1, fig2, energy)" in err and "| vmsctl" in out
+    ours = _outputs(root)
+    _same_files(ours, _serial(root, capfd)[0])
+
+
+def test_expected_jobs_of_the_basic_sweeper():
+    basic = "hydra._internal.core_plugins.basic_sweeper.BasicSweeper"
+
+    def conf(target, params, task):
+        return OmegaConf.create({"hydra": {"sweeper": {"_target_": target, "params": params},
+                                           "overrides": {"task": task}}})
+
+    assert agg.expected_jobs(conf(basic, {"controller": "a,b,c,d"}, ["x=1"])) == 4
+    assert agg.expected_jobs(conf(basic, {"controller": "a,b"}, ["x=1,2,3", "y=[1,2]"])) == 6
+    assert agg.expected_jobs(conf(basic, None, ["x=range(0,5)"])) == 5
+    assert agg.expected_jobs(conf("hydra_plugins.other.Sweeper", {"a": "1,2"}, [])) is None
+    assert agg.expected_jobs(conf(basic, {}, ["x=glob(*)"])) is None  # needs Hydra's loader
