@@ -53,9 +53,9 @@ if TYPE_CHECKING:  # pandas is imported where tables are built: every job import
 
 __all__ = ["aggregate", "write_aggregate", "load_jobs", "load_job", "FileCache", "build_table",
            "AggregateCallback", "PAPER_TABLE2", "experiment_keys", "display_value",
-           "FIG1_PANELS", "FIGURE_FILES", "write_figures", "draw_ahead", "expected_jobs",
-           "warning_notes", "TABLE_COLUMNS",
-           "METRIC_COLUMNS", "LAW_ORDER", "main"]
+           "FIG1_PANELS", "FIGURE_FILES", "write_figures", "draw_ahead", "plan_ahead",
+           "expected_jobs", "warning_notes", "TABLE_COLUMNS", "METRIC_COLUMNS", "LAW_ORDER",
+           "main"]
 
 LAW_ORDER = ("standard", "hydrodynamic", "smc", "csma")
 EQUATIONS = {"standard": "(12)", "hydrodynamic": "(13)", "smc": "(14)", "csma": "(16)"}
@@ -691,6 +691,11 @@ def draw_ahead(root: str | Path, pending: str | Path, cache: FileCache | None = 
     and, for the pending job, its label and empty lines (the columns the others have, an
     energy of 0). ``{figure name: Layout}``; empty where there is nothing to plan.
     :func:`write_figures` uses a layout only if the finished figure's key is the planned one."""
+    return dict(plan_ahead(root, pending, cache))
+
+
+def plan_ahead(root: str | Path, pending: str | Path, cache: FileCache | None = None):
+    """:func:`draw_ahead` one figure at a time: yields ``(name, Layout)``, Fig. 1 first."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -704,21 +709,20 @@ def draw_ahead(root: str | Path, pending: str | Path, cache: FileCache | None = 
     job = next((j for j in jobs if j.dir.resolve() == target), None)
     jobs_ts = [(j, df) for j, df in _timeseries(jobs, cache) if j is not job]
     if job is None or not jobs_ts:
-        return {}
+        return
     columns = list(dict.fromkeys(c for _, df in jobs_ts for c in df.columns))
     empty = pd.DataFrame({c: pd.Series(dtype=float) for c in columns})
     jobs_ts.append((job, empty))
     jobs_ts.sort(key=lambda p: (_law_rank(p[0].controller), p[0].num))
     inputs = _figure_inputs(jobs, jobs_ts=jobs_ts)
-    out = {}
     for name, (files, rect) in _FIGURES.items():
         fig = _build(name, *inputs)
         try:
-            out[name] = figure_layout.plan(fig, rect,
-                                           tuple(Path(f).suffix.lstrip(".") for f in files))
+            layout = figure_layout.plan(fig, rect, tuple(Path(f).suffix.lstrip(".")
+                                                         for f in files))
         finally:
             plt.close(fig)
-    return out
+        yield name, layout
 
 
 def _can_fork() -> bool:

@@ -14,10 +14,14 @@ process at the sweep's start (:meth:`AggregateCallback.on_multirun_start
    launcher; a launcher that runs its jobs elsewhere sends nothing and all is read at the end)
    into a :class:`benchmarks.aggregate.FileCache`, which parses a file again if it changed;
 3. at the start of the sweep's last job (:meth:`draw_ahead`, from the callback's
-   ``on_job_start`` where the sweeper says how many jobs it launches) plans the figures'
+   ``on_job_start`` where the sweeper says how many jobs it launches) forks a child, at a
+   lower priority than the job (``nice`` +:data:`PLAN_NICE`), which plans the figures'
    layouts with that job's lines still empty (:func:`benchmarks.aggregate.draw_ahead`,
    :mod:`benchmarks.figure_layout`: the ~400 tick labels' extents of Fig. 1 measured three
-   times over), then makes fresh empty figures for the end;
+   times over, ~1.2-1.7 s CPU) and sends each back as it is done, Fig. 1 first; at the end
+   the child is stopped and what it had not planned is laid out as without a plan, so a
+   short last job waits for nothing (and a busy machine, where the child gets little CPU,
+   loses nothing);
 4. at the sweep's end (:meth:`aggregate`) runs :func:`benchmarks.aggregate.write_aggregate`
    on the sweep dir, every job dir found again as the serial path finds them, the figures in
    three processes (``parallel=True``), each figure laid out by its plan where the finished
@@ -36,6 +40,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import select
 import signal
 import sys
@@ -44,16 +49,21 @@ from pathlib import Path
 
 from benchmarks import aggregate as agg
 
-__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV"]
+__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV", "PLAN_NICE", "PLAN_WAIT_ENV"]
 
 #: ``VMSCTL_AGGREGATE_WORKER=0`` (or false/no/off): aggregate at the sweep's end in the sweep's
 #: own process, as without the worker
 ENV = "VMSCTL_AGGREGATE_WORKER"
 #: seconds the sweep waits for the worker's files before it stops the worker and writes them
 TIMEOUT_S = 300.0
-#: ``VMSCTL_AGGREGATE_TRACE=1``: the worker prints its warm-up's CPU time and the end's wall
-#: and CPU time (one line on stderr)
+#: ``VMSCTL_AGGREGATE_TRACE=1``: the worker prints its warm-up's CPU time, the layouts planned
+#: ahead and the end's wall and CPU time (one line on stderr)
 TRACE_ENV = "VMSCTL_AGGREGATE_TRACE"
+#: the niceness added to the child that plans the figures' layouts while the last job runs
+PLAN_NICE = 10
+#: ``VMSCTL_AGGREGATE_PLAN_WAIT=S``: at the end, wait up to S seconds for a plan not finished
+#: yet (default 0: drop it; the tests wait)
+PLAN_WAIT_ENV = "VMSCTL_AGGREGATE_PLAN_WAIT"
 
 
 class AggregationWorker:
@@ -198,12 +208,11 @@ def _serve(commands: int, results: int, parent: int,
     it has answered, or when the parent is gone (end of the pipe, or a new parent)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's; it stops us
     cache = agg.FileCache()
-    ahead: dict = {}
+    planner = None
     try:
         c0 = _cpu()
         _warm_up(figures)
         warm = _cpu() - c0
-        planned = 0.0
         buf = b""
         while True:
             ready, _, _ = select.select([commands], [], [], 1.0)
@@ -220,25 +229,28 @@ def _serve(commands: int, results: int, parent: int,
                 msg = json.loads(line)
                 if msg["op"] == "job":
                     _prefetch(cache, Path(msg["dir"]))
-                elif msg["op"] == "ahead" and figures:
-                    c0 = _cpu()
-                    ahead = _plan_ahead(cache, Path(msg["root"]), Path(msg["dir"]))
-                    planned = _cpu() - c0
+                elif msg["op"] == "ahead" and figures and planner is None:
+                    _prefetch(cache, Path(msg["dir"]))  # its .hydra files, for the end too
+                    planner = _Planner.start(cache, Path(msg["root"]), Path(msg["dir"]))
                 elif msg["op"] == "aggregate":
+                    ahead, planned = planner.result(_plan_wait()) if planner \
+                        else ({}, "none asked")
                     t0, c0 = time.perf_counter(), _cpu()
                     _, text = agg.write_aggregate(msg["dir"], msg["figures"], cache,
                                                   parallel=True, ahead=ahead)
                     _write_all(results, b"ok\n" + text.encode("utf-8"))
                     if os.environ.get(TRACE_ENV):
                         print(f"vmsctl: aggregation worker: warm-up {warm:.2f} s CPU; "
-                              f"layouts ahead ({', '.join(ahead) or 'none'}) {planned:.2f} s "
-                              f"CPU; at the end {time.perf_counter() - t0:.2f} s wall, "
-                              f"{_cpu() - c0:.2f} s CPU (with its children)",
-                              file=sys.stderr, flush=True)
+                              f"layouts ahead: {planned}; at the end "
+                              f"{time.perf_counter() - t0:.2f} s wall, {_cpu() - c0:.2f} s "
+                              "CPU (with its children)", file=sys.stderr, flush=True)
                     return 0
     except BaseException as exc:
         _write_all(results, f"{type(exc).__name__}: {exc}".encode("utf-8", "replace"))
         return 1
+    finally:
+        if planner is not None:
+            planner.stop()
 
 
 def _cpu() -> float:
@@ -273,20 +285,94 @@ def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover 
         pass
 
 
-def _plan_ahead(cache: agg.FileCache, root: Path,
-                job_dir: Path) -> dict:  # pragma: no cover - a child
-    """:func:`benchmarks.aggregate.draw_ahead` for the last job ``job_dir``, then fresh empty
-    figures for the end (:func:`benchmarks.aggregate.prepare_figures`). A failure here is
-    only a lost head start (no plan: the end lays the figures out as the serial path does)."""
+class _Planner:  # pragma: no cover - in the worker
+    """The child that plans the figures' layouts while the last job runs (module docstring,
+    step 3): :func:`benchmarks.aggregate.draw_ahead` at niceness +:data:`PLAN_NICE`, its
+    result pickled back through a pipe. It inherits the worker's file cache and empty
+    figures (its own copies: the worker's stay for the end)."""
+
+    def __init__(self, pid: int, fd: int) -> None:
+        self.pid, self._fd, self._t0 = pid, fd, time.perf_counter()
+
+    @classmethod
+    def start(cls, cache: agg.FileCache, root: Path, job_dir: Path) -> _Planner | None:
+        if not agg._can_fork():
+            return None
+        r, w = os.pipe()
+        try:
+            pid = os.fork()
+        except OSError:
+            os.close(r)
+            os.close(w)
+            return None
+        if pid == 0:
+            os.close(r)
+            code = 1
+            try:
+                os.nice(PLAN_NICE)
+                c0 = _cpu()
+                for name, layout in agg.plan_ahead(root, job_dir, cache):  # Fig. 1 first
+                    data = pickle.dumps((name, layout, _cpu() - c0))
+                    _write_all(w, len(data).to_bytes(8, "little") + data)
+                code = 0
+            finally:
+                os._exit(code)
+        os.close(w)
+        return cls(pid, r)
+
+    def result(self, wait: float = 0.0) -> tuple[dict, str]:
+        """The figures' layouts the child has planned, waiting up to ``wait`` seconds for it
+        to finish (then it is stopped: the figures it had not planned yet are laid out at the
+        end as without a plan), and a line saying which."""
+        deadline = time.monotonic() + wait
+        while not (done := os.waitpid(self.pid, os.WNOHANG)[0] != 0) \
+                and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if done:
+            self.pid = -1
+        else:
+            os.kill(self.pid, signal.SIGKILL)  # what it wrote stays in the pipe
+        plan, cpu = {}, 0.0
+        try:
+            data = _read_all(self._fd)
+            while len(data) >= 8 and len(data) >= 8 + (n := int.from_bytes(data[:8], "little")):
+                name, layout, cpu = pickle.loads(data[8:8 + n])
+                plan[name] = layout
+                data = data[8 + n:]
+        except Exception:
+            plan = {}
+        finally:
+            self.stop()
+        line = f"{', '.join(plan) or 'none'} ({cpu:.2f} s CPU)"
+        if not done:
+            line += f", stopped after {time.perf_counter() - self._t0:.2f} s"
+        return plan, line
+
+    def stop(self) -> None:
+        if self.pid > 0:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+                os.waitpid(self.pid, 0)
+            except (OSError, ChildProcessError):
+                pass
+            self.pid = -1
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
+
+
+def _plan_wait() -> float:  # pragma: no cover - in the worker
     try:
-        ahead = agg.draw_ahead(root, job_dir, cache)
-    except Exception:
-        ahead = {}
-    try:
-        agg.prepare_figures()
-    except Exception:
-        pass
-    return ahead
+        return max(0.0, float(os.environ.get(PLAN_WAIT_ENV, "0")))
+    except ValueError:
+        return 0.0
+
+
+def _read_all(fd: int) -> bytes:  # pragma: no cover - in the worker
+    chunks = []
+    while chunk := os.read(fd, 1 << 16):
+        chunks.append(chunk)
+    return b"".join(chunks)
 
 
 def _write_all(fd: int, data: bytes) -> None:  # pragma: no cover - a child

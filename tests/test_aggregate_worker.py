@@ -19,7 +19,7 @@ import yaml
 from omegaconf import OmegaConf
 
 import benchmarks.aggregate as agg
-from benchmarks.aggregate_worker import ENV, AggregationWorker
+from benchmarks.aggregate_worker import ENV, PLAN_WAIT_ENV, AggregationWorker
 
 LAWS = ("standard", "smc", "csma")
 TABLES = ("table2.csv", "table2.md", "table2.tex")
@@ -322,9 +322,13 @@ def test_a_planned_crop_box_is_the_one_savefig_finds(sweep):
     plt.close("all")
 
 
-def test_the_callback_plans_at_the_last_jobs_start(sweep, capfd, monkeypatch):
+@pytest.mark.parametrize(("wait", "trace"), [
+    ("120", "layouts ahead: fig1, fig2, energy ("),  # these jobs take no time: wait for it
+    ("0", "layouts ahead: none (0.00 s CPU), stopped after")])  # the end does not wait
+def test_the_callback_plans_at_the_last_jobs_start(sweep, capfd, monkeypatch, wait, trace):
     root, dirs = sweep
     monkeypatch.setenv("VMSCTL_AGGREGATE_TRACE", "1")
+    monkeypatch.setenv(PLAN_WAIT_ENV, wait)
     sweeper = {"_target_": "hydra._internal.core_plugins.basic_sweeper.BasicSweeper",
                "params": {"controller": ",".join(LAWS)}}
 
@@ -344,7 +348,7 @@ def test_the_callback_plans_at_the_last_jobs_start(sweep, capfd, monkeypatch):
     capfd.readouterr()
     cb.on_multirun_end(config())
     out, err = capfd.readouterr()
-    assert "layouts ahead (fig1, fig2, energy)" in err and "| vmsctl" in out
+    assert trace in err and "| vmsctl" in out
     ours = _outputs(root)
     _same_files(ours, _serial(root, capfd)[0])
 
