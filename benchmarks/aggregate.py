@@ -25,8 +25,8 @@ One line per job; the line's label is the law (plus the other swept values where
 several jobs); overrides every job shares are the figures' subtitle. The table is printed to
 the console. A Hydra callback (:class:`AggregateCallback`, set in ``conf/config.yaml``) runs
 this at the end of a multirun: for Table 2 in a worker process forked at the sweep's start,
-which has read the jobs' files and made the figures' empty axes while the jobs ran
-(:mod:`benchmarks.aggregate_worker`); the files are the same.
+which has read the jobs' files, made the figures' empty axes and planned their layouts while
+the jobs ran (:mod:`benchmarks.aggregate_worker`, :func:`draw_ahead`); the files are the same.
 """
 
 from __future__ import annotations

@@ -14,14 +14,13 @@ process at the sweep's start (:meth:`AggregateCallback.on_multirun_start
    launcher; a launcher that runs its jobs elsewhere sends nothing and all is read at the end)
    into a :class:`benchmarks.aggregate.FileCache`, which parses a file again if it changed;
 3. at the start of the sweep's last job (:meth:`draw_ahead`, from the callback's
-   ``on_job_start`` where the sweeper says how many jobs it launches) forks a child, at a
-   lower priority than the job (``nice`` +:data:`PLAN_NICE`), which plans the figures'
-   layouts with that job's lines still empty (:func:`benchmarks.aggregate.draw_ahead`,
+   ``on_job_start`` where the sweeper says how many jobs it launches) forks a child (its
+   niceness +:data:`PLAN_NICE`) which plans the figures' layouts with that job's lines still
+   empty (:func:`benchmarks.aggregate.draw_ahead`,
    :mod:`benchmarks.figure_layout`: the ~400 tick labels' extents of Fig. 1 measured three
    times over, ~1.2-1.7 s CPU) and sends each back as it is done, Fig. 1 first; at the end
    the child is stopped and what it had not planned is laid out as without a plan, so a
-   short last job waits for nothing (and a busy machine, where the child gets little CPU,
-   loses nothing);
+   short last job waits for nothing;
 4. at the sweep's end (:meth:`aggregate`) runs :func:`benchmarks.aggregate.write_aggregate`
    on the sweep dir, every job dir found again as the serial path finds them, the figures in
    three processes (``parallel=True``), each figure laid out by its plan where the finished
@@ -49,7 +48,8 @@ from pathlib import Path
 
 from benchmarks import aggregate as agg
 
-__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV", "PLAN_NICE", "PLAN_WAIT_ENV"]
+__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV", "PLAN_NICE", "PLAN_NICE_ENV",
+           "PLAN_WAIT_ENV"]
 
 #: ``VMSCTL_AGGREGATE_WORKER=0`` (or false/no/off): aggregate at the sweep's end in the sweep's
 #: own process, as without the worker
@@ -60,7 +60,11 @@ TIMEOUT_S = 300.0
 #: ahead and the end's wall and CPU time (one line on stderr)
 TRACE_ENV = "VMSCTL_AGGREGATE_TRACE"
 #: the niceness added to the child that plans the figures' layouts while the last job runs
-PLAN_NICE = 10
+#: (``VMSCTL_AGGREGATE_PLAN_NICE=N`` sets another). 0: with a free core (the sweep's jobs use
+#: one) it costs the job nothing; on a busy shared machine +10 starved it (no plan in 4 of 6
+#: sweeps at load ~2, 2026-12-16), while 0 planned in time in 3 of 3
+PLAN_NICE = 0
+PLAN_NICE_ENV = "VMSCTL_AGGREGATE_PLAN_NICE"
 #: ``VMSCTL_AGGREGATE_PLAN_WAIT=S``: at the end, wait up to S seconds for a plan not finished
 #: yet (default 0: drop it; the tests wait)
 PLAN_WAIT_ENV = "VMSCTL_AGGREGATE_PLAN_WAIT"
@@ -233,7 +237,7 @@ def _serve(commands: int, results: int, parent: int,
                     _prefetch(cache, Path(msg["dir"]))  # its .hydra files, for the end too
                     planner = _Planner.start(cache, Path(msg["root"]), Path(msg["dir"]))
                 elif msg["op"] == "aggregate":
-                    ahead, planned = planner.result(_plan_wait()) if planner \
+                    ahead, planned = planner.result(_env_number(PLAN_WAIT_ENV, 0.0)) if planner \
                         else ({}, "none asked")
                     t0, c0 = time.perf_counter(), _cpu()
                     _, text = agg.write_aggregate(msg["dir"], msg["figures"], cache,
@@ -287,9 +291,9 @@ def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover 
 
 class _Planner:  # pragma: no cover - in the worker
     """The child that plans the figures' layouts while the last job runs (module docstring,
-    step 3): :func:`benchmarks.aggregate.draw_ahead` at niceness +:data:`PLAN_NICE`, its
-    result pickled back through a pipe. It inherits the worker's file cache and empty
-    figures (its own copies: the worker's stay for the end)."""
+    step 3): :func:`benchmarks.aggregate.plan_ahead` at niceness +:data:`PLAN_NICE`, each
+    figure's layout pickled back through a pipe as it is done. It inherits the worker's file
+    cache and empty figures (its own copies: the worker's stay for the end)."""
 
     def __init__(self, pid: int, fd: int) -> None:
         self.pid, self._fd, self._t0 = pid, fd, time.perf_counter()
@@ -309,7 +313,7 @@ class _Planner:  # pragma: no cover - in the worker
             os.close(r)
             code = 1
             try:
-                os.nice(PLAN_NICE)
+                os.nice(int(_env_number(PLAN_NICE_ENV, PLAN_NICE)))
                 c0 = _cpu()
                 for name, layout in agg.plan_ahead(root, job_dir, cache):  # Fig. 1 first
                     data = pickle.dumps((name, layout, _cpu() - c0))
@@ -361,11 +365,13 @@ class _Planner:  # pragma: no cover - in the worker
             self._fd = -1
 
 
-def _plan_wait() -> float:  # pragma: no cover - in the worker
+def _env_number(name: str, default: float) -> float:  # pragma: no cover - in the worker
+    """``float($name)`` if it is a number >= 0, else ``default``."""
     try:
-        return max(0.0, float(os.environ.get(PLAN_WAIT_ENV, "0")))
+        value = float(os.environ.get(name, default))
     except ValueError:
-        return 0.0
+        return default
+    return value if value >= 0 else default
 
 
 def _read_all(fd: int) -> bytes:  # pragma: no cover - in the worker

@@ -141,6 +141,13 @@ def test_experiment_table2_sweeps_the_four_laws(hydra_ctx):
     assert cfg.disturbance.name == "none"  # the command line still wins
 
 
+def test_the_table2_sweep_is_known_to_launch_four_jobs(hydra_ctx):
+    # the aggregation worker plans the figures' layouts at the last job's start
+    from benchmarks.aggregate import expected_jobs
+
+    assert expected_jobs(_compose(["experiment=table2"], hydra_cfg=True)) == len(LAW_ORDER)
+
+
 @pytest.mark.parametrize(("launcher", "target"), [
     ("basic", "BasicLauncher"), ("joblib", "JoblibLauncher"),
     ("submitit_local", "LocalLauncher"), ("submitit_slurm", "SlurmLauncher")])
