@@ -13,9 +13,19 @@ process at the sweep's start (:meth:`AggregateCallback.on_multirun_start
    (:meth:`job_done`, from the callback's ``on_job_end``: in this process with the basic
    launcher; a launcher that runs its jobs elsewhere sends nothing and all is read at the end)
    into a :class:`benchmarks.aggregate.FileCache`, which parses a file again if it changed;
-3. at the sweep's end (:meth:`aggregate`) runs :func:`benchmarks.aggregate.write_aggregate`
+3. at the start of the sweep's last job (:meth:`draw_ahead`, from the callback's
+   ``on_job_start`` where the sweeper says how many jobs it launches) forks a child (its
+   niceness +:data:`PLAN_NICE`) which plans the figures' layouts with that job's lines still
+   empty (:func:`benchmarks.aggregate.draw_ahead`,
+   :mod:`benchmarks.figure_layout`: the ~400 tick labels' extents of Fig. 1 measured three
+   times over, ~1.2-1.7 s CPU) and sends each back as it is done, Fig. 1 first; at the end
+   the child is stopped and what it had not planned is laid out as without a plan, so a
+   short last job waits for nothing;
+4. at the sweep's end (:meth:`aggregate`) runs :func:`benchmarks.aggregate.write_aggregate`
    on the sweep dir, every job dir found again as the serial path finds them, the figures in
-   two processes (``parallel=True``), and sends back the text to print.
+   three processes (``parallel=True``), each figure laid out by its plan where the finished
+   figure's layout key is the planned one (the last job's lines inside the others' limits),
+   else as the serial path does, and sends back the text to print.
 
 Only files go from the jobs to the worker, no state: the files it writes are the ones
 :func:`~benchmarks.aggregate.aggregate` writes in this process (tested). If the worker cannot
@@ -29,6 +39,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import select
 import signal
 import sys
@@ -37,16 +48,26 @@ from pathlib import Path
 
 from benchmarks import aggregate as agg
 
-__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV"]
+__all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV", "PLAN_NICE", "PLAN_NICE_ENV",
+           "PLAN_WAIT_ENV"]
 
 #: ``VMSCTL_AGGREGATE_WORKER=0`` (or false/no/off): aggregate at the sweep's end in the sweep's
 #: own process, as without the worker
 ENV = "VMSCTL_AGGREGATE_WORKER"
 #: seconds the sweep waits for the worker's files before it stops the worker and writes them
 TIMEOUT_S = 300.0
-#: ``VMSCTL_AGGREGATE_TRACE=1``: the worker prints its warm-up's CPU time and the end's wall
-#: and CPU time (one line on stderr)
+#: ``VMSCTL_AGGREGATE_TRACE=1``: the worker prints its warm-up's CPU time, the layouts planned
+#: ahead and the end's wall and CPU time (one line on stderr)
 TRACE_ENV = "VMSCTL_AGGREGATE_TRACE"
+#: the niceness added to the child that plans the figures' layouts while the last job runs
+#: (``VMSCTL_AGGREGATE_PLAN_NICE=N`` sets another). 0: with a free core (the sweep's jobs use
+#: one) it costs the job nothing; on a busy shared machine +10 starved it (no plan in 4 of 6
+#: sweeps at load ~2, 2026-12-16), while 0 planned in time in 3 of 3
+PLAN_NICE = 0
+PLAN_NICE_ENV = "VMSCTL_AGGREGATE_PLAN_NICE"
+#: ``VMSCTL_AGGREGATE_PLAN_WAIT=S``: at the end, wait up to S seconds for a plan not finished
+#: yet (default 0: drop it; the tests wait)
+PLAN_WAIT_ENV = "VMSCTL_AGGREGATE_PLAN_WAIT"
 
 
 class AggregationWorker:
@@ -96,6 +117,14 @@ class AggregationWorker:
             return
         if not self._send({"op": "job", "dir": str(job_dir)}):
             self._commands = -1  # the worker is gone; aggregate() says so
+
+    def draw_ahead(self, root: str | Path, job_dir: str | Path | None) -> None:
+        """Tell the worker that the job of ``job_dir`` (under the sweep dir ``root``), just
+        started, is the sweep's last: it plans the figures' layouts while the job runs."""
+        if job_dir is None or os.getpid() != self._owner or self._commands < 0:
+            return
+        if not self._send({"op": "ahead", "root": str(root), "dir": str(job_dir)}):
+            self._commands = -1
 
     def aggregate(self, root: str | Path, figures: bool = True,
                   timeout: float = TIMEOUT_S) -> str | None:
@@ -183,6 +212,7 @@ def _serve(commands: int, results: int, parent: int,
     it has answered, or when the parent is gone (end of the pipe, or a new parent)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's; it stops us
     cache = agg.FileCache()
+    planner = None
     try:
         c0 = _cpu()
         _warm_up(figures)
@@ -203,19 +233,28 @@ def _serve(commands: int, results: int, parent: int,
                 msg = json.loads(line)
                 if msg["op"] == "job":
                     _prefetch(cache, Path(msg["dir"]))
+                elif msg["op"] == "ahead" and figures and planner is None:
+                    _prefetch(cache, Path(msg["dir"]))  # its .hydra files, for the end too
+                    planner = _Planner.start(cache, Path(msg["root"]), Path(msg["dir"]))
                 elif msg["op"] == "aggregate":
+                    ahead, planned = planner.result(_env_number(PLAN_WAIT_ENV, 0.0)) if planner \
+                        else ({}, "none asked")
                     t0, c0 = time.perf_counter(), _cpu()
                     _, text = agg.write_aggregate(msg["dir"], msg["figures"], cache,
-                                                  parallel=True)
+                                                  parallel=True, ahead=ahead)
                     _write_all(results, b"ok\n" + text.encode("utf-8"))
                     if os.environ.get(TRACE_ENV):
-                        print(f"vmsctl: aggregation worker: warm-up {warm:.2f} s CPU; at the "
-                              f"end {time.perf_counter() - t0:.2f} s wall, {_cpu() - c0:.2f} s "
+                        print(f"vmsctl: aggregation worker: warm-up {warm:.2f} s CPU; "
+                              f"layouts ahead: {planned}; at the end "
+                              f"{time.perf_counter() - t0:.2f} s wall, {_cpu() - c0:.2f} s "
                               "CPU (with its children)", file=sys.stderr, flush=True)
                     return 0
     except BaseException as exc:
         _write_all(results, f"{type(exc).__name__}: {exc}".encode("utf-8", "replace"))
         return 1
+    finally:
+        if planner is not None:
+            planner.stop()
 
 
 def _cpu() -> float:
@@ -248,6 +287,98 @@ def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover 
         agg._timeseries([job], cache)
     except Exception:
         pass
+
+
+class _Planner:  # pragma: no cover - in the worker
+    """The child that plans the figures' layouts while the last job runs (module docstring,
+    step 3): :func:`benchmarks.aggregate.plan_ahead` at niceness +:data:`PLAN_NICE`, each
+    figure's layout pickled back through a pipe as it is done. It inherits the worker's file
+    cache and empty figures (its own copies: the worker's stay for the end)."""
+
+    def __init__(self, pid: int, fd: int) -> None:
+        self.pid, self._fd, self._t0 = pid, fd, time.perf_counter()
+
+    @classmethod
+    def start(cls, cache: agg.FileCache, root: Path, job_dir: Path) -> _Planner | None:
+        if not agg._can_fork():
+            return None
+        r, w = os.pipe()
+        try:
+            pid = os.fork()
+        except OSError:
+            os.close(r)
+            os.close(w)
+            return None
+        if pid == 0:
+            os.close(r)
+            code = 1
+            try:
+                os.nice(int(_env_number(PLAN_NICE_ENV, PLAN_NICE)))
+                c0 = _cpu()
+                for name, layout in agg.plan_ahead(root, job_dir, cache):  # Fig. 1 first
+                    data = pickle.dumps((name, layout, _cpu() - c0))
+                    _write_all(w, len(data).to_bytes(8, "little") + data)
+                code = 0
+            finally:
+                os._exit(code)
+        os.close(w)
+        return cls(pid, r)
+
+    def result(self, wait: float = 0.0) -> tuple[dict, str]:
+        """The figures' layouts the child has planned, waiting up to ``wait`` seconds for it
+        to finish (then it is stopped: the figures it had not planned yet are laid out at the
+        end as without a plan), and a line saying which."""
+        deadline = time.monotonic() + wait
+        while not (done := os.waitpid(self.pid, os.WNOHANG)[0] != 0) \
+                and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if done:
+            self.pid = -1
+        else:
+            os.kill(self.pid, signal.SIGKILL)  # what it wrote stays in the pipe
+        plan, cpu = {}, 0.0
+        try:
+            data = _read_all(self._fd)
+            while len(data) >= 8 and len(data) >= 8 + (n := int.from_bytes(data[:8], "little")):
+                name, layout, cpu = pickle.loads(data[8:8 + n])
+                plan[name] = layout
+                data = data[8 + n:]
+        except Exception:
+            plan = {}
+        finally:
+            self.stop()
+        line = f"{', '.join(plan) or 'none'} ({cpu:.2f} s CPU)"
+        if not done:
+            line += f", stopped after {time.perf_counter() - self._t0:.2f} s"
+        return plan, line
+
+    def stop(self) -> None:
+        if self.pid > 0:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+                os.waitpid(self.pid, 0)
+            except (OSError, ChildProcessError):
+                pass
+            self.pid = -1
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
+
+
+def _env_number(name: str, default: float) -> float:  # pragma: no cover - in the worker
+    """``float($name)`` if it is a number >= 0, else ``default``."""
+    try:
+        value = float(os.environ.get(name, default))
+    except ValueError:
+        return default
+    return value if value >= 0 else default
+
+
+def _read_all(fd: int) -> bytes:  # pragma: no cover - in the worker
+    chunks = []
+    while chunk := os.read(fd, 1 << 16):
+        chunks.append(chunk)
+    return b"".join(chunks)
 
 
 def _write_all(fd: int, data: bytes) -> None:  # pragma: no cover - a child
