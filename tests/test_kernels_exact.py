@@ -38,6 +38,32 @@ def _bits(a):
     return np.ascontiguousarray(a).view(np.int64)
 
 
+def _openblas_core() -> str | None:
+    """The kernel family of scipy's OpenBLAS (what numba's np.dot calls), e.g. ``SkylakeX``;
+    None where it cannot be asked."""
+    import ctypes
+    from pathlib import Path
+
+    import scipy
+
+    libs = Path(scipy.__file__).parent.parent / "scipy.libs"
+    for path in sorted(libs.glob("*openblas*.so*")):
+        try:
+            f = getattr(ctypes.CDLL(str(path)), "scipy_openblas_get_corename", None)
+        except OSError:
+            continue
+        if f is not None:
+            f.restype = ctypes.c_char_p
+            return f().decode()
+    return None
+
+
+#: the OpenBLAS kernels on which the plain and the transposed-factor products were measured
+#: equal bit for bit (2026-12-16); with other kernels (another CPU) they agree to round-off,
+#: and the gates' tolerances are what holds there
+_MEASURED_CORES = ("SkylakeX",)
+
+
 @pytest.mark.parametrize("m, k, n", [(14, 14, 14), (6, 14, 6), (2, 14, 2), (14, 15, 14),
                                      (8, 9, 8)])
 def test_plain_product_equals_transposed_factor(m, k, n):
@@ -48,7 +74,10 @@ def test_plain_product_equals_transposed_factor(m, k, n):
         a, b = np.empty((m, n)), np.empty((m, n))
         _dot_transposed(X, Y, a)
         _dot_plain(X, np.ascontiguousarray(Y.T), b)
-        np.testing.assert_array_equal(_bits(a), _bits(b))
+        # round-off: relative to the sum of |terms| (an entry that cancels may lose digits)
+        assert np.all(np.abs(a - b) <= 1e-13 * (np.abs(X) @ np.abs(Y).T))
+        if _openblas_core() in _MEASURED_CORES:
+            np.testing.assert_array_equal(_bits(a), _bits(b))
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 6, 9, 13, 14])
