@@ -7,7 +7,7 @@ process at the sweep's start (:meth:`AggregateCallback.on_multirun_start
 <benchmarks.aggregate.AggregateCallback>`) which
 
 1. imports pandas, tabulate and matplotlib (Agg, and its PDF backend) and makes the empty
-   figures of Figs. 1-2 with their tick objects (:func:`benchmarks.aggregate.prepare_figures`)
+   figures of Figs. 1-2 with their tick objects (:func:`benchmarks.figures.prepare_figures`)
    while the first job runs;
 2. reads each job's files (metrics.json, .hydra/*.yaml, timeseries.csv.gz) as the job ends
    (:meth:`job_done`, from the callback's ``on_job_end``: in this process with the basic
@@ -16,7 +16,7 @@ process at the sweep's start (:meth:`AggregateCallback.on_multirun_start
 3. at the start of the sweep's last job (:meth:`draw_ahead`, from the callback's
    ``on_job_start`` where the sweeper says how many jobs it launches) forks a child (its
    niceness +:data:`PLAN_NICE`) which plans the figures' layouts with that job's lines still
-   empty (:func:`benchmarks.aggregate.draw_ahead`,
+   empty (:func:`benchmarks.figures.draw_ahead`,
    :mod:`benchmarks.figure_layout`: the ~400 tick labels' extents of Fig. 1 measured three
    times over, ~1.2-1.7 s CPU) and sends each back as it is done, Fig. 1 first; at the end
    the child is stopped and what it had not planned is laid out as without a plan, so a
@@ -47,6 +47,7 @@ import time
 from pathlib import Path
 
 from benchmarks import aggregate as agg
+from benchmarks import figures as figs
 
 __all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV", "PLAN_NICE", "PLAN_NICE_ENV",
            "PLAN_WAIT_ENV"]
@@ -86,7 +87,7 @@ class AggregationWorker:
         start (the caller aggregates itself)."""
         if os.environ.get(ENV, "1").strip().lower() in ("0", "false", "no", "off"):
             return None
-        if not agg._can_fork():
+        if not figs._can_fork():
             return None
         cmd_r, cmd_w = os.pipe()
         res_r, res_w = os.pipe()
@@ -181,7 +182,7 @@ class AggregationWorker:
         if not reply.startswith(b"ok\n"):
             return reply.decode("utf-8", "replace").strip() or "no answer"
         names = ["table2.csv", "table2.md", "table2.tex"]
-        names += list(agg.FIGURE_FILES) if figures else []
+        names += list(figs.FIGURE_FILES) if figures else []
         missing = [n for n in names if not (root / n).is_file()]
         return f"missing {', '.join(missing)}" if missing else None
 
@@ -264,7 +265,7 @@ def _cpu() -> float:
 
 def _warm_up(figures: bool = True) -> None:  # pragma: no cover - a child
     """What the end would do first: the imports (~0.7 s on this machine) and, for the
-    figures, their empty figures and tick objects (:func:`benchmarks.aggregate.prepare_figures`,
+    figures, their empty figures and tick objects (:func:`benchmarks.figures.prepare_figures`,
     ~0.3 s)."""
     import pandas  # noqa: F401
     import tabulate  # noqa: F401
@@ -276,7 +277,7 @@ def _warm_up(figures: bool = True) -> None:  # pragma: no cover - a child
         import matplotlib.backends.backend_pdf  # noqa: F401
         import matplotlib.pyplot  # noqa: F401
 
-        agg.prepare_figures()
+        figs.prepare_figures()
 
 
 def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover - a child
@@ -284,14 +285,14 @@ def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover 
     start: the end reads again, and reports what the serial path would)."""
     try:
         job = agg.load_job(job_dir, 0, cache)
-        agg._timeseries([job], cache)
+        figs._timeseries([job], cache)
     except Exception:
         pass
 
 
 class _Planner:  # pragma: no cover - in the worker
     """The child that plans the figures' layouts while the last job runs (module docstring,
-    step 3): :func:`benchmarks.aggregate.plan_ahead` at niceness +:data:`PLAN_NICE`, each
+    step 3): :func:`benchmarks.figures.plan_ahead` at niceness +:data:`PLAN_NICE`, each
     figure's layout pickled back through a pipe as it is done. It inherits the worker's file
     cache and empty figures (its own copies: the worker's stay for the end)."""
 
@@ -300,7 +301,7 @@ class _Planner:  # pragma: no cover - in the worker
 
     @classmethod
     def start(cls, cache: agg.FileCache, root: Path, job_dir: Path) -> _Planner | None:
-        if not agg._can_fork():
+        if not figs._can_fork():
             return None
         r, w = os.pipe()
         try:
@@ -315,7 +316,7 @@ class _Planner:  # pragma: no cover - in the worker
             try:
                 os.nice(int(_env_number(PLAN_NICE_ENV, PLAN_NICE)))
                 c0 = _cpu()
-                for name, layout in agg.plan_ahead(root, job_dir, cache):  # Fig. 1 first
+                for name, layout in figs.plan_ahead(root, job_dir, cache):  # Fig. 1 first
                     data = pickle.dumps((name, layout, _cpu() - c0))
                     _write_all(w, len(data).to_bytes(8, "little") + data)
                 code = 0

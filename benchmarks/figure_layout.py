@@ -13,7 +13,7 @@ is equal is laid out the same (:func:`apply`) and saved with the kept crop box
 ``tight_layout`` + ``savefig(bbox_inches="tight")`` (tested).
 
 The sweep's aggregation worker plans the layout of each figure at the last job's start, with
-that job's lines still empty (:func:`benchmarks.aggregate.draw_ahead`); at the end the figures
+that job's lines still empty (:func:`benchmarks.figures.draw_ahead`); at the end the figures
 are built again with every line and laid out by the plan where their key is unchanged (the last
 job stayed inside the others' view limits), else as before.
 """

@@ -41,7 +41,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmarks.aggregate import Job, _get, _law_rank, _save_fig, _write_text, load_jobs, swept_keys
+from benchmarks.aggregate import Job, _get, _law_rank, _write_text, load_jobs, swept_keys
+from benchmarks.figures import _save_fig
 from vmsctl.errors import ConfigError
 
 __all__ = ["grid_frame", "cell_table", "margins", "sliding_limits", "montecarlo_summary",

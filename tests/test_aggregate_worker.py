@@ -19,6 +19,7 @@ import yaml
 from omegaconf import OmegaConf
 
 import benchmarks.aggregate as agg
+import benchmarks.figures as figs
 from benchmarks.aggregate_worker import ENV, PLAN_WAIT_ENV, AggregationWorker
 
 LAWS = ("standard", "smc", "csma")
@@ -38,7 +39,7 @@ def _job(root: Path, num: int, law: str, pos: float) -> Path:
     t = np.round(np.arange(0.0, 2.0, 0.01), 2)
     decay = np.exp(-(1.0 + num) * t)
     cols = {"t": t, "thrust_l1": 10 + np.sin(t + num), "torque_l1": 3 + np.cos(t * num)}
-    for i, (col, _, _) in enumerate(agg.FIG1_PANELS):
+    for i, (col, _, _) in enumerate(figs.FIG1_PANELS):
         cols[col] = 0.1 * (i + 1) * decay + 1e-4
     cols["joint_inactive_err_l1"] = 0.0 * t  # no positive value: a linear panel
     pd.DataFrame(cols).to_csv(d / "timeseries.csv.gz", index=False)
@@ -62,12 +63,12 @@ def sweep(tmp_path):
 
 
 def _outputs(root: Path, figures: bool = True) -> dict[str, bytes]:
-    names = TABLES + (agg.FIGURE_FILES if figures else ())
+    names = TABLES + (figs.FIGURE_FILES if figures else ())
     return {n: (root / n).read_bytes() for n in names}
 
 
 def _remove_outputs(root: Path) -> None:
-    for n in TABLES + agg.FIGURE_FILES:
+    for n in TABLES + figs.FIGURE_FILES:
         (root / n).unlink(missing_ok=True)
 
 
@@ -161,20 +162,20 @@ def test_an_error_in_the_worker_is_one_line_and_the_sweep_writes_the_files(sweep
 def test_a_failed_figure_child_is_drawn_by_its_parent(sweep, capfd, monkeypatch):
     root, _ = sweep
     jobs = agg.load_jobs(root)
-    me, real = os.getpid(), agg._energy_fig
+    me, real = os.getpid(), figs._energy_fig
 
     def energy_here_only(*a, **kw):
         if os.getpid() != me:
             raise RuntimeError("child broke")
         return real(*a, **kw)
 
-    monkeypatch.setattr(agg, "_energy_fig", energy_here_only)
+    monkeypatch.setattr(figs, "_energy_fig", energy_here_only)
     capfd.readouterr()
-    agg.write_figures(jobs, root, parallel=True)
+    figs.write_figures(jobs, root, parallel=True)
     assert "energy.png in a child process failed" in capfd.readouterr().err
-    ours = {n: (root / n).read_bytes() for n in agg.FIGURE_FILES}
-    agg.write_figures(jobs, root)  # serial
-    _same_files(ours, {n: (root / n).read_bytes() for n in agg.FIGURE_FILES})
+    ours = {n: (root / n).read_bytes() for n in figs.FIGURE_FILES}
+    figs.write_figures(jobs, root)  # serial
+    _same_files(ours, {n: (root / n).read_bytes() for n in figs.FIGURE_FILES})
 
 
 def test_a_worker_without_answer_in_time_is_stopped(sweep, capsys):
@@ -216,16 +217,16 @@ def test_the_callback_pickles_without_its_worker(sweep):
 def test_prepared_figures_are_the_ones_drawn(sweep):
     root, _ = sweep
     jobs = agg.load_jobs(root)
-    agg.prepare_figures()
-    made = {k: [f for f, _ in v] for k, v in agg._READY.items()}
+    figs.prepare_figures()
+    made = {k: [f for f, _ in v] for k, v in figs._READY.items()}
     assert len(made) == 2 and all(len(v) == 1 for v in made.values())
-    fig1_key = agg._layout_key(*agg._panels_layout(len(agg.FIG1_PANELS), 2, 2.8))
+    fig1_key = figs._layout_key(*figs._panels_layout(len(figs.FIG1_PANELS), 2, 2.8))
     assert len(made[fig1_key][0].axes[0].yaxis.minorTicks) == 48  # ticks made ahead
-    labels, jts = agg._labels(jobs), agg._timeseries(jobs)
-    fig1 = agg._fig1(jts, labels, "", agg._transient(jobs))
-    fig2 = agg._fig2(jts, labels, "", agg._transient(jobs))
+    labels, jts = figs._labels(jobs), figs._timeseries(jobs)
+    fig1 = figs._fig1(jts, labels, "", figs._transient(jobs))
+    fig2 = figs._fig2(jts, labels, "", figs._transient(jobs))
     assert fig1 is made[fig1_key][0] and fig2 in [f for v in made.values() for f in v]
-    assert not any(agg._READY.values())  # each used once; the next draw makes its own
+    assert not any(figs._READY.values())  # each used once; the next draw makes its own
     import matplotlib.pyplot as plt
 
     plt.close(fig1)
@@ -252,9 +253,9 @@ def _plan_then_finish(root: Path, last: Path) -> dict:
     hidden = {n: (last / n).read_bytes() for n in ("metrics.json", "timeseries.csv.gz")}
     for n in hidden:
         (last / n).unlink()
-    agg.prepare_figures()
+    figs.prepare_figures()
     cache = agg.FileCache()
-    ahead = agg.draw_ahead(root, last, cache)
+    ahead = figs.draw_ahead(root, last, cache)
     for n, data in hidden.items():
         (last / n).write_bytes(data)
     return ahead
@@ -263,9 +264,9 @@ def _plan_then_finish(root: Path, last: Path) -> dict:
 def _planned(root: Path, ahead: dict) -> dict[str, bool]:
     import matplotlib.pyplot as plt
 
-    figs = agg._Figures(agg._figure_inputs(agg.load_jobs(root)), root, ahead)
-    out = {name: figs.planned(name) for name in ("fig1", "fig2", "energy")}
-    figs.close()
+    made = figs._Figures(figs._figure_inputs(agg.load_jobs(root)), root, ahead)
+    out = {name: made.planned(name) for name in ("fig1", "fig2", "energy")}
+    made.close()
     plt.close("all")
     return out
 
@@ -279,10 +280,10 @@ def test_layouts_planned_ahead_give_the_serial_files(tmp_path, capsys):
     assert set(ahead) == {"fig1", "fig2", "energy"}
     assert set(ahead["fig1"].bboxes) == {"png", "pdf"} and set(ahead["energy"].bboxes) == {"png"}
     assert _planned(root, ahead) == {"fig1": True, "fig2": True, "energy": True}
-    agg.write_figures(agg.load_jobs(root), root, parallel=True, ahead=ahead)
-    ours = {n: (root / n).read_bytes() for n in agg.FIGURE_FILES}
+    figs.write_figures(agg.load_jobs(root), root, parallel=True, ahead=ahead)
+    ours = {n: (root / n).read_bytes() for n in figs.FIGURE_FILES}
     serial, _ = _serial(root, capsys)
-    _same_files(ours, {n: serial[n] for n in agg.FIGURE_FILES})
+    _same_files(ours, {n: serial[n] for n in figs.FIGURE_FILES})
 
 
 def test_a_last_job_beyond_the_planned_limits_is_laid_out_again(sweep, capsys):
@@ -290,10 +291,10 @@ def test_a_last_job_beyond_the_planned_limits_is_laid_out_again(sweep, capsys):
     ahead = _plan_then_finish(root, dirs[-1])
     planned = _planned(root, ahead)
     assert planned["fig1"] is False and planned["energy"] is False  # its energy is the largest
-    agg.write_figures(agg.load_jobs(root), root, parallel=True, ahead=ahead)
-    ours = {n: (root / n).read_bytes() for n in agg.FIGURE_FILES}
+    figs.write_figures(agg.load_jobs(root), root, parallel=True, ahead=ahead)
+    ours = {n: (root / n).read_bytes() for n in figs.FIGURE_FILES}
     serial, _ = _serial(root, capsys)
-    _same_files(ours, {n: serial[n] for n in agg.FIGURE_FILES})
+    _same_files(ours, {n: serial[n] for n in figs.FIGURE_FILES})
 
 
 def test_a_planned_crop_box_is_the_one_savefig_finds(sweep):
@@ -304,10 +305,10 @@ def test_a_planned_crop_box_is_the_one_savefig_finds(sweep):
     from benchmarks import figure_layout
 
     jobs = agg.load_jobs(sweep[0])
-    inputs = agg._figure_inputs(jobs)
-    fig = agg._build("fig1", *inputs)
-    layout = figure_layout.plan(fig, agg._PANELS_RECT, ("png", "pdf"))
-    again = agg._build("fig1", *inputs)
+    inputs = figs._figure_inputs(jobs)
+    fig = figs._build("fig1", *inputs)
+    layout = figure_layout.plan(fig, figs._PANELS_RECT, ("png", "pdf"))
+    again = figs._build("fig1", *inputs)
     assert figure_layout.apply(again, layout) == layout.bboxes
     for fmt in ("png", "pdf"):
         tight, given = io.BytesIO(), io.BytesIO()
@@ -317,7 +318,7 @@ def test_a_planned_crop_box_is_the_one_savefig_finds(sweep):
             assert tight.getvalue() == given.getvalue()
         else:
             _same_files({"f.pdf": tight.getvalue()}, {"f.pdf": given.getvalue()})
-    other = agg._build("fig1", *agg._figure_inputs(jobs[:-1]))  # a legend entry fewer
+    other = figs._build("fig1", *figs._figure_inputs(jobs[:-1]))  # a legend entry fewer
     assert figure_layout.apply(other, layout) is None
     plt.close("all")
 

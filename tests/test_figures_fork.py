@@ -1,4 +1,4 @@
-"""benchmarks.aggregate._save_figs: the PDFs drawn in a forked child, the PNGs here; the files
+"""benchmarks.figures._save_figs: the PDFs drawn in a forked child, the PNGs here; the files
 equal those written one by one (issue 17: figure cost at a sweep's end)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-import benchmarks.aggregate as agg  # noqa: E402
+import benchmarks.figures as bfig  # noqa: E402
 
 
 def _figs():
@@ -26,7 +26,7 @@ def _figs():
 def _write(tmp, figs, tag):
     saves = [(f, tmp / f"{tag}{i}.{ext}", None) for i, f in enumerate(figs)
              for ext in ("png", "pdf")]
-    agg._save_figs(saves)
+    bfig._save_figs(saves)
     return saves
 
 

@@ -10,6 +10,7 @@ import pandas as pd
 import yaml
 
 from benchmarks import aggregate as agg
+from benchmarks import figures as figs
 from benchmarks import regress
 
 
@@ -40,7 +41,7 @@ def test_a_shared_task_stack_is_a_column_and_a_subtitle(tmp_path):
     assert list(ours["scenario.tasks"]) == ["ee_position, base_position, joints"] * 2
     assert list(ours["scenario"]) == ["short"] * 2
     assert list(df[df.source == "paper"]["scenario.tasks"]) == [""] * 2  # the paper's stack
-    assert agg._common_overrides(jobs) == ("scenario.tasks=ee_position, base_position, joints, "
+    assert figs._common_overrides(jobs) == ("scenario.tasks=ee_position, base_position, joints, "
                                            "scenario=short")
     md = agg._markdown(df)
     assert "scenario.tasks" in md.splitlines()[0]
@@ -56,11 +57,11 @@ def test_a_swept_stack_labels_the_lines(tmp_path):
     for i, st in enumerate(stacks):
         _job(tmp_path, i, "csma", ["controller=csma", f"scenario.tasks={st}"], 1.0 + i)
     jobs = agg.load_jobs(tmp_path)
-    labels = agg._labels(jobs)
+    labels = figs._labels(jobs)
     assert sorted(labels.values()) == [
         "csma (scenario.tasks=ee_pose, base_pose, joints)",
         "csma (scenario.tasks=ee_position, base_position, joints)"]
     df = agg.build_table(jobs)
     assert list(df[df.source == "vmsctl"]["scenario.tasks"]) == [
         "ee_pose, base_pose, joints", "ee_position, base_position, joints"]
-    assert agg._common_overrides(jobs) == ""
+    assert figs._common_overrides(jobs) == ""

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from benchmarks import aggregate as agg
+from benchmarks import figures as figs
 from vmsctl.config import ExperimentConf
 from vmsctl.scenario import TASK_KINDS
 from vmsctl.simulate import Experiment
@@ -114,12 +115,12 @@ def test_fig1_panels_of_the_stack_are_not_empty(runs, tasks, tmp_path):
 
     exp, res = runs[tasks]
     job = agg.Job(tmp_path, {}, {}, {"controller": "csma"}, 0)
-    fig = agg._plot_panels([(job, res.timeseries)], {tmp_path: "csma"}, list(agg.FIG1_PANELS),
+    fig = figs._plot_panels([(job, res.timeseries)], {tmp_path: "csma"}, list(figs.FIG1_PANELS),
                            2, "t", None)
     try:
         have, absent = _expected_columns(tasks)
         have |= {"joint_active_err_l1", "joint_inactive_err_l1"}
-        for ax, (col, _, _) in zip(fig.axes, agg.FIG1_PANELS, strict=False):
+        for ax, (col, _, _) in zip(fig.axes, figs.FIG1_PANELS, strict=False):
             if col in have:
                 assert len(ax.lines) == 1, col
                 assert np.isfinite(ax.lines[0].get_ydata()).all(), col
