@@ -95,8 +95,10 @@ class TimeSeries:
         # numpy's ``ndarray.astype(str)``, which pandas writes for float64), ``str`` of an int,
         # True/False; written row by row (about half the time of column by column)
         lines = [",".join(map(repr, row)) for row in zip(*columns, strict=True)]
-        if any("nan" in line for line in lines):  # NaN is an empty field ("nan" is no other
-            if len(columns) == 1:  # field's text); pandas quotes a lone empty one: its way
+        # NaN is an empty field ("nan" is no other value's repr); a lone column's empty field
+        # pandas writes as '""': that case goes through pandas
+        if any("nan" in line for line in lines):
+            if len(columns) == 1:
                 return None
             lines = [",".join("" if f == "nan" else f for f in line.split(","))
                      if "nan" in line else line for line in lines]
