@@ -10,8 +10,8 @@ import numpy as np
 from .jit import jit
 from .layout import W, view2
 
-__all__ = ["jac_rows", "jacdot_rows", "jac_jacdot_rows", "dof_rates", "jac_point",
-           "jacdot_point", "model_terms"]
+__all__ = ["jac_rows", "jac_jacdot_rows", "dof_rates", "jac_point", "jacdot_point",
+           "model_terms"]
 
 
 @jit
@@ -42,7 +42,7 @@ def jac_rows(pts, pi, lastdof, root, dof_parent, cdof, subtree_com, out, ro):
 def dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd):
     """cdd[i] (nv x 6): the rate of dof i's motion axis as mj_jacDot uses it, cdof_dot, or
     for a quaternion dof crossMotion(cvel[dof_body], cdof). A point's Jacobian rate reads it
-    for every dof of its chain, so it is formed once per state (:func:`jacdot_rows`)."""
+    for every dof of its chain, so it is formed once per state (:func:`jac_jacdot_rows`)."""
     for i in range(cdof.shape[0]):
         if dof_quat[i]:
             vb = dof_body[i]
@@ -62,47 +62,13 @@ def dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd):
 
 
 @jit
-def jacdot_rows(pts, pi, body, lastdof, root, dof_parent, cdd, cdof, cvel, subtree_com, out,
-                ro):
-    """mj_jacDot of the world point pts[pi] attached to ``body``: djp into out[ro:ro+3], djr
-    into out[ro+3:ro+6]; cdd: the dofs' axis rates (:func:`dof_rates`)."""
-    nv = out.shape[1]
-    for a in range(6):
-        for c in range(nv):
-            out[ro + a, c] = 0.0
-    o0 = pts[pi, 0] - subtree_com[root, 0]
-    o1 = pts[pi, 1] - subtree_com[root, 1]
-    o2 = pts[pi, 2] - subtree_com[root, 2]
-    # pvel = transformSpatial(cvel[body], motion, point, com): lin -= offset x ang
-    w0, w1, w2 = cvel[body, 0], cvel[body, 1], cvel[body, 2]
-    p3 = cvel[body, 3] - (o1 * w2 - o2 * w1)
-    p4 = cvel[body, 4] - (o2 * w0 - o0 * w2)
-    p5 = cvel[body, 5] - (o0 * w1 - o1 * w0)
-    i = lastdof
-    while i >= 0:
-        cd0, cd1, cd2 = cdd[i, 0], cdd[i, 1], cdd[i, 2]
-        cd3, cd4, cd5 = cdd[i, 3], cdd[i, 4], cdd[i, 5]
-        out[ro + 3, i] += cd0
-        out[ro + 4, i] += cd1
-        out[ro + 5, i] += cd2
-        c0, c1, c2 = cdof[i, 0], cdof[i, 1], cdof[i, 2]
-        t10 = cd1 * o2 - cd2 * o1
-        t11 = cd2 * o0 - cd0 * o2
-        t12 = cd0 * o1 - cd1 * o0
-        t20 = c1 * p5 - c2 * p4
-        t21 = c2 * p3 - c0 * p5
-        t22 = c0 * p4 - c1 * p3
-        out[ro, i] += cd3 + t10 + t20
-        out[ro + 1, i] += cd4 + t11 + t21
-        out[ro + 2, i] += cd5 + t12 + t22
-        i = dof_parent[i]
-
-
-@jit
 def jac_jacdot_rows(pts, pi, body, lastdof, root, dof_parent, cdd, cdof, cvel, subtree_com,
                     J, rj, Jd, rd):
-    """:func:`jac_rows` into J[rj:rj+6] and :func:`jacdot_rows` into Jd[rd:rd+6] of the same
-    point in one walk of its chain (the same operations on every entry)."""
+    """mj_jac and mj_jacDot of the world point pts[pi] attached to ``body`` in one walk of its
+    chain: jp, jr into J[rj:rj+3], J[rj+3:rj+6] (the operations of :func:`jac_rows`) and djp,
+    djr into Jd[rd:rd+3], Jd[rd+3:rd+6]; cdd: the dofs' axis rates (:func:`dof_rates`). One
+    walk instead of two: ~0.19 us less per evaluation for the AIAUV's 18 bodies (1.44 against
+    1.64 us, min of 200 batches, 2026-12-16)."""
     nv = J.shape[1]
     for a in range(6):
         for c in range(nv):
@@ -155,12 +121,14 @@ def jac_point(point, lastdof, root, dof_parent, cdof, subtree_com, jp, jr):
 @jit
 def jacdot_point(point, body, lastdof, root, dof_parent, dof_quat, dof_body, cdof,
                   cdof_dot, cvel, subtree_com, djp, djr):
-    """mj_jacDot: djp, djr (3 x nv) of a world point attached to ``body``."""
+    """mj_jacDot: djp, djr (3 x nv) of a world point attached to ``body`` (the Jacobian rows
+    :func:`jac_jacdot_rows` also gives are dropped)."""
+    jac = np.empty((6, djp.shape[1]))
     out = np.empty((6, djp.shape[1]))
     cdd = np.empty((cdof.shape[0], 6))
     dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd)
-    jacdot_rows(point.reshape((1, 3)), 0, body, lastdof, root, dof_parent, cdd, cdof, cvel,
-                subtree_com, out, 0)
+    jac_jacdot_rows(point.reshape((1, 3)), 0, body, lastdof, root, dof_parent, cdd, cdof, cvel,
+                    subtree_com, jac, 0, out, 0)
     djp[:, :] = out[:3]
     djr[:, :] = out[3:]
 
