@@ -4,7 +4,7 @@ Reads every job dir under DIR (a dir holding ``.hydra/config.yaml``; its ``.hydr
 and ``metrics.json``, and ``timeseries.csv.gz`` for the figures) and writes into DIR:
 
 - ``table2.csv``, ``table2.md``, ``table2.tex``: one row per job, grouped by the swept keys,
-  with the paper's Table 2 row (``source=paper``, SPEC §4) after ours for each law; rows in the
+  with the paper's Table 2 row (``source=paper``, Section 6) after ours for each law; rows in the
   order standard, hydrodynamic, smc, csma (then any other law). Columns: ``source, controller,
   equation, model_error, disturbance``, every other override that changes the experiment
   (:func:`experiment_keys`: swept or the same in every job, e.g. ``scenario=short`` or
@@ -64,7 +64,7 @@ METRIC_COLUMNS = ("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_ma
 TABLE_COLUMNS = ("source", "controller", "equation", "model_error", "disturbance", "status",
                  *METRIC_COLUMNS)
 
-#: Dyrhaug et al. (2023), Table 2 (SPEC §4): steady-state end-effector pose error two-norms under
+#: Dyrhaug et al. (2023), Table 2 (Section 6): steady-state end-effector pose error two-norms under
 #: a 40 % error in M and C and f = 1. The paper gives no energy numbers (NaN here).
 PAPER_TABLE2 = {
     "standard": (1.56, 1.65, 0.60, 1.03e-2, 1.09e-2, 4.16e-4),

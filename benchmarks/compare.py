@@ -3,7 +3,7 @@
 Reads a sweep's job dirs (:func:`benchmarks.aggregate.load_jobs`) and writes into DIR:
 
 - ``baselines.csv``, ``baselines.md``, ``baselines.tex``: one row per job, the laws of Table 1
-  first, then the baselines (BASELINES.md). Columns: Table 2's six steady-state end-effector
+  first, then the baselines (docs/baselines.md). Columns: Table 2's six steady-state end-effector
   metrics; the per-task RMS of the error two-norms over the steady state (end-effector and
   base position (cm) and orientation, from the recorded time series, every
   ``sim.record_every`` steps); the input total variation sum_k sum_a |u_a[k+1] - u_a[k]| of

@@ -86,7 +86,7 @@ __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRI
            "build_experiment", "error_message", "summary_line", "code_identity",
            "warning_lines"]
 
-#: The keys SPEC §6 guarantees in every metrics.json (``provenance`` is added on top).
+#: The keys docs/outputs.md promises in every metrics.json (``provenance`` is added on top).
 METRIC_KEYS = ("controller", "status", "pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean",
                "ori_max", "ori_std", "energy_thrusters", "energy_joints")
 #: statuses of a result that resume re-uses (``failed`` jobs run again)

@@ -1,4 +1,4 @@
-"""The baselines beyond Table 1 (vmsctl.baselines, BASELINES.md): each law's defining property,
+"""The baselines beyond Table 1 (vmsctl.baselines, docs/baselines.md): each law's defining property,
 with a negative control that a plausible bug fails, the integral states' stepping rule and
 anti-windup, and the fast path held equal to the numpy reference.
 

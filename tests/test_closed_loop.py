@@ -85,8 +85,9 @@ def test_paper_run_ok_finite_and_bit_reproducible(law):
     assert m["pos_mean_cm"] <= m["pos_max_cm"]
     assert m["ori_mean"] <= m["ori_max"]
     assert m["energy_thrusters"] > 0.0 and m["energy_joints"] > 0.0
-    # the robot starts 10 cm off the reference along each inertial axis (SPEC 3): after
-    # 0.05-0.1 s the end-effector error is still of that size, below the initial sqrt(3)*10 cm
+    # the robot starts 10 cm off the reference along each inertial axis (docs/implementation.md):
+    # after 0.05-0.1 s the end-effector error is still of that size, below the initial
+    # sqrt(3)*10 cm
     assert 10.0 < m["pos_mean_cm"] <= m["pos_max_cm"] < math.sqrt(3) * 10.0 + 1e-9
 
     ts1 = r1.timeseries

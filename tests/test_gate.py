@@ -1,4 +1,4 @@
-"""The regression gate on vmsctl itself (SPEC §6, ``benchmarks.regress``).
+"""The regression gate on vmsctl itself (``benchmarks.regress``; benchmarks/baselines/README.md).
 
 The test runs the real Table 2 sweep through the Hydra CLI in its documented shortened variant
 (``scenario=short``: 7 s instead of 20 s, the same 5 s transient, so a 2 s steady state),
@@ -8,7 +8,7 @@ has its own baseline (``table2.csv``); its gate runs when ``VMSCTL_FULL_GATE=1``
 on 2 cores). Regenerate either on purpose with ``python -m benchmarks.baseline`` (see
 ``benchmarks/baselines/README.md``).
 
-Independently of any baseline, the paper's qualitative claims (SPEC §4) that hold on this
+Independently of any baseline, the paper's qualitative claims (Section 6) that hold on this
 plant are asserted on the fresh sweep; the ones that do not are listed in the closing notes.
 """
 
@@ -100,7 +100,7 @@ def test_gate_fails_on_a_slower_smc(short_sweep, tmp_path):
 
 @pytest.mark.slow
 def test_paper_orderings_hold(short_sweep):
-    """SPEC §4's claims that hold on this plant, on the fresh sweep (no baseline involved)."""
+    """The paper's claims that hold on this plant, on the fresh sweep (no baseline involved)."""
     t = _ours(short_sweep)
     assert set(t.index) == {"standard", "hydrodynamic", "smc", "csma"}
     assert (t.status == "ok").all(), t.status

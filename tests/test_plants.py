@@ -1,9 +1,11 @@
 """The plant family (issue 12): the UVMS and space models, any user's MJCF, and the doctor.
 
 - the committed XML of each new plant equals its generator's output;
-- the UVMS's numbers match PLANTS.md §A within the source's rounding (vehicle mass, inertia,
-  buoyancy, added mass, damping fit, thrusters and their asymmetric limits, arm joints, masses,
-  torque limits), the space plant's match §B;
+- the UVMS's numbers match the published ones (von Benzon et al. 2022, Table A1; Blue Robotics'
+  T200 data; Kolano et al. 2022; the Reach Alpha 5's public description) within their rounding
+  (vehicle mass, inertia, buoyancy, added mass, damping fit, thrusters and their asymmetric
+  limits, arm joints, masses, torque limits), the space plant's match Yoshida 2003 / Yoshida &
+  Abiko 2002;
 - the compiled control callback honours asymmetric actuator ranges like the Python one;
 - a model without a keyframe (``plant.keyframe=null``) and one with other site names run from
   the command line with overrides only, and the doctor reports on each (and refuses a bad model
@@ -62,7 +64,7 @@ def test_committed_xml_matches_generators():
         "mjcf/space/space.xml`"
 
 
-# ---------------------------------------------------------------- UVMS vs PLANTS.md §A
+# ------------------------------------------- UVMS vs the published numbers (mjcf/uvms/README.md)
 def test_uvms_vehicle_mass_inertia_buoyancy(uvms: Plant):
     m = uvms.model
     veh, cb, am = _body(m, "vehicle"), _body(m, "vehicle_cb"), _body(m, "added_mass")
@@ -151,7 +153,7 @@ def test_uvms_zero_control_one_second(uvms: Plant):
     assert abs(d.qpos[2]) < 0.1
 
 
-# ---------------------------------------------------------------- space vs PLANTS.md §B
+# ----------------------------------------- space vs the published numbers (mjcf/space/README.md)
 def test_space_masses_inertias(space: Plant):
     m = space.model
     p = SpaceParams()

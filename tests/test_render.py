@@ -64,7 +64,7 @@ def test_frames_at_the_frame_rate_hold_the_run_state():
         assert len(row) == 1
         assert f["ctrl"][j][0] == row["u_thr_surge_port"].iloc[0]
     assert f["ref_ee_pose_pos"].shape == (n, 3) and f["ref_ee_pose_quat"].shape == (4,)
-    ref = f["ref_ee_pose_pos"]  # x_d(t) = p0 + 0.2 sin(2 pi t / 10) e_x (SPEC §3)
+    ref = f["ref_ee_pose_pos"]  # x_d(t) = p0 + 0.2 sin(2 pi t / 10) e_x (docs/implementation.md)
     np.testing.assert_allclose(ref - ref[0], np.outer(0.2 * np.sin(2 * np.pi * f["t"] / 10),
                                                       [1, 0, 0]), atol=1e-12)
     assert f["ee_pos_err"][0] == pytest.approx(np.sqrt(3) * 0.1, rel=1e-6)  # 10 cm per axis

@@ -1,4 +1,4 @@
-"""UGAS in free motion (Theorem 8 / Corollary 9), SPEC §5.
+"""UGAS in free motion (Theorem 8 / Corollary 9), docs/implementation.md.
 
 Plant variant whose only damping is the linear one (MuJoCo's quadratic fluid drag off:
 ``plant.quadratic_drag=false``), the controller's model exact (``model_error`` none), f = 0,

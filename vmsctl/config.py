@@ -53,7 +53,7 @@ class ControllerConf:
     # (activation rising across [sv_tol (1 - rank_band), sv_tol (1 + rank_band)])
     rank_rule: str = "hard"
     rank_band: float = 0.5
-    # baselines (vmsctl.baselines; BASELINES.md): super-twisting gains of gsta/sta (scalars or
+    # baselines (vmsctl.baselines; docs/baselines.md): super-twisting gains of gsta/sta (scalars or
     # one entry per task), TPIK's velocity-loop integral gain and damped least squares, and
     # the integral states' anti-windup (vmsctl.baselines.state)
     k1: Any = 0.0  # gsta/sta: -k1 phi1(s)

@@ -1,4 +1,4 @@
-"""One control evaluation, from MjData to actuator commands (DESIGN.md, "How data flows").
+"""One control evaluation, from MjData to actuator commands (docs/design.md, data flow).
 
     MjData -> model view (M, C, g, D_lin; controller-side model error) -> task stack
       -> hierarchy (Jbar, Jbar^+, T, Lambda) -> Gamma, Delta, v, v_r, s -> law -> allocation

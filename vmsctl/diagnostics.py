@@ -49,7 +49,7 @@ def task_margins(Jbar_pinv: np.ndarray, ks: np.ndarray, starts: np.ndarray,
 def boundary_layer_bandwidth(dec: Decomposition, Kd: np.ndarray, Ks: np.ndarray,
                              eps: float) -> np.ndarray:
     """Per task i: the fastest rate (1/s) of the s-dynamics Lambda_i s_dot = -G_i s inside the
-    boundary layer of (15), G_i = K'_d_i + K'_s_i / eps (PLANTS.md §C): the largest eigenvalue
+    boundary layer of (15), G_i = K'_d_i + K'_s_i / eps (docs/plants.md): the largest eigenvalue
     of Lambda_i^{-1/2} G_i Lambda_i^{-1/2} on the range of Lambda_i (directions the hierarchy
     cut have no dynamics). NaN for a task cut to zero (no Lambda_i).
 

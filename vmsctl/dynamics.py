@@ -43,7 +43,7 @@ __all__ = [
 def mass_matrix(model: mujoco.MjModel, data: mujoco.MjData, out: np.ndarray | None = None):
     """M(q) (nv x nv) of (3b): rigid-body inertia plus armature, from ``mj_fullM``.
 
-    MuJoCo applies no added mass (SPEC §1), so this is the plant's complete inertia.
+    MuJoCo applies no added mass (docs/plants.md), so this is the plant's complete inertia.
     """
     if out is None:
         out = np.zeros((model.nv, model.nv))

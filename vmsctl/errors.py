@@ -1,7 +1,7 @@
 """Typed exceptions of vmsctl.
 
 Every message names the offending key or part, the value found and what is accepted, so a
-user can fix the input without reading code (DESIGN.md, "Errors").
+user can fix the input without reading code (docs/design.md, "Conventions").
 """
 
 from __future__ import annotations

@@ -153,6 +153,6 @@ def make_law(name: str, eps: float = 0.01, use_vr: bool = False) -> Hierarchical
     return cls(eps=eps, use_vr=use_vr)
 
 
-# The baselines beyond Table 1 (BASELINES.md) register themselves here, so that every importer
+# The baselines beyond Table 1 (docs/baselines.md) register themselves here, so that every importer
 # of this registry (validation, the harness, parallel launchers' workers) sees them.
 from . import baselines as _baselines  # noqa: E402,F401

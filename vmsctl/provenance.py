@@ -1,6 +1,6 @@
 """Provenance of a result file: what produced it, from which code, on which machine.
 
-Every ``metrics.json`` the harness writes carries ``provenance = collect(...)`` (DESIGN.md,
+Every ``metrics.json`` the harness writes carries ``provenance = collect(...)`` (docs/design.md,
 "Conventions"): the resolved configuration and its hash, the package version and git commit,
 the MuJoCo / numpy / Python / Hydra versions, the platform, the seed, the wall time and a
 timestamp. Two runs with the same ``config_sha256``, ``git.commit`` (not dirty) and versions

@@ -40,7 +40,7 @@ class Constant(Reference):
 class Sinusoid(Reference):
     """x_d(t) = x0 + a sin(2 pi t / period): the paper's forward-and-back end-effector motion.
 
-    The paper gives no formula; SPEC §3 fixes a = 0.2 m along inertial x, period 10 s.
+    The paper gives no formula; the project fixes a = 0.2 m along inertial x, period 10 s.
     """
 
     def __init__(self, x0, amplitude, period: float):

@@ -5,7 +5,7 @@ m = 20 > d = 14. The robot starts in the keyframe (``c_shape``); every reference
 that initial state:
 
 - end-effector position: x_d(t) = p_ee(0) - offset + a sin(2 pi t / period) e_x,
-  a = 0.2 m, period = 10 s (SPEC §3; the paper gives no formula);
+  a = 0.2 m, period = 10 s (the project's choice, docs/implementation.md: the paper gives none);
 - base position: x_d = p_base(0) - offset;
 - orientations: the initial ones (error quaternion's vector part);
 - joints: the initial angles.

@@ -2,8 +2,9 @@
 
 `mjcf/space/space.xml` is the output of ``python -m vmsctl.space_gen`` with the default
 :class:`SpaceParams`; ``tests/test_plants.py`` checks that the committed file and the generator
-agree and that its masses and inertias are those of ``/work/shared/PLANTS.md`` §B (Yoshida
-2003, IJRR 22(5); inertias from Yoshida & Abiko 2002). Every number and its source, and every
+agree and that its masses and inertias are the published ones (Yoshida 2003, "Engineering
+Test Satellite VII flight experiments for space robot dynamics and control", IJRR 22(5);
+inertias from Yoshida & Abiko 2002, AIAA GNC). Every number and its source, and every
 choice where none is published: ``mjcf/space/README.md``.
 
 No gravity, no fluid: the controller's g and D are zero, the purest VMS. The base is fully

@@ -2,9 +2,11 @@
 
 `mjcf/uvms/uvms.xml` is the output of ``python -m vmsctl.uvms_gen`` with the default
 :class:`UVMSParams`; ``tests/test_plants.py`` checks that the committed file and the generator
-agree and that the model's numbers match ``/work/shared/PLANTS.md`` §A (sources: von Benzon et
-al. 2022, Table A1, Heavy configuration; Blue Robotics' T200 data; Kolano et al. 2022 and
-public descriptions of the Reach Alpha 5). Every number and its source: ``mjcf/uvms/README.md``.
+agree and that the model's numbers match the published ones (von Benzon et al. 2022, "An
+open-source benchmark simulator: control of a BlueROV2 underwater robot", J. Mar. Sci. Eng.
+10(12):1898, Table A1, Heavy configuration; Blue Robotics' T200 documentation; Kolano et al.
+2022, arXiv 2209.13577, and public descriptions of the Reach Alpha 5).
+Every number and its source: ``mjcf/uvms/README.md``.
 
 Conventions: the sources use Fossen's body frame (x forward, y starboard, z down); MuJoCo's
 world here is z-up, so every source vector (x, y, z) becomes (x, -y, -z) (a rotation by pi

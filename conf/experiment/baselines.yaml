@@ -1,5 +1,5 @@
 # @package _global_
-# The paper's four laws of Table 1 beside the baselines (BASELINES.md) under the paper's
+# The paper's four laws of Table 1 beside the baselines (docs/baselines.md) under the paper's
 # conditions (40 % error in M and C, only linear D known, f = 1, 20 s, steady state after 5 s,
 # 1 ms RK4, the same allocation and limits).
 #   python -m benchmarks.run -m experiment=baselines [hydra/launcher=joblib] [hydra.sweep.dir=DIR]

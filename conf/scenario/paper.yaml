@@ -1,4 +1,4 @@
-# The paper's scenario (Section 6; SPEC §3): C-shape start 10 cm off the reference along each
+# The paper's scenario (Section 6; docs/implementation.md, Scenario): C-shape start 10 cm off the reference along each
 # inertial axis, the end effector moves 20 cm forth and back along x (x_0 + 0.2 sin(2 pi t / 10)),
 # task stack ee pose > base pose > 8 joint angles; steady state after a 5 s transient.
 defaults:

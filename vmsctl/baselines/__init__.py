@@ -1,4 +1,4 @@
-"""Baselines beyond Table 1 (BASELINES.md): importing this package registers them in
+"""Baselines beyond Table 1 (docs/baselines.md): importing this package registers them in
 :data:`vmsctl.laws.LAWS`.
 
 - ``gsta``, ``sta``: super-twisting on the hierarchy's sliding variables (:mod:`.sta`);

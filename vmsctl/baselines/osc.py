@@ -1,4 +1,4 @@
-"""Prioritized operational-space control, inverse-dynamics form (BASELINES.md §2).
+"""Prioritized operational-space control, inverse-dynamics form (docs/baselines.md).
 
 Khatib (1987); Sentis & Khatib (2005); Dietrich, Ott & Albu-Schaeffer (IJRR 2015). Per task k
 (priority order), with the controller's model M_hat and task-space PD feedback,

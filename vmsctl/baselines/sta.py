@@ -1,4 +1,4 @@
-"""Super-twisting on the hierarchy's sliding variables (BASELINES.md §1).
+"""Super-twisting on the hierarchy's sliding variables (docs/baselines.md).
 
 Everything of the SMC law (14) is kept and its switching term -K_s sgn(s) is replaced, element
 by element of the decoupled sliding variable s = v - v_r (Section 3.3), by the generalized

@@ -1,5 +1,5 @@
 """Kinematic task-priority inverse kinematics + a model-based velocity PI loop
-(BASELINES.md §3).
+(docs/baselines.md).
 
 Chiaverini (1997), Antonelli ("Underwater Robots", 2018, Ch. 7; 2009), Nakamura & Hanafusa
 (1986). The kinematic layer (singularity-robust TPIK, orthogonal augmented projectors),

@@ -1,6 +1,6 @@
 """The task-space baselines compiled: prioritized OSC (augmented and successive projector)
 and TPIK with its velocity PI (:mod:`vmsctl.baselines.osc`, :mod:`vmsctl.baselines.tpik`,
-BASELINES.md §2-§3), one branch of the fused evaluation after the model terms and the task
+docs/baselines.md), one branch of the fused evaluation after the model terms and the task
 stack (no hierarchy and no rates: these laws do not use them).
 
 The law and its parameters are inputs in the workspace, written by
