@@ -1,5 +1,6 @@
 # The documentation site: `pip install -e ".[docs]"`, then `mkdocs serve` (preview) or
-# `mkdocs build --strict -d "$(mktemp -d)"` (what CI runs; never commit site/).
+# `mkdocs build --strict -d "$(mktemp -d)"` (what CI runs; never commit site/; never add -q:
+# mkdocs 1.6 then neither prints nor counts the warnings, and strict passes).
 site_name: vmsctl
 site_description: >-
   A MuJoCo benchmark harness for robust hierarchical tracking control of vehicle-manipulator
