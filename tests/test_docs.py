@@ -89,12 +89,22 @@ def test_readme_is_short_and_its_links_resolve():
     assert missing == []
 
 
+def nav_pages(node) -> list[str]:
+    """The page paths of an mkdocs nav (strings, {title: page} and {title: [children]})."""
+    if isinstance(node, str):
+        return [node]
+    if isinstance(node, dict):
+        return [p for v in node.values() for p in nav_pages(v)]
+    return [p for item in node for p in nav_pages(item)]
+
+
 def test_every_docs_page_is_in_the_nav():
     """mkdocs would say so too (validation), but this needs no mkdocs and names the file."""
     conf = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
-    nav = yaml.safe_dump(conf["nav"])
+    nav = set(nav_pages(conf["nav"]))
     pages = sorted(p.relative_to(ROOT / "docs").as_posix() for p in (ROOT / "docs").rglob("*.md"))
     assert [p for p in pages if p not in nav] == []
+    assert sorted(p for p in nav if not (ROOT / "docs" / p).is_file()) == []
     assert all(conf["validation"][k] == "warn" for k in
                ("omitted_files", "not_found", "absolute_links", "unrecognized_links", "anchors"))
 
