@@ -9,7 +9,8 @@ prints, without running the closed loop:
 - the actuators and their limits (thrusters: site transmission; motors: joint transmission);
 - rank and condition number of B(q) at the start (all actuators, and the thrusters on the base);
 - weight versus buoyancy (``gravcomp``) and what it costs the thrusters;
-- the damping the controller will know (the linear Stokes part of MuJoCo's fluid model) and
+- the damping the controller will know (the linear Stokes part of MuJoCo's fluid model and
+  ``dof_damping``), what it will not (vmsctl.known_model), and
   whether the plant has more (quadratic drag, unknown to the paper's controller);
 - MuJoCo warnings and the base drift after 1 s of zero control;
 - per task of the stack: its rank at the start, the eigenvalues of Lambda_i, the fastest
@@ -234,14 +235,13 @@ def report(exp) -> tuple[str, list[str]]:
     from vmsctl.dynamics import linear_damping_matrix
 
     D = linear_damping_matrix(m, d)
-    w(f"damping the controller knows (linear, Stokes, viscosity {m.opt.viscosity:g} Pa s): "
-      f"diag D = {np.array2string(np.diag(D), precision=4, max_line_width=200)}")
-    if m.opt.density > 0:
-        w(f"  the plant has more: quadratic drag and lift at density {m.opt.density:g} "
-          "(unknown to the paper's controller by design)")
-    if np.any(m.dof_damping > 0):
-        todo.append("joint damping (dof_damping) is not in the controller's D: move it to the "
-                    "fluid model or accept it as unmodelled")
+    w(f"damping the controller knows (linear: Stokes at viscosity {m.opt.viscosity:g} Pa s, "
+      f"plus dof_damping): diag D = "
+      f"{np.array2string(np.diag(D), precision=4, max_line_width=200)}")
+    from vmsctl.known_model import unmodelled_terms
+
+    for term in unmodelled_terms(m, c.sim.integrator):  # docs/known-model.md
+        w(f"  not in the controller's model: {term}")
     warns, drift, vel = _zero_control_check(exp)
     w(f"1 s of zero control: MuJoCo warnings {warns or 'none'}; base moved "
       f"{np.round(drift, 4)} m, velocity {np.round(vel, 3)}")

@@ -72,7 +72,8 @@ class ModelError:
 
     The paper's 40 % error is inertia_scale = coriolis_scale = 1.4. Scaling M and C by the
     same factor keeps M_hat_dot = C_hat + C_hat^T, so the error does not break (4b) inside the
-    controller. D is known only in its linear part (always); g is exact.
+    controller. D is known only in its linear part (fluid Stokes term plus ``dof_damping``,
+    always, exactly); g (gravity, buoyancy, joint springs) is exact (docs/known-model.md).
     """
 
     inertia_scale: float = 1.0
@@ -403,9 +404,14 @@ class _FastPath:
         self.par = K.Params(self.ip, self.fsc, self.dims, self.offs, self.tasks, self.tfp,
                             self.Kp, self.Kd, self.Ks,
                             *K.sta_records(law, self.m, model.opt.timestep))
+        # the joint spring-dampers (kernels.jacobians.joint_passive; empty: none)
+        springs = ctl.view.springs
+        self.dmp = np.ascontiguousarray(damp.dof_damping, dtype=float)
+        self.spi = np.ascontiguousarray(springs.rows, dtype=np.int64)
+        self.spf = np.ascontiguousarray(springs.coef, dtype=float)
         self.tab = K.Tables(self.bodies, self.bfp, self.dof_parent, self.dof_quat,
                             self.dof_body, self.geoms, self.gfp, self.boxes, self.bxfp,
-                            self.actfp)
+                            self.actfp, self.dmp, self.spi, self.spf)
         return self
 
     def _bind(self, data: mujoco.MjData) -> None:

@@ -1,5 +1,11 @@
 """Model terms of (3b) read from MuJoCo: M, C, g and the linear part of D.
 
+What the controller knows (docs/known-model.md): M (rigid body plus armature), C, the
+configuration-dependent g = gravity - buoyancy (``gravcomp``) + the joint springs
+(``jnt_stiffness`` about ``qpos_spring``, :class:`JointSprings`), and the linear D = the fluid's
+Stokes term + the dofs' damping (``dof_damping``, :class:`LinearDamping`): every linear force
+``mj_passive`` applies. What it does not know is listed by :mod:`vmsctl.known_model`.
+
 Everything is in MuJoCo's generalised coordinates (free joint: world-frame linear velocity of
 the base origin, body-frame angular velocity; then hinge rates) and works for any
 floating-base MJCF with hinge joints. ``data`` must be forwarded at the current state
@@ -34,6 +40,9 @@ __all__ = [
     "coriolis_matrix",
     "gravity_vector",
     "linear_damping_matrix",
+    "restoring_vector",
+    "JointSprings",
+    "LinearDamping",
     "ModelTerms",
     "model_terms",
     "BodyJacobians",
@@ -126,6 +135,57 @@ def gravity_vector(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     return _gravity_from(bj, model)
 
 
+# ----------------------------------------------------------------------------- springs
+_JNT_FREE, _JNT_BALL = int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL)
+
+
+class JointSprings:
+    """MuJoCo's joint springs (``mj_passive``'s ``qfrc_spring``) as a term of g(q), left side.
+
+    MuJoCo applies to joint j with ``jnt_stiffness`` k != 0 (linear coefficient; springs are
+    off under ``mjDSBL_SPRING``): hinge and slide -k (q - q_spring); ball -k subQuat(q,
+    q_spring) (the rotation vector of q_spring^-1 q, body frame); free -k (p - p_spring) on its
+    three translational dofs, then the ball term on its rotation. g gets +k (...) (the force
+    moved to the left side of (3b)). ``rows`` holds ``[joint type, qposadr, dofadr]`` per
+    spring and ``coef`` ``[k, q_spring (7, zero-padded)]``; empty when there are none (then
+    :meth:`add_to` changes nothing, bit for bit)."""
+
+    def __init__(self, model: mujoco.MjModel):
+        on = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SPRING
+        js = [j for j in range(model.njnt) if on and model.jnt_stiffness[j] != 0]
+        self.rows = np.array([[model.jnt_type[j], model.jnt_qposadr[j], model.jnt_dofadr[j]]
+                              for j in js], dtype=np.int64).reshape(-1, 3)
+        self.coef = np.zeros((len(js), 8))
+        for i, j in enumerate(js):
+            a = int(model.jnt_qposadr[j])
+            n = {_JNT_FREE: 7, _JNT_BALL: 4}.get(int(model.jnt_type[j]), 1)
+            self.coef[i, 0] = model.jnt_stiffness[j]
+            self.coef[i, 1 : 1 + n] = model.qpos_spring[a : a + n]
+        self._dif = np.zeros(3)
+
+    def add_to(self, qpos: np.ndarray, g: np.ndarray) -> None:
+        """g += k (q - q_spring) (translations, hinges, slides), k subQuat(q, q_spring)
+        (rotations), spring by spring as ``mj_passive`` does."""
+        for (jt, pa, da), c in zip(self.rows, self.coef, strict=True):
+            k, ref = c[0], c[1:]
+            if jt == _JNT_FREE:
+                g[da : da + 3] += k * (qpos[pa : pa + 3] - ref[:3])
+                pa, da, ref = pa + 3, da + 3, ref[3:]
+            if jt in (_JNT_FREE, _JNT_BALL):
+                mujoco.mju_subQuat(self._dif, qpos[pa : pa + 4], ref[:4])
+                g[da : da + 3] += k * self._dif
+            else:
+                g[da] += k * (qpos[pa] - ref[0])
+
+
+def restoring_vector(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """The controller's g(q) of (3b): gravity minus buoyancy plus the joint springs
+    (:class:`JointSprings`), on the left-hand side."""
+    g = gravity_vector(model, data)
+    JointSprings(model).add_to(data.qpos, g)
+    return g
+
+
 # ----------------------------------------------------------------------------- damping
 def _geom_semiaxes(model: mujoco.MjModel, g: int) -> np.ndarray:
     """Semi-axes of the ellipsoid MuJoCo's fluid model assigns to geom g (mju_geomSemiAxes)."""
@@ -150,7 +210,13 @@ class _DampingGeom:
 
 
 class LinearDamping:
-    """The linear (Stokes) part of MuJoCo's fluid forces as a matrix D (nv x nv).
+    """The linear damping the controller knows, as a matrix D (nv x nv): the linear (Stokes)
+    part of MuJoCo's fluid forces plus the dofs' own damping.
+
+    Joint damping (``dof_damping``; ``mj_passive``'s ``qfrc_damper = -dof_damping * qvel``,
+    every dof, the free joint's included, off under ``mjDSBL_DAMPER``) is the diagonal
+    ``dof_damping`` (kept empty when all zero, so that a plant without it gets D bit for bit
+    as before).
 
     Ellipsoid model (geoms with ``fluidshape="ellipsoid"``): force -6 pi mu r_D v at the geom
     centre and torque -8 pi mu r_D^3 w, r_D the mean semi-axis. Bodies without such geoms get
@@ -166,6 +232,9 @@ class LinearDamping:
         self.box_bodies: list[tuple[int, float, float]] = []
         self._jp = np.zeros((3, model.nv))
         self._jr = np.zeros((3, model.nv))
+        damper_on = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_DAMPER
+        self.dof_damping = (model.dof_damping.copy() if damper_on and model.dof_damping.any()
+                            else np.zeros(0))
         if mu <= 0:
             return
         ellipsoid_bodies = set()
@@ -218,6 +287,8 @@ class LinearDamping:
             jp, jr = self._jp, self._jr
             mujoco.mj_jac(m, data, jp, jr, data.xipos[b], b)
             D += bl * (jp.T @ jp) + ba * (jr.T @ jr)
+        if len(self.dof_damping):
+            D[np.diag_indices(m.nv)] += self.dof_damping
         return D
 
     def _batch_ready(self, bj: BodyJacobians) -> bool:
@@ -235,7 +306,8 @@ class LinearDamping:
 
 
 def linear_damping_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """D_lin(q) (nv x nv): the linear damping the paper's controller knows (Section 6)."""
+    """D_lin(q) (nv x nv): the linear damping the paper's controller knows (Section 6), the
+    fluid's Stokes term plus ``dof_damping``."""
     return LinearDamping(model).matrix(data)
 
 
@@ -257,6 +329,7 @@ class ModelView:
         self.model = model
         self.bj = BodyJacobians(model)
         self.damping = LinearDamping(model)
+        self.springs = JointSprings(model)
         self._M = np.zeros((model.nv, model.nv))
 
     def mass(self, data: mujoco.MjData) -> np.ndarray:
@@ -265,14 +338,18 @@ class ModelView:
 
     def terms(self, data: mujoco.MjData) -> ModelTerms:
         self.bj.update(data)
+        g = _gravity_from(self.bj, self.model)
+        if len(self.springs.rows):
+            self.springs.add_to(data.qpos, g)
         return ModelTerms(
             M=self.mass(data),
             C=_coriolis_from(self.bj, data, data.qvel),
-            g=_gravity_from(self.bj, self.model),
+            g=g,
             D=self.damping.matrix(data, self.bj),
         )
 
 
 def model_terms(model: mujoco.MjModel, data: mujoco.MjData) -> ModelTerms:
-    """M, C, g and D_lin at the current (forwarded) state."""
+    """M, C, g (with the joint springs) and D_lin (with ``dof_damping``) at the current
+    (forwarded) state."""
     return ModelView(model).terms(data)

@@ -29,6 +29,7 @@ from ._callback import CompiledCallback
 from .controller import ControlOutput
 from .diagnostics import run_warnings
 from .kernels import callback as KC
+from .known_model import UnmodelledMonitor
 from .recorder import _Diagnostics, _recorded_site_tasks, _RowColumns, compute_metrics
 from .recording import FrameRecorder
 from .tasks import JointTask
@@ -135,6 +136,7 @@ class _ClosedLoop:
         eep_i = names.index("ee_position") if ee_i is None and "ee_position" in names else None
         rec_tasks = _recorded_site_tasks(names)
         diag = _Diagnostics(exp) if c.warnings.enabled else None
+        unmodelled = UnmodelledMonitor(m, c.sim.integrator)  # vmsctl.known_model
         joint_idx = [i for i, t in enumerate(exp.stack.tasks) if isinstance(t, JointTask)]
         # full-rate arrays (metrics) and decimated rows (time series)
         t_arr = np.full(n_steps, np.nan)
@@ -190,6 +192,7 @@ class _ClosedLoop:
                                   mot, u_arr[k]))
             if diag is not None:
                 diag.sample(k * dt, d, out)
+            unmodelled.sample(k * dt, d)
 
         def progress():
             nonlocal next_progress
@@ -201,11 +204,13 @@ class _ClosedLoop:
                 next_progress += c.sim.progress_every
 
         def keep():  # what the chunked loop's replay puts back (_run_chunked)
-            return (colrec.n, diag.saved() if diag is not None else None, next_progress)
+            return (colrec.n, diag.saved() if diag is not None else None, next_progress,
+                    unmodelled.saved())
 
         def back(saved):
             nonlocal next_progress
-            colrec.n, dsaved, next_progress = saved
+            colrec.n, dsaved, next_progress, usaved = saved
+            unmodelled.restore(usaved)
             if diag is not None:
                 diag.restore(dsaved)
 
@@ -218,6 +223,7 @@ class _ClosedLoop:
                 colrec.add(k, err, last_buf, out.ranks)
                 if diag is not None:
                     diag.sample(k * dt, d, out)
+                unmodelled.sample(k * dt, d)
 
         with installed:
             if chunked:
@@ -335,8 +341,9 @@ class _ClosedLoop:
         if diag is not None:
             metrics.update(diag.metrics())
         ctrl_period = dt * exp.hold
+        metrics.update(unmodelled.metrics())
         metrics["warnings"] = (run_warnings(metrics, c.warnings, ctrl_period)
-                               if c.warnings.enabled else [])
+                               + unmodelled.warnings() if c.warnings.enabled else [])
         fr = (frames.arrays(k_done, ee_pos, ee_ori, u_arr, status) if frames is not None
               else None)
         return RunResult(status, message, metrics, ts, fr)

@@ -44,7 +44,7 @@ from .loop import RunResult, _ClosedLoop, control_callback  # noqa: F401
 from .plant import Plant
 from .recorder import compute_metrics  # noqa: F401
 from .scenario import ScenarioSpec, build_stack
-from .uncertainty import SensedController, perturb_damping, perturb_model
+from .uncertainty import SensedController, perturb_damping, perturb_joint_terms, perturb_model
 from .validate import validate
 
 __all__ = ["RunResult", "Experiment", "run_experiment", "control_callback", "resolve_mjcf",
@@ -153,6 +153,8 @@ class Experiment:
         )
         if rng is not None:
             perturb_damping(self.controller.view.damping, me.spread, rng, perturbation)
+            perturb_joint_terms(self.controller.view, me.spread, me.static_spread, rng,
+                                perturbation)
         if hasattr(law, "bind"):
             law.bind(self.stack.dims)
         dc = c.disturbance

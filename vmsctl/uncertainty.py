@@ -22,7 +22,13 @@ forces, whose factors are ``1 + static_spread * u`` (``model_error.static_spread
   rotational coefficient (a factor each), on the controller's
   :class:`~vmsctl.dynamics.LinearDamping`;
 - each actuator's gain ``gainprm[0]`` (a factor), so the controller's allocation inverts a
-  wrong B.
+  wrong B;
+- where the plant has them (:func:`perturb_joint_terms`, drawn last, so a plant without them
+  draws exactly as before): each dof's joint damping ``dof_damping`` (a ``spread`` factor, as
+  the fluid's damping coefficients) and each joint spring's stiffness (a ``static_spread``
+  factor: a spring is a static, configuration-dependent force like weight and buoyancy, and
+  is known as they are, by measuring it). The spring reference ``springref`` is kinematics
+  and stays exact.
 
 The controller's M, C, g and D then all come from the perturbed model, consistently
 (Mdot = C + C^T (4b) holds for the perturbed M and C, unlike for a separate error in C).
@@ -63,8 +69,8 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["Perturbation", "perturb_model", "perturb_damping", "SensedController",
-           "sensing_vector"]
+__all__ = ["Perturbation", "perturb_model", "perturb_damping", "perturb_joint_terms",
+           "SensedController", "sensing_vector"]
 
 
 @dataclass
@@ -80,6 +86,8 @@ class Perturbation:
     weight: dict[int, float] = field(default_factory=dict)  # body -> factor on its weight
     damping_lin: np.ndarray | None = None  # per damping item (geoms, then boxes)
     damping_ang: np.ndarray | None = None
+    joint_damping: np.ndarray | None = None  # per dof factor on dof_damping (where any)
+    joint_stiffness: np.ndarray | None = None  # per spring factor on jnt_stiffness (where any)
 
 
 def _factor(rng: np.random.Generator, spread: float, size=None):
@@ -141,6 +149,25 @@ def perturb_damping(damping, spread: float, rng: np.random.Generator,
                              for i, (b, bl, ba) in enumerate(damping.box_bodies)]
     if record is not None:
         record.damping_lin, record.damping_ang = fl, fa
+
+
+def perturb_joint_terms(view, spread: float, static_spread: float, rng: np.random.Generator,
+                        record: Perturbation | None = None) -> None:
+    """Scale the controller's joint damping (``view.damping.dof_damping``, one factor
+    1 + spread u per dof) and joint springs (``view.springs``, one factor
+    1 + static_spread u per spring) of a :class:`~vmsctl.dynamics.ModelView`, before its
+    first use. Nothing is drawn for a term the plant does not have."""
+    dmp, springs = view.damping.dof_damping, view.springs
+    if len(dmp):
+        f = _factor(rng, spread, len(dmp))
+        dmp *= f
+        if record is not None:
+            record.joint_damping = f
+    if len(springs.rows):
+        f = _factor(rng, static_spread, len(springs.rows))
+        springs.coef[:, 0] *= f
+        if record is not None:
+            record.joint_stiffness = f
 
 
 def sensing_vector(value, nv: int, key: str) -> np.ndarray:

@@ -1,6 +1,7 @@
 # A random model error (vmsctl/uncertainty.py): the controller's own copy of the model with
 # every link's mass, principal inertias and COM, every buoyancy carrier's volume and CB, each
-# known linear-damping coefficient and each actuator gain perturbed independently:
+# known linear-damping coefficient (fluid, and each dof's dof_damping), each joint spring's
+# stiffness (static_spread) and each actuator gain perturbed independently:
 # factors 1 + spread U(-1, 1), offsets length_scale spread U(-1, 1) per axis; seeded.
 # The controller's M, C, g, D all come from it; the plant stays the true one.
 defaults:

@@ -82,7 +82,7 @@ from .fused import (  # noqa: E402
     OK,
     fused_evaluate,
 )
-from .jacobians import _model_terms, jac_point, jacdot_point  # noqa: E402
+from .jacobians import _model_terms, jac_point, jacdot_point, joint_passive  # noqa: E402
 from .jit import HAVE_NUMBA  # noqa: E402
 from .laws import (  # noqa: E402
     COMPILED_LAWS,
@@ -140,6 +140,6 @@ __all__ = [
     "TASK_ORI", "TASK_POSE", "actuator_map", "lsq_clip", "lstsq_clip",
     "CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE", "CB_EE_ROW",
     "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS", "CB_ERR_M_NOT_PD",
-    "CB_ERR_WRONG_DATA", "_model_terms",
+    "CB_ERR_WRONG_DATA", "_model_terms", "joint_passive",
     "SLIDE_GSTA", "sta_advance", "sta_records", "CB_W_PENDING", "CB_W_CLAMPED",
 ]

@@ -115,7 +115,8 @@ if HAVE_NUMBA:
     def _tables(c):
         return Tables(_ci2(c, CB.bodies), _cf2(c, CB.bfp), _ci1(c, CB.dof_parent),
                       _ci1(c, CB.dof_quat), _ci1(c, CB.dof_body), _ci2(c, CB.geoms),
-                      _cf2(c, CB.gfp), _ci2(c, CB.boxes), _cf2(c, CB.bxfp), _cf2(c, CB.actfp))
+                      _cf2(c, CB.gfp), _ci2(c, CB.boxes), _cf2(c, CB.bxfp), _cf2(c, CB.actfp),
+                      _cf1(c, CB.dmp), _ci2(c, CB.spi), _cf2(c, CB.spf))
 
     @jit
     def _state(c):

@@ -1,9 +1,12 @@
 """Jacobians and model terms: MuJoCo's ``mj_jac`` / ``mj_jacDot`` (engine_core_util.c) on
 ``cdof``, ``cdof_dot``, ``cvel``, ``subtree_com`` over a body's dof chain (held equal to MuJoCo
 to 1e-12), and from them the body sums C (Coriolis), g (gravity minus buoyancy) and D_lin of
-:mod:`vmsctl.dynamics` (Section 2, (3)-(4))."""
+:mod:`vmsctl.dynamics` (Section 2, (3)-(4)), then the joint spring-dampers of ``mj_passive``
+(:func:`joint_passive`: ``dof_damping`` into D, the joint springs into g)."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -11,7 +14,9 @@ from .jit import jit
 from .layout import W, view2
 
 __all__ = ["jac_rows", "jac_jacdot_rows", "dof_rates", "jac_point", "jacdot_point",
-           "model_terms"]
+           "model_terms", "joint_passive", "sub_quat"]
+
+_JNT_FREE, _JNT_BALL = 0, 1  # mjtJoint
 
 
 @jit
@@ -158,6 +163,61 @@ def model_terms(tab, grav_on, gvec, st, C, g, D, ws, wl):
                    st.cdof, st.cdof_dot, st.cvel, st.subtree_com, st.geom_xpos, C, g, D,
                    view2(ws, wl, W.P), view2(ws, wl, W.Q), view2(ws, wl, W.S),
                    view2(ws, wl, W.Iw), view2(ws, wl, W.WI), view2(ws, wl, W.cdd))
+    joint_passive(tab.dmp, tab.spi, tab.spf, st.qpos, g, D)
+
+
+@jit
+def sub_quat(qa, qb, res):
+    """MuJoCo's ``mju_subQuat``: res (3) with qb * quat(res) = qa, the rotation vector of
+    qb^-1 qa (``mju_mulQuat`` of the conjugate, then ``mju_quat2Vel`` with dt = 1: an angle
+    above pi is taken the other way round)."""
+    a0, a1, a2, a3 = qa[0], qa[1], qa[2], qa[3]
+    b0, b1, b2, b3 = qb[0], -qb[1], -qb[2], -qb[3]
+    w = b0 * a0 - b1 * a1 - b2 * a2 - b3 * a3
+    x = b0 * a1 + b1 * a0 + b2 * a3 - b3 * a2
+    y = b0 * a2 - b1 * a3 + b2 * a0 + b3 * a1
+    z = b0 * a3 + b1 * a2 - b2 * a1 + b3 * a0
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-15:  # mjMINVAL: mju_normalize3 gives the x axis
+        x, y, z = 1.0, 0.0, 0.0
+    else:
+        x, y, z = x / s, y / s, z / s
+    angle = 2.0 * math.atan2(s, w)
+    if angle > math.pi:
+        angle -= 2.0 * math.pi
+    res[0] = x * angle
+    res[1] = y * angle
+    res[2] = z * angle
+
+
+@jit
+def joint_passive(dmp, spi, spf, qpos, g, D):
+    """The joint spring-dampers of ``mj_passive`` on the left side of (3b): D += diag(dmp)
+    (``dof_damping``; ``dmp`` empty when all zero) and g += k (q - q_spring) per spring row
+    (``spi`` [type, qposadr, dofadr], ``spf`` [k, q_spring (7)]; ball and free rotations by
+    :func:`sub_quat`), as :class:`vmsctl.dynamics.JointSprings` does. Nothing to do (not a
+    bit changed) for a plant without them."""
+    for a in range(dmp.shape[0]):
+        D[a, a] += dmp[a]
+    if spi.shape[0] == 0:
+        return
+    dif = np.empty(3)
+    for i in range(spi.shape[0]):
+        jt, pa, da = spi[i, 0], spi[i, 1], spi[i, 2]
+        k = spf[i, 0]
+        r = 1
+        if jt == _JNT_FREE:
+            for c in range(3):
+                g[da + c] += k * (qpos[pa + c] - spf[i, 1 + c])
+            pa += 3
+            da += 3
+            r = 4
+        if jt == _JNT_FREE or jt == _JNT_BALL:
+            sub_quat(qpos[pa:pa + 4], spf[i, r:r + 4], dif)
+            for c in range(3):
+                g[da + c] += k * dif[c]
+        else:
+            g[da] += k * (qpos[pa] - spf[i, 1])
 
 
 @jit

@@ -96,7 +96,9 @@ WORK = (
 # zeros for the other laws)
 Params = namedtuple("Params", "ip fsc dims offs tasks tfp Kp Kd Ks sta_w sta_k sta_p")
 Tables = namedtuple("Tables", "bodies bfp dof_parent dof_quat dof_body geoms gfp boxes bxfp "
-                    "actfp")  # the model's static tables
+                    "actfp dmp spi spf")  # the model's static tables (dmp: dof_damping, or
+# empty; spi, spf: the joint springs' rows [type, qposadr, dofadr] and [k, q_spring (7)],
+# jacobians.joint_passive)
 State = namedtuple("State", "qpos qvel M0 xipos ximat cdof cdof_dot cvel subtree_com "
                    "site_xpos site_xmat geom_xpos actuator_moment moment_rownnz "
                    "moment_rowadr moment_colind")  # MjData's arrays (M0: the dense inertia)
@@ -110,7 +112,7 @@ CONTEXT = (
     ("sta_w", _F, 1), ("sta_k", _F, 2), ("sta_p", _F, 1),
     ("bodies", _I, 2), ("bfp", _F, 2), ("dof_parent", _I, 1), ("dof_quat", _I, 1),
     ("dof_body", _I, 1), ("geoms", _I, 2), ("gfp", _F, 2), ("boxes", _I, 2), ("bxfp", _F, 2),
-    ("actfp", _F, 2),
+    ("actfp", _F, 2), ("dmp", _F, 1), ("spi", _I, 2), ("spf", _F, 2),
     ("qpos", _F, 1), ("qvel", _F, 1), ("M0", _F, 2), ("xipos", _F, 2), ("ximat", _F, 2),
     ("cdof", _F, 2), ("cdof_dot", _F, 2), ("cvel", _F, 2), ("subtree_com", _F, 2),
     ("site_xpos", _F, 2), ("site_xmat", _F, 2), ("geom_xpos", _F, 2),
