@@ -144,22 +144,43 @@ def test_plants_without_joint_terms_get_empty_tables(box_arm):
 
 
 # ----------------------------------------------------------------------------- closed loop
-def conf(law: str, *overrides: str) -> dict:
-    """``controller=law`` with its shipped gains on the damped arm, no model error, f = 0."""
+SPRUNG_ARM = TESTS_DIR / "models" / "sprung_arm.xml"
+#: gains for the test plant (a 56 kg vehicle with a 6 kg arm, not the AIAUV the shipped sets
+#: were chosen for), each meeting its law's conditions: the error decays at K'_p = 3 (10 for
+#: the OSC pair, their shipped sets) once s is reached. SMC / CSMA: the standard law's K'_d =
+#: 200 instead of the paper's 3 (s decays at K'_d / Lambda, 3 / 56 1/s on the base with 3) and
+#: a small K'_s (f = 0: the sliding condition K'_s >= |Jbar^+T f| = 0 holds for any K'_s > 0;
+#: the paper's K'_s = 5 with eps = 0.01 leaves CSMA's boundary layer unresolved on this light
+#: arm, 6.3 per 1 ms step, and it chatters at 0.13 cm).
+TEST_GAINS = {
+    "standard": ("controller.kp=3",),
+    "hydrodynamic": ("controller.kp=3",),
+    "smc": ("controller.kd=200", "controller.ks=0.05"),
+    "csma": ("controller.kd=200", "controller.ks=0.05"),
+    "osc": (),
+    "osc_successive": (),
+}
+
+
+def conf(law: str, *overrides: str, mjcf=DAMPED_ARM) -> dict:
+    """``controller=law`` with :data:`TEST_GAINS` on the damped arm, no model error, f = 0,
+    5 s (steady state after 4 s)."""
     with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base=None):
         cfg = compose("config", overrides=[
-            f"controller={law}", "quiet=true", f"plant.mjcf={DAMPED_ARM}",
+            f"controller={law}", "quiet=true", f"plant.mjcf={mjcf}",
             "plant.keyframe=home", "plant.quadratic_drag=false", "model_error=none",
-            "disturbance=none", "scenario=short", "scenario.duration=4.0",
-            "scenario.transient=3.0", *overrides])
+            "disturbance=none", "scenario=short", "scenario.duration=5.0",
+            "scenario.transient=4.0", *TEST_GAINS[law], *overrides])
     return OmegaConf.to_container(cfg, resolve=True)
 
 
 @pytest.mark.parametrize("law", MODEL_LAWS)
 def test_model_based_laws_converge_on_the_damped_arm(law):
-    """Exact model, no disturbance: the ee error is below 1e-4 m over the steady-state window
-    (before issue 26 the joint damping and springs were unknown and no law converged)."""
-    r = Experiment(conf(law)).run()
+    """Exact model, no disturbance: the ee error is below 1e-4 m over the whole steady-state
+    window (before issue 26 the joint damping and springs were unknown to the controller).
+    The standard law (12) has no damping term (Table 1: only (13)-(16) compensate D), so it
+    runs on the same plant without the joint damping (its springs, in g, kept)."""
+    r = Experiment(conf(law, mjcf=SPRUNG_ARM if law == "standard" else DAMPED_ARM)).run()
     mt = r.metrics
     assert r.status == "ok", r.message
     assert mt["pos_max_cm"] < 1e-2, (law, mt["pos_max_cm"])
