@@ -208,11 +208,12 @@ def test_monitor_names_frictionloss_and_an_engaged_limit():
     m = mujoco.MjModel.from_xml_path(str(DAMPED_ARM))
     m.dof_frictionloss[7] = 0.5  # the elbow
     assert any(t.startswith("frictionloss:") and "elbow" in t for t in unmodelled_terms(m))
+    m.opt.gravity[:] = 0.0
     d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    mon = UnmodelledMonitor(m)
+    d.qpos[:] = m.qpos_spring  # every spring relaxed, no gravity, at rest: nothing loads
+    mon = UnmodelledMonitor(m)  # the elbow, so neither its friction nor a limit acts
     mujoco.mj_forward(m, d)
-    mon.sample(0.0, d)  # at rest: neither acts
+    mon.sample(0.0, d)
     d.qvel[7] = 0.3  # the elbow moves: its dry friction acts
     d.qpos[m.jnt_qposadr[3]] = np.deg2rad(155)  # the wrist past its 150 deg limit
     mujoco.mj_forward(m, d)

@@ -65,7 +65,8 @@ def _dof_names(model: mujoco.MjModel, dofs) -> list[str]:
         j = int(model.dof_jntid[v])
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"#{j}"
         k = int(v) - int(model.jnt_dofadr[j])
-        out.append(name if model.jnt_type[j] >= mujoco.mjtJoint.mjJNT_SLIDE else f"{name}[{k}]")
+        single = int(model.jnt_type[j]) >= int(mujoco.mjtJoint.mjJNT_SLIDE)  # slide, hinge
+        out.append(name if single else f"{name}[{k}]")
     return out
 
 
