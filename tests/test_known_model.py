@@ -91,6 +91,24 @@ def test_known_passive_equals_qfrc_passive(free_spring, seed):
     np.testing.assert_allclose(g, restoring_vector(m, d), rtol=0, atol=1e-12 * scale)
 
 
+@pytest.mark.parametrize("law", ["hydrodynamic", "osc"])
+def test_compiled_and_numpy_controllers_agree_on_the_damped_arm(law):
+    """The commands of the two backends at a random state of the damped arm (D's joint part
+    in Delta = Jbar^+T D Jbar^+ or OSC's D zeta, the springs in g): equal to 1e-10."""
+    from vmsctl.baselines.controller import controller_class_for
+
+    plant = damped_arm()
+    stack = build_stack(plant, plant.make_data(), ScenarioSpec())
+    taus = []
+    for backend in ("numba", "numpy"):
+        lw = make_law(law)
+        ctl = controller_class_for(lw)(plant, stack, lw, Gains(kp=3.0, kd=20.0),
+                                       backend=backend)
+        d = random_state(plant, 7, vel_scale=0.3)
+        taus.append(np.array(ctl.evaluate(d, 0.4).tau))
+    assert np.abs(taus[0] - taus[1]).max() <= 1e-10 * np.abs(taus[1]).max()
+
+
 BALL_SLIDE = """
 <mujoco>
   <worldbody>
