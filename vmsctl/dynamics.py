@@ -3,8 +3,10 @@
 What the controller knows (docs/known-model.md): M (rigid body plus armature), C, the
 configuration-dependent g = gravity - buoyancy (``gravcomp``) + the joint springs
 (``jnt_stiffness`` about ``qpos_spring``, :class:`JointSprings`), and the linear D = the fluid's
-Stokes term + the dofs' damping (``dof_damping``, :class:`LinearDamping`): every linear force
-``mj_passive`` applies. What it does not know is listed by :mod:`vmsctl.known_model`.
+Stokes term + the dofs' damping (``dof_damping``, :class:`LinearDamping`): every linear
+joint- and body-level force ``mj_passive`` applies. What it does not know (tendon
+spring-dampers, the fluid's nonlinear part, constraint forces, ...) is listed by
+:mod:`vmsctl.known_model`.
 
 Everything is in MuJoCo's generalised coordinates (free joint: world-frame linear velocity of
 the base origin, body-frame angular velocity; then hinge rates) and works for any
