@@ -252,3 +252,18 @@ def test_random_model_error_perturbs_the_joint_terms():
     assert np.all(np.abs(p.joint_stiffness - 1) <= 0.02)
     np.testing.assert_array_equal(view.damping.dof_damping, m.dof_damping * p.joint_damping)
     np.testing.assert_array_equal(view.springs.coef[:, 0], m.jnt_stiffness[1:] * p.joint_stiffness)
+
+
+def test_a_run_names_an_engaged_joint_limit():
+    """Through the closed loop (compiled, chunked): the UVMS's own scenario drives its wrist
+    joint B onto its range limit from t ~ 0.24 s under (12) (docs/known-model.md); the run
+    lists the limits and names the engaged one in its warnings."""
+    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base=None):
+        cfg = compose("config", overrides=["controller=standard", "quiet=true", "plant=uvms",
+                                           "scenario=uvms_short", "scenario.duration=0.6",
+                                           "scenario.transient=0.3"])
+    mt = Experiment(OmegaConf.to_container(cfg, resolve=True)).run().metrics
+    assert [t.split(":", 1)[0] for t in mt["unmodelled"]] == ["fluid (nonlinear)", "joint limit"]
+    assert mt["unmodelled_acting"] == ["joint limit"]
+    w = [x for x in mt["warnings"] if x.startswith("unmodelled:")]
+    assert len(w) == 1 and w[0].startswith("unmodelled: joint limit on ['B'] acted at"), w
