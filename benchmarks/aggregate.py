@@ -403,8 +403,11 @@ def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCach
         from benchmarks.figures import write_figures
 
         write_figures(jobs, root, cache, parallel, ahead)
+    from benchmarks.claims import after_sweep  # claims.{csv,md} (+ stats over seeds)
+
     lines = [md, *notes, f"wrote {root}/table2.{{csv,md,tex}}" +
-             (", fig1.{png,pdf}, fig2.{png,pdf}, energy.png" if figures else "")]
+             (", fig1.{png,pdf}, fig2.{png,pdf}, energy.png" if figures else ""),
+             after_sweep(root, jobs, figures)]
     return df, "".join(line + "\n" for line in lines)
 
 

@@ -42,7 +42,8 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["Comparison", "Claim", "CLAIMS", "CLAIM_COLUMNS", "evaluate", "evaluate_group",
-           "write_claims", "readme_table", "main"]
+           "diagnostics", "write_claims", "summary_line", "after_sweep", "after_study",
+           "readme_table", "main"]
 
 CLAIM_COLUMNS = ("id", "statement", "plant", "numbers", "holds", "cause", "method")
 HOLDS, FAILS, NOT_EVALUATED = "yes", "no", "not evaluated"
@@ -172,8 +173,15 @@ def evaluate_group(frame: pd.DataFrame, claim: Claim, interval: bool, diagnose=N
     if unfinished:
         return dict(numbers="", holds=NOT_EVALUATED, method=method,
                     cause="; ".join(dict.fromkeys(unfinished)))
+    diverged = {law: len(_status_of(frame, law)) for law in claim.laws if _status_of(frame, law)}
     numbers, failing = [], []
     for c in claim.comparisons:
+        gone = [f"{law} diverged ({n} run{'s' * (n > 1)})" for law, n in diverged.items()
+                if law in (c.a, c.b)]
+        if gone:
+            numbers.append(f"{c.metric} {c.a}/{c.b}: " + ", ".join(gone))
+            failing.append(c)
+            continue
         r, lo, hi, n = _ratio_interval(frame, c, interval)
         if n == 0:
             continue
@@ -219,12 +227,14 @@ def diagnostics(metrics: dict, config: dict) -> list[str]:
         if isinstance(f, float) and f > sat:
             out.append(f"{group} saturated {100 * f:.0f} % of the run")
     floor = _threshold(config, "sliding_margin", 0.0)
-    for k, v in metrics.items():
-        if k.startswith("sliding_margin_") and not k.endswith("_t") and isinstance(v, float) \
-                and v < floor:
-            t = metrics.get(f"{k}_t")
-            when = f" at t = {t:.3g} s" if isinstance(t, float) else ""
-            out.append(f"sliding margin {k[len('sliding_margin_'):]} {_fmt(v)}{when}")
+    low = {k: v for k, v in metrics.items() if k.startswith("sliding_margin_")
+           and not k.endswith("_t") and isinstance(v, float) and v < floor}
+    if low:  # the worst task, and how many violate the condition
+        k = min(low, key=low.get)
+        t = metrics.get(f"{k}_t")
+        when = f" at t = {t:.3g} s" if isinstance(t, float) else ""
+        more = f" (below {floor:g} on {len(low)} tasks)" if len(low) > 1 else ""
+        out.append(f"sliding margin {k[len('sliding_margin_'):]} {_fmt(low[k])}{when}{more}")
     rate = metrics.get("active_set_switch_rate")
     if isinstance(rate, float) and rate > _threshold(config, "switch_rate", 5.0):
         out.append(f"{_fmt(rate)} active-set switches per s (cut-off "
@@ -316,6 +326,59 @@ def summary_line(df: pd.DataFrame) -> str:
     c = df["holds"].value_counts()
     return (f"claims: {c.get(HOLDS, 0)} hold, {c.get(FAILS, 0)} fail, "
             f"{c.get(NOT_EVALUATED, 0)} not evaluated")
+
+
+def after_sweep(directory: str | Path, jobs=None, figures: bool = True) -> str:
+    """At a Table-2-like sweep's end: claims.{csv,md} and, where some law has runs at several
+    seeds, stats.{csv,md} and pairwise.{csv,md} (:func:`benchmarks.stats.write_stats`). The
+    line to print. An error here never loses the sweep's tables: it is printed to stderr with
+    the command that retries it, and named in the line returned."""
+    from benchmarks import stats
+
+    root = Path(directory)
+    try:
+        df = write_claims(root, jobs)
+        line = f"{summary_line(df)}: wrote {root}/claims.{{csv,md}}"
+        frame = stats.runs_frame(jobs) if jobs is not None else None
+        if frame is not None and stats.several_seeds(frame, stats.group_keys(frame, jobs)):
+            stats.write_stats(root, figures=figures)
+            line += ", stats.{csv,md}, pairwise.{csv,md}" + (", stats.{png,pdf}"
+                                                             if figures else "")
+        return line
+    except Exception as exc:
+        msg = (f"vmsctl: claims of {root} failed ({type(exc).__name__}: {exc}); the tables are "
+               f"intact, rerun: python -m benchmarks.claims {root}")
+        print(msg, file=sys.stderr, flush=True)
+        return msg
+
+
+def after_study(directory: str | Path, kind: str, figures: bool = True) -> str:
+    """At a study's end (:func:`benchmarks.robustness.aggregate_study`): ``montecarlo``:
+    stats.{csv,md}, pairwise.{csv,md} and claims.{csv,md} (judged on the intervals);
+    ``robustness``: the statistics only, and only where a cell has runs at several seeds (the
+    claims are the paper's point, not a grid's). The line to print; errors as
+    :func:`after_sweep`."""
+    from benchmarks import stats
+    from benchmarks.aggregate import load_jobs
+
+    root = Path(directory)
+    try:
+        jobs = load_jobs(root)
+        frame = stats.runs_frame(jobs)
+        parts = []
+        if kind == "montecarlo" or stats.several_seeds(frame, stats.group_keys(frame, jobs)):
+            stats.write_stats(root, figures=figures)
+            parts.append("stats.{csv,md}, pairwise.{csv,md}" + (", stats.{png,pdf}"
+                                                                if figures else ""))
+        if kind == "montecarlo":
+            df = write_claims(root, jobs)
+            parts.insert(0, f"{summary_line(df)}: claims.{{csv,md}}")
+        return f"wrote {root}/" + ", ".join(parts) if parts else ""
+    except Exception as exc:
+        msg = (f"vmsctl: statistics of {root} failed ({type(exc).__name__}: {exc}); the "
+               f"tables are intact, rerun: python -m benchmarks.stats {root}")
+        print(msg, file=sys.stderr, flush=True)
+        return msg
 
 
 # ---------------------------------------------------------------------------- README

@@ -427,8 +427,13 @@ def aggregate_study(directory: str | Path, kind: str = "robustness",
             write_montecarlo_plot(df, extra, root, threshold_cm)
         out.update(runs=df, summary=summ)
         shown = summ
+    from benchmarks.claims import after_study  # stats over seeds (+ claims: Monte Carlo)
+
+    line = after_study(root, kind, figures)
     if not quiet:
         print(_md(shown))
+        if line:
+            print(line)
         print(f"wrote {root}/" + ("robustness.{csv,md,tex}, margins.{csv,md}, heatmap.{png,pdf}"
                                   if kind == "robustness" else
                                   "montecarlo.{csv,md}, montecarlo_runs.csv, "
