@@ -42,8 +42,8 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["Comparison", "Claim", "CLAIMS", "CLAIM_COLUMNS", "evaluate", "evaluate_group",
-           "diagnostics", "write_claims", "summary_line", "after_sweep", "after_study",
-           "readme_table", "main"]
+           "diagnostics", "pinned_actuators", "write_claims", "summary_line", "after_sweep",
+           "after_study", "readme_table", "main"]
 
 CLAIM_COLUMNS = ("id", "statement", "plant", "numbers", "holds", "cause", "method")
 HOLDS, FAILS, NOT_EVALUATED = "yes", "no", "not evaluated"
@@ -168,27 +168,30 @@ def evaluate_group(frame: pd.DataFrame, claim: Claim, interval: bool, diagnose=N
     if missing:
         return dict(numbers="", holds=NOT_EVALUATED, method=method,
                     cause="not in the sweep: " + ", ".join(missing))
+    status = {law: _status_of(frame, law) for law in claim.laws}
     unfinished = [f"{law} {s}: {m}".rstrip(": ") for law in claim.laws
-                  for s, m in _status_of(frame, law) if s != "diverged"]
+                  for s, m in status[law] if s != "diverged"]
     if unfinished:
         return dict(numbers="", holds=NOT_EVALUATED, method=method,
                     cause="; ".join(dict.fromkeys(unfinished)))
-    diverged = {law: len(_status_of(frame, law)) for law in claim.laws if _status_of(frame, law)}
-    numbers, failing = [], []
+    diverged = {law: len(v) for law, v in status.items() if v}
+    numbers: dict[tuple[str, str], list[str]] = {}  # (metric, need) -> ratio texts
+    failing = []
     for c in claim.comparisons:
         gone = [f"{law} diverged ({n} run{'s' * (n > 1)})" for law, n in diverged.items()
                 if law in (c.a, c.b)]
         if gone:
-            numbers.append(f"{c.metric} {c.a}/{c.b}: " + ", ".join(gone))
+            numbers.setdefault((c.metric, c.need()), []).append(
+                f"{c.a}/{c.b}: " + ", ".join(gone))
             failing.append(c)
             continue
         r, lo, hi, n = _ratio_interval(frame, c, interval)
         if n == 0:
             continue
-        text = f"{c.metric} {c.a}/{c.b} = {_fmt(r)}"
+        text = f"{c.a}/{c.b} = {_fmt(r)}"
         if interval:
             text += f" [{_fmt(lo)}, {_fmt(hi)}] (n={n})"
-        numbers.append(f"{text} (need {c.need()})")
+        numbers.setdefault((c.metric, c.need()), []).append(text)
         if not c.accepts(lo, hi):
             failing.append(c)
     if not numbers:
@@ -200,8 +203,9 @@ def evaluate_group(frame: pd.DataFrame, claim: Claim, interval: bool, diagnose=N
         laws = dict.fromkeys(law for c in failing for law in (c.a, c.b))
         found = [f"{law}: {d}" for law in laws for d in (diagnose(law) if diagnose else [])]
         cause = "; ".join(dict.fromkeys(found)) or "no recorded diagnostic names one"
-    return dict(numbers="; ".join(numbers), holds=FAILS if failing else HOLDS, cause=cause,
-                method=method)
+    text = "; ".join(f"{metric} {', '.join(r)} (need {need})"
+                     for (metric, need), r in numbers.items())
+    return dict(numbers=text, holds=FAILS if failing else HOLDS, cause=cause, method=method)
 
 
 # ---------------------------------------------------------------------------- causes
@@ -246,6 +250,45 @@ def diagnostics(metrics: dict, config: dict) -> list[str]:
     return out
 
 
+def _longest_run(flags: np.ndarray) -> tuple[int, int]:
+    """(start, length) of the longest stretch of True in ``flags`` ((0, 0) for none)."""
+    best, run_start = (0, 0), None
+    for i, f in enumerate(np.append(flags, False)):
+        if f and run_start is None:
+            run_start = i
+        elif not f and run_start is not None:
+            if i - run_start > best[1]:
+                best = (run_start, i - run_start)
+            run_start = None
+    return best
+
+
+def pinned_actuators(job_dir: str | Path, transient: float, threshold: float) -> list[str]:
+    """The actuators at a limit for more than ``threshold`` of the steady state (t >=
+    ``transient``), from the run's ``timeseries.csv.gz`` (its ``sat_<actuator>`` flags), each
+    as ``motor3 at its limit 80 % of the steady state (longest from t = 2.3 s for 4.1 s)``;
+    [] where the run recorded no time series."""
+    path = Path(job_dir) / "timeseries.csv.gz"
+    if not path.is_file():
+        return []
+    ts = pd.read_csv(path)
+    flags = [c for c in ts.columns if c.startswith("sat_")]
+    if "t" not in ts or not flags:
+        return []
+    t = ts["t"].to_numpy(dtype=float)
+    ss = t >= transient - 1e-12
+    out = []
+    for c in flags:
+        f = ts[c].to_numpy() != 0
+        frac = float(f[ss].mean()) if ss.any() else math.nan
+        if frac > threshold:
+            i, n = _longest_run(f)
+            dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+            out.append(f"{c[4:]} at its limit {100 * frac:.0f} % of the steady state "
+                       f"(longest from t = {t[i]:.3g} s for {n * dt:.3g} s)")
+    return out
+
+
 # ---------------------------------------------------------------------------- the sweep
 def _frame(jobs) -> tuple[pd.DataFrame, list[str], dict]:
     """Runs frame (with messages), its grouping keys, and each law's (metrics, config) list."""
@@ -278,6 +321,9 @@ def evaluate(jobs, claims: tuple[Claim, ...] = CLAIMS) -> pd.DataFrame:
             for name in g.loc[g["law"] == law, "job"]:
                 j = by_dir[name]
                 found += diagnostics(j.metrics, j.config)
+                transient = (j.config.get("scenario") or {}).get("transient", 0.0)
+                found += pinned_actuators(j.dir, float(transient),
+                                          _threshold(j.config, "saturation", 0.25))
             return list(dict.fromkeys(found))
 
         for claim in claims:
@@ -370,10 +416,12 @@ def after_study(directory: str | Path, kind: str, figures: bool = True) -> str:
             stats.write_stats(root, figures=figures)
             parts.append("stats.{csv,md}, pairwise.{csv,md}" + (", stats.{png,pdf}"
                                                                 if figures else ""))
+        head = ""
         if kind == "montecarlo":
             df = write_claims(root, jobs)
-            parts.insert(0, f"{summary_line(df)}: claims.{{csv,md}}")
-        return f"wrote {root}/" + ", ".join(parts) if parts else ""
+            head = f"{summary_line(df)}; "
+            parts.insert(0, "claims.{csv,md}")
+        return f"{head}wrote {root}/" + ", ".join(parts) if parts else ""
     except Exception as exc:
         msg = (f"vmsctl: statistics of {root} failed ({type(exc).__name__}: {exc}); the "
                f"tables are intact, rerun: python -m benchmarks.stats {root}")

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["PLANTS", "F_CASES", "GAINS", "cells", "run_matrix", "matrix", "write_page", "main"]
+__all__ = ["PLANTS", "F_CASES", "GAINS", "cells", "run_matrix", "load_cells", "column_label",
+           "matrix", "write_page", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
 #: plant -> (its scenario, its short scenario)
@@ -80,7 +81,7 @@ def run_matrix(root: Path, short: bool, extra: list[str], timeout: float | None 
 
 
 # ---------------------------------------------------------------------------- the page
-def _claims(root: Path) -> pd.DataFrame:
+def load_cells(root: Path) -> pd.DataFrame:
     """Every cell's claims.csv under ``root`` with ``plant``, ``f`` and ``gains`` columns."""
     frames = []
     for plant in PLANTS:
@@ -96,7 +97,7 @@ def _claims(root: Path) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
-def _column(plant: str, gains: str, f: str) -> str:
+def column_label(plant: str, gains: str, f: str) -> str:
     return f"{plant}<br>{GAINS[gains]}<br>{F_CASES[f][0]}"
 
 
@@ -113,7 +114,7 @@ def matrix(df: pd.DataFrame) -> pd.DataFrame:
     for p, g, f in cols:
         sel = df[(df["plant"] == p) & (df["gains"] == g) & (df["f"] == f)] if len(df) else df
         holds = dict(zip(sel.get("id", []), sel.get("holds", []), strict=True))
-        out[_column(p, g, f)] = [_MARK.get(holds.get(c.id, ""), "") for c in CLAIMS]
+        out[column_label(p, g, f)] = [_MARK.get(holds.get(c.id, ""), "") for c in CLAIMS]
     return out
 
 
@@ -155,7 +156,7 @@ def _git_commit() -> str:
 
 def write_page(root: Path, page: Path, command: str, log: list[dict] | None = None) -> str:
     """The results page (module docstring) from the cells under ``root``; its text."""
-    df = _claims(root)
+    df = load_cells(root)
     if df.empty:
         raise FileNotFoundError(f"{root}: no <plant>/<f>/claims.csv below it "
                                 "(run python -m benchmarks.cross_plant first)")

@@ -178,11 +178,15 @@ def paired(frame: pd.DataFrame, law_a: str, law_b: str, metric: str) -> tuple[np
                                                                               np.ndarray]:
     """The values of ``metric`` of two laws paired by seed (seeds where both are finite, in
     seed order)."""
-    a = frame.loc[frame["law"] == law_a, ["seed", metric]].dropna()
-    b = frame.loc[frame["law"] == law_b, ["seed", metric]].dropna()
-    both = a.merge(b, on="seed", suffixes=("_a", "_b")).sort_values("seed")
-    return (both[f"{metric}_a"].to_numpy(dtype=float),
-            both[f"{metric}_b"].to_numpy(dtype=float))
+    def by_seed(law: str) -> dict:
+        sub = frame[frame["law"] == law]
+        return {s: v for s, v in zip(sub["seed"].tolist(), sub[metric].to_numpy(dtype=float),
+                                     strict=True) if math.isfinite(v)}
+
+    a, b = by_seed(law_a), by_seed(law_b)
+    seeds = sorted((s for s in a if s in b), key=str)
+    return (np.array([a[s] for s in seeds], dtype=float),
+            np.array([b[s] for s in seeds], dtype=float))
 
 
 def _wilcoxon(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:

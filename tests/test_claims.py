@@ -80,7 +80,9 @@ def test_every_claim_holds_on_the_papers_numbers(tmp_path):
     assert set(claims.CLAIM_COLUMNS) <= set(df.columns)
     r = by_id(df)
     assert "smc/standard = 0.0449" in r["robust_beats_standard"]["numbers"]
-    assert "energy_joints csma/standard = 1.13" in r["csma_energy"]["numbers"]
+    assert r["csma_energy"]["numbers"] == ("energy_thrusters csma/standard = 1.04 (need within "
+                                           "0.5..1.5); energy_joints csma/standard = 1.13 "
+                                           "(need within 0.5..1.5)")
     csv = pd.read_csv(tmp_path / "claims.csv")
     assert list(csv.columns[:3]) == ["id", "statement", "plant"]
     assert "7 hold, 0 fail" in (tmp_path / "claims.md").read_text()
@@ -105,7 +107,8 @@ def test_claims_fail_with_their_numbers_and_measured_cause(tmp_path):
     assert "csma" not in rb["cause"]
     assert "csma: sliding margin ee_pose -0.42 at t = 0.001 s" in r["smc_beats_csma"]["cause"]
     assert r["hydro_no_worse"]["holds"] == "no"  # 1.75 / 1.56 = 1.12 > 1.10
-    assert "hydrodynamic/standard = 1.12" in r["hydro_no_worse"]["numbers"]
+    assert r["hydro_no_worse"]["numbers"] == ("pos_mean_cm hydrodynamic/standard = 1.12 "
+                                              "(need <= 1.1)")
     assert "12 active-set switches per s" in r["hydro_no_worse"]["cause"]
     assert "joint 3 pinned at its limit 40 % of the steady state" in r["hydro_no_worse"]["cause"]
     assert r["smc_beats_csma"]["holds"] == "no"
@@ -114,6 +117,25 @@ def test_claims_fail_with_their_numbers_and_measured_cause(tmp_path):
     assert r["csma_energy"]["holds"] == "no"  # joints 80 / 50 = 1.6 > 1.5
     assert r["smc_chatters"]["holds"] == "no"  # joints 900 / 110 = 8.2 < 10
     assert r["orientation_follows"]["holds"] == "yes"
+
+
+def test_a_motor_pinned_at_its_limit_is_named_with_when(tmp_path):
+    bad = {k: dict(v) for k, v in HOLDING.items()}
+    bad["smc"]["pos_mean_cm"] = 35.4  # SMC loses control: smc_beats_csma fails
+    root = write_sweep(tmp_path, bad)
+    t = np.round(np.arange(0, 7.0, 0.01), 2)
+    ts = pd.DataFrame({"t": t, "sat_motor3": (t >= 2.3).astype(int),
+                       "sat_motor5": ((t >= 6.0) & (t < 6.5)).astype(int)})
+    ts.to_csv(root / "2" / "timeseries.csv.gz", index=False)  # job 2 is smc
+    (root / "2" / ".hydra" / "config.yaml").write_text(yaml.safe_dump(
+        {"controller": {"name": "smc"}, "plant": {"name": "aiauv"}, "seed": 0,
+         "scenario": {"transient": 5.0}}))
+    r = by_id(claims.write_claims(root))
+    cause = r["smc_beats_csma"]["cause"]
+    # motor3 from t = 2.3 s to the end: 100 % of the steady state, 4.7 s long
+    assert "smc: motor3 at its limit 100 % of the steady state (longest from t = 2.3 s for " \
+           "4.7 s)" in cause
+    assert "motor5" not in cause  # 0.5 s of the 2 s steady state: 25 %, not above 25 %
 
 
 def test_missing_laws_are_not_evaluated_and_diverged_fails(tmp_path):
@@ -276,3 +298,49 @@ def test_a_real_short_table2_sweep_writes_claims(tmp_path):
     assert all(df["numbers"].str.len() > 0)
     assert "claims:" in r.stdout
     assert (tmp_path / "claims.md").is_file()
+
+
+# ---------------------------------------------------------------------------- cross-plant page
+def test_cross_plant_cells_cover_the_matrix():
+    from benchmarks import cross_plant
+
+    cells = cross_plant.cells(short=True)
+    assert [(p, f) for p, f, _ in cells] == [(p, f) for p in ("aiauv", "uvms", "space")
+                                             for f in ("f0", "f")]
+    ov = {(p, f): o for p, f, o in cells}
+    assert "scenario=uvms_short" in ov[("uvms", "f")]
+    assert "controller.gain_set=uvms,tuned" in ov[("uvms", "f0")]
+    assert "disturbance=none" in ov[("space", "f0")]
+    assert not any(o.startswith("disturbance") for o in ov[("space", "f")])
+    assert "scenario=paper" in cross_plant.cells(short=False)[0][2]
+
+
+def test_cross_plant_page_from_cells(tmp_path):
+    from benchmarks import cross_plant
+
+    num = 0
+    for plant in ("aiauv", "uvms"):
+        for f in ("f0", "f"):
+            d = tmp_path / plant / f
+            for gs in ("paper", "tuned"):
+                for law, m in HOLDING.items():
+                    m = dict(m)
+                    if plant == "uvms" and gs == "tuned" and law == "smc" and f == "f":
+                        m.update(pos_mean_cm=2.0, saturated_fraction_joints=0.3)
+                    write_job(d, num, law, m, plant=plant,
+                              overrides=(f"controller.gain_set={gs}",))
+                    num += 1
+            claims.write_claims(d)
+    page = tmp_path / "results.md"
+    text = cross_plant.write_page(tmp_path, page, "python -m benchmarks.cross_plant --short")
+    assert page.read_text() == text
+    m = cross_plant.matrix(cross_plant.load_cells(tmp_path))
+    assert list(m["claim"]) == [f"`{c.id}`" for c in claims.CLAIMS]
+    assert len(m.columns) == 1 + 3 * 2 * 2
+    col = cross_plant.column_label("uvms", "tuned", "f")
+    assert m.set_index("claim").loc["`smc_beats_csma`", col] == "**no**"
+    assert m.set_index("claim").loc["`smc_beats_csma`", cross_plant.column_label(
+        "uvms", "plant", "f")] == "yes"
+    assert set(m[cross_plant.column_label("space", "plant", "f0")]) == {""}  # not run
+    assert "smc: joints saturated 30 % of the run" in text
+    assert "**uvms, tuned gains, scenario's f**, `smc_beats_csma` (no)" in text
