@@ -263,11 +263,13 @@ def _longest_run(flags: np.ndarray) -> tuple[int, int]:
     return best
 
 
-def pinned_actuators(job_dir: str | Path, transient: float, threshold: float) -> list[str]:
+def pinned_actuators(job_dir: str | Path, transient: float, threshold: float,
+                     most: int = 4) -> list[str]:
     """The actuators at a limit for more than ``threshold`` of the steady state (t >=
-    ``transient``), from the run's ``timeseries.csv.gz`` (its ``sat_<actuator>`` flags), each
-    as ``motor3 at its limit 80 % of the steady state (longest from t = 2.3 s for 4.1 s)``;
-    [] where the run recorded no time series."""
+    ``transient``), from the run's ``timeseries.csv.gz`` (its ``sat_<actuator>`` flags), as one
+    line, most-pinned first, e.g. ``at a limit in the steady state: motor5 100 % (longest from
+    t = 1.9 s for 5.1 s), motor3 88 % (...) and 2 more``; [] where none is (or the run
+    recorded no time series)."""
     path = Path(job_dir) / "timeseries.csv.gz"
     if not path.is_file():
         return []
@@ -277,16 +279,20 @@ def pinned_actuators(job_dir: str | Path, transient: float, threshold: float) ->
         return []
     t = ts["t"].to_numpy(dtype=float)
     ss = t >= transient - 1e-12
-    out = []
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    found = []
     for c in flags:
         f = ts[c].to_numpy() != 0
         frac = float(f[ss].mean()) if ss.any() else math.nan
         if frac > threshold:
             i, n = _longest_run(f)
-            dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-            out.append(f"{c[4:]} at its limit {100 * frac:.0f} % of the steady state "
-                       f"(longest from t = {t[i]:.3g} s for {n * dt:.3g} s)")
-    return out
+            found.append((frac, f"{c[4:]} {100 * frac:.0f} % (longest from t = {t[i]:.3g} s "
+                                f"for {n * dt:.3g} s)"))
+    if not found:
+        return []
+    found.sort(key=lambda x: -x[0])
+    more = f" and {len(found) - most} more" if len(found) > most else ""
+    return ["at a limit in the steady state: " + ", ".join(x[1] for x in found[:most]) + more]
 
 
 # ---------------------------------------------------------------------------- the sweep

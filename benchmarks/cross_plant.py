@@ -27,7 +27,7 @@ from pathlib import Path
 import pandas as pd
 
 __all__ = ["PLANTS", "F_CASES", "GAINS", "cells", "run_matrix", "load_cells", "column_label",
-           "matrix", "write_page", "main"]
+           "refresh_claims", "matrix", "write_page", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
 #: plant -> (its scenario, its short scenario)
@@ -154,8 +154,24 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def write_page(root: Path, page: Path, command: str, log: list[dict] | None = None) -> str:
-    """The results page (module docstring) from the cells under ``root``; its text."""
+def refresh_claims(root: Path) -> None:
+    """Re-evaluate claims.{csv,md} of every cell under ``root`` with the current
+    :data:`benchmarks.claims.CLAIMS` (a cell's sweep may predate a change of the rules)."""
+    from benchmarks.claims import write_claims
+
+    for plant in PLANTS:
+        for f in F_CASES:
+            d = root / plant / f
+            if d.is_dir() and any(d.glob("*/.hydra/config.yaml")):
+                write_claims(d)
+
+
+def write_page(root: Path, page: Path, command: str, log: list[dict] | None = None,
+               refresh: bool = True) -> str:
+    """The results page (module docstring) from the cells under ``root`` (their claims
+    re-evaluated first unless ``refresh`` is false); its text."""
+    if refresh:
+        refresh_claims(root)
     df = load_cells(root)
     if df.empty:
         raise FileNotFoundError(f"{root}: no <plant>/<f>/claims.csv below it "
@@ -183,6 +199,9 @@ def write_page(root: Path, page: Path, command: str, log: list[dict] | None = No
         parts.append(f"- **{r.plant}, {GAINS[r.gains]}, {F_CASES[r.f][0]}**, `{r.id}` "
                      f"({r.holds}): {r.numbers or '-'}. Cause: {r.cause or '-'}")
     runs = _runs(root)
+    for c in ("pos_mean_cm", "ori_mean", "energy_thrusters", "energy_joints"):
+        if c in runs:
+            runs[c] = [f"{v:.4g}" for v in runs[c]]
     if len(runs):
         parts += ["", "## Every run", "", "Steady-state mean end-effector position error "
                   "(cm) and orientation error, energy proxies, warnings.", "", _md(runs)]
@@ -190,6 +209,15 @@ def write_page(root: Path, page: Path, command: str, log: list[dict] | None = No
     page.parent.mkdir(parents=True, exist_ok=True)
     page.write_text(text)
     return text
+
+
+def _read_log(root: Path, command: str) -> tuple[str, list[dict] | None]:
+    """The command and the per-multirun log a run of the matrix left in ``root`` (its
+    ``cross_plant_command.txt`` and ``cross_plant_runs.csv``), else ``command`` and None."""
+    cmd = root / "cross_plant_command.txt"
+    runs = root / "cross_plant_runs.csv"
+    log = pd.read_csv(runs).to_dict("records") if runs.is_file() else None
+    return (cmd.read_text().strip() if cmd.is_file() else command), log
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -206,16 +234,18 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     stamp = f"{_dt.datetime.now():%Y-%m-%d_%H-%M-%S}"
     root = Path(a.dir or ROOT / "multirun" / f"cross_plant{'_short' * a.short}" / stamp)
-    command = "python -m benchmarks.cross_plant" + " --short" * a.short
+    command = " ".join(["python -m benchmarks.cross_plant", *(["--short"] * a.short),
+                        *(["--", *extra] if extra else [])])
     if a.page_only:
         if not root.is_dir():
             print(f"vmsctl: error: --dir {root}: no such directory", file=sys.stderr)
             return 2
-        log = None
+        command, log = _read_log(root, command)
     else:
         root.mkdir(parents=True, exist_ok=True)
         log = run_matrix(root, a.short, extra)
         pd.DataFrame(log).to_csv(root / "cross_plant_runs.csv", index=False)
+        (root / "cross_plant_command.txt").write_text(command + "\n")
     try:
         write_page(root, Path(a.page), command, log)
     except FileNotFoundError as exc:

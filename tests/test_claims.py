@@ -133,7 +133,7 @@ def test_a_motor_pinned_at_its_limit_is_named_with_when(tmp_path):
     r = by_id(claims.write_claims(root))
     cause = r["smc_beats_csma"]["cause"]
     # motor3 from t = 2.3 s to the end: 100 % of the steady state, 4.7 s long
-    assert "smc: motor3 at its limit 100 % of the steady state (longest from t = 2.3 s for " \
+    assert "smc: at a limit in the steady state: motor3 100 % (longest from t = 2.3 s for " \
            "4.7 s)" in cause
     assert "motor5" not in cause  # 0.5 s of the 2 s steady state: 25 %, not above 25 %
 
@@ -332,7 +332,8 @@ def test_cross_plant_page_from_cells(tmp_path):
                     num += 1
             claims.write_claims(d)
     page = tmp_path / "results.md"
-    text = cross_plant.write_page(tmp_path, page, "python -m benchmarks.cross_plant --short")
+    text = cross_plant.write_page(tmp_path, page, "python -m benchmarks.cross_plant --short",
+                                  refresh=False)
     assert page.read_text() == text
     m = cross_plant.matrix(cross_plant.load_cells(tmp_path))
     assert list(m["claim"]) == [f"`{c.id}`" for c in claims.CLAIMS]
