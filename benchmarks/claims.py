@@ -43,7 +43,7 @@ import pandas as pd
 
 __all__ = ["Comparison", "Claim", "CLAIMS", "CLAIM_COLUMNS", "evaluate", "evaluate_group",
            "diagnostics", "pinned_actuators", "write_claims", "summary_line", "after_sweep",
-           "after_study", "readme_table", "main"]
+           "after_study", "PAPER_WORDS", "paper_ratios", "readme_table", "main"]
 
 CLAIM_COLUMNS = ("id", "statement", "plant", "numbers", "holds", "cause", "method")
 HOLDS, FAILS, NOT_EVALUATED = "yes", "no", "not evaluated"
@@ -121,6 +121,32 @@ CLAIMS: tuple[Claim, ...] = (
           (Comparison("ori_mean", "smc", "csma", "<=", 1.0),
            *_all_pairs("ori_mean", _ROBUST, _MODEL, "<=", 1.0))),
 )
+
+
+#: what the paper says for each claim (Dyrhaug et al. 2023, Section 6; SPEC §4)
+PAPER_WORDS = {
+    "robust_beats_standard": "SMC and CSMA track far better than (12), (13)",
+    "hydro_no_worse": "(13) 1.50 cm vs (12) 1.56 cm (Table 2)",
+    "smc_beats_csma": "SMC converges (close) to zero, CSMA is ultimately bounded",
+    "smc_energy": "SMC uses about an order of magnitude more energy",
+    "csma_energy": "CSMA's energy within 5 % of (12)'s, joints about +13 %",
+    "smc_chatters": "SMC chatters",
+    "orientation_follows": "orientation 1.03e-2, 1.03e-2, 0.13e-2, 0.16e-2 (Table 2)",
+}
+_PAPER_COLUMN = {"pos_mean_cm": 0, "ori_mean": 3}  # in benchmarks.aggregate.PAPER_TABLE2
+
+
+def paper_ratios(claim: Claim) -> str:
+    """The claim's ratios on the paper's own Table 2 (position and orientation means; the
+    paper gives no energy numbers): e.g. ``smc/standard 0.0449, ...``; "" where none."""
+    from benchmarks.aggregate import PAPER_TABLE2
+
+    out = []
+    for c in claim.comparisons:
+        col = _PAPER_COLUMN.get(c.metric)
+        if col is not None and c.a in PAPER_TABLE2 and c.b in PAPER_TABLE2:
+            out.append(f"{c.a}/{c.b} {_fmt(PAPER_TABLE2[c.a][col] / PAPER_TABLE2[c.b][col])}")
+    return ", ".join(out)
 
 
 # ---------------------------------------------------------------------------- one group
@@ -450,10 +476,15 @@ def readme_table(path: str | Path) -> str:
     (a sweep dir, or its claims.md / claims.csv): claim, the paper's statement, our numbers,
     holds, cause."""
     df = _read_claims(path)
+    known = {c.id: c for c in CLAIMS}
     lines = ["| claim | the paper | vmsctl | holds | cause |", "|---|---|---|---|---|"]
     for r in df.itertuples():
         where = f" ({r.plant})" if getattr(r, "plant", "") else ""
-        cells = [f"`{r.id}`", r.statement, (r.numbers or "-") + where, r.holds, r.cause or ""]
+        paper = PAPER_WORDS.get(r.id, "")
+        ratios = paper_ratios(known[r.id]) if r.id in known else ""
+        paper += f"; ratios on Table 2: {ratios}" if ratios else ""
+        cells = [f"`{r.id}`: {r.statement}", paper, (r.numbers or "-") + where, r.holds,
+                 r.cause or ""]
         lines.append("| " + " | ".join(str(c).replace("|", "/") for c in cells) + " |")
     return "\n".join(lines) + "\n"
 

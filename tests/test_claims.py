@@ -215,7 +215,10 @@ def test_readme_table_from_claims_md(tmp_path):
     lines = text.splitlines()
     assert lines[0] == "| claim | the paper | vmsctl | holds | cause |"
     assert len(lines) == 2 + len(claims.CLAIMS)
-    assert lines[2].startswith("| `robust_beats_standard` |") and "| yes |" in lines[2]
+    assert lines[2].startswith("| `robust_beats_standard`: SMC (14)") and "| yes |" in lines[2]
+    # the paper's own ratios beside ours: 0.07 / 1.56 = 0.0449 (Table 2)
+    assert "ratios on Table 2: smc/standard 0.0449, smc/hydrodynamic 0.0467" in lines[2]
+    assert "ratios on Table 2" not in lines[5]  # smc_energy: the paper gives no energy
 
 
 def _cli(module, *args):
