@@ -42,8 +42,8 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["Comparison", "Claim", "CLAIMS", "CLAIM_COLUMNS", "evaluate", "evaluate_group",
-           "diagnostics", "pinned_actuators", "write_claims", "summary_line", "after_sweep",
-           "after_study", "PAPER_WORDS", "paper_ratios", "readme_table", "main"]
+           "diagnostics", "contrasts", "pinned_actuators", "write_claims", "summary_line",
+           "after_sweep", "after_study", "PAPER_WORDS", "paper_ratios", "readme_table", "main"]
 
 CLAIM_COLUMNS = ("id", "statement", "plant", "numbers", "holds", "cause", "method")
 HOLDS, FAILS, NOT_EVALUATED = "yes", "no", "not evaluated"
@@ -228,6 +228,7 @@ def evaluate_group(frame: pd.DataFrame, claim: Claim, interval: bool, diagnose=N
     if failing:
         laws = dict.fromkeys(law for c in failing for law in (c.a, c.b))
         found = [f"{law}: {d}" for law in laws for d in (diagnose(law) if diagnose else [])]
+        found += [d for c in failing for d in contrasts(frame, c.a, c.b)]
         cause = "; ".join(dict.fromkeys(found)) or "no recorded diagnostic names one"
     text = "; ".join(f"{metric} {', '.join(r)} (need {need})"
                      for (metric, need), r in numbers.items())
@@ -235,6 +236,34 @@ def evaluate_group(frame: pd.DataFrame, claim: Claim, interval: bool, diagnose=N
 
 
 # ---------------------------------------------------------------------------- causes
+def _median(frame: pd.DataFrame, law: str, key: str) -> float:
+    if key not in frame:
+        return math.nan
+    x = frame.loc[frame["law"] == law, key].to_numpy(dtype=float)
+    x = x[np.isfinite(x)]
+    return float(np.median(x)) if len(x) else math.nan
+
+
+def contrasts(frame: pd.DataFrame, a: str, b: str) -> list[str]:
+    """Where two laws' diagnostics differ markedly, even below the warning thresholds (median
+    over the runs): a saturated fraction at least 5 % and at least twice the other's, or at
+    least 3 more active-set switches and at least twice as many; e.g. ``hydrodynamic:
+    thrusters saturated 14 % of the run vs standard's 1 %``."""
+    out = []
+    for hi, lo in ((a, b), (b, a)):
+        for group in ("thrusters", "joints"):
+            vh = _median(frame, hi, f"saturated_fraction_{group}")
+            vl = _median(frame, lo, f"saturated_fraction_{group}")
+            if vh >= 0.05 and vh >= 2 * vl:
+                out.append(f"{hi}: {group} saturated {100 * vh:.0f} % of the run vs {lo}'s "
+                           f"{100 * vl:.0f} %")
+        nh = _median(frame, hi, "active_set_switches")
+        nl = _median(frame, lo, "active_set_switches")
+        if nh >= nl + 3 and nh >= 2 * nl:
+            out.append(f"{hi}: {nh:.0f} active-set switches vs {lo}'s {nl:.0f}")
+    return out
+
+
 #: warning kinds whose numbers :func:`diagnostics` states itself from the metrics
 _OWN_KINDS = ("saturation", "sliding condition", "active-set switching", "boundary layer")
 
@@ -419,7 +448,7 @@ def after_sweep(directory: str | Path, jobs=None, figures: bool = True) -> str:
         line = f"{summary_line(df)}: wrote {root}/claims.{{csv,md}}"
         frame = stats.runs_frame(jobs) if jobs is not None else None
         if frame is not None and stats.several_seeds(frame, stats.group_keys(frame, jobs)):
-            stats.write_stats(root, figures=figures)
+            stats.write_stats(root, figures=figures, jobs=jobs)
             line += ", stats.{csv,md}, pairwise.{csv,md}" + (", stats.{png,pdf}"
                                                              if figures else "")
         return line
@@ -430,7 +459,7 @@ def after_sweep(directory: str | Path, jobs=None, figures: bool = True) -> str:
         return msg
 
 
-def after_study(directory: str | Path, kind: str, figures: bool = True) -> str:
+def after_study(directory: str | Path, kind: str, figures: bool = True, jobs=None) -> str:
     """At a study's end (:func:`benchmarks.robustness.aggregate_study`): ``montecarlo``:
     stats.{csv,md}, pairwise.{csv,md} and claims.{csv,md} (judged on the intervals);
     ``robustness``: the statistics only, and only where a cell has runs at several seeds (the
@@ -441,11 +470,11 @@ def after_study(directory: str | Path, kind: str, figures: bool = True) -> str:
 
     root = Path(directory)
     try:
-        jobs = load_jobs(root)
+        jobs = load_jobs(root) if jobs is None else jobs
         frame = stats.runs_frame(jobs)
         parts = []
         if kind == "montecarlo" or stats.several_seeds(frame, stats.group_keys(frame, jobs)):
-            stats.write_stats(root, figures=figures)
+            stats.write_stats(root, figures=figures, jobs=jobs)
             parts.append("stats.{csv,md}, pairwise.{csv,md}" + (", stats.{png,pdf}"
                                                                 if figures else ""))
         head = ""

@@ -429,7 +429,7 @@ def aggregate_study(directory: str | Path, kind: str = "robustness",
         shown = summ
     from benchmarks.claims import after_study  # stats over seeds (+ claims: Monte Carlo)
 
-    line = after_study(root, kind, figures)
+    line = after_study(root, kind, figures, jobs)
     if not quiet:
         print(_md(shown))
         if line:

@@ -289,16 +289,17 @@ def write_figure(frame: pd.DataFrame, out: Path, by: list[str],
 
 
 def write_stats(directory: str | Path, figures: bool = True, quiet: bool = True,
-                metrics=METRICS) -> dict[str, pd.DataFrame]:
+                metrics=METRICS, jobs=None) -> dict[str, pd.DataFrame]:
     """Write stats.{csv,md}, pairwise.{csv,md} (and stats.{png,pdf}) into ``directory`` from
-    its job dirs; return the two tables. FileNotFoundError for a missing dir or no job dirs."""
+    its job dirs (or ``jobs`` already read); return the two tables. FileNotFoundError for a
+    missing dir or no job dirs."""
     from benchmarks.aggregate import load_jobs
     from benchmarks.run import write_atomic
 
     root = Path(directory)
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: no such directory (expected a Hydra sweep dir)")
-    jobs = load_jobs(root)
+    jobs = load_jobs(root) if jobs is None else jobs
     if not jobs:
         raise FileNotFoundError(f"{root}: no job dirs (no .hydra/config.yaml below it)")
     frame = runs_frame(jobs)

@@ -138,6 +138,18 @@ def test_a_motor_pinned_at_its_limit_is_named_with_when(tmp_path):
     assert "motor5" not in cause  # 0.5 s of the 2 s steady state: 25 %, not above 25 %
 
 
+def test_a_marked_difference_below_the_thresholds_is_a_cause(tmp_path):
+    bad = {k: dict(v) for k, v in HOLDING.items()}
+    bad["hydrodynamic"].update(pos_mean_cm=5.42, saturated_fraction_thrusters=0.142,
+                               active_set_switches=12)
+    bad["standard"].update(saturated_fraction_thrusters=0.0102, active_set_switches=4)
+    r = by_id(claims.write_claims(write_sweep(tmp_path, bad)))
+    cause = r["hydro_no_worse"]["cause"]
+    assert cause == ("hydrodynamic: thrusters saturated 14 % of the run vs standard's 1 %; "
+                     "hydrodynamic: 12 active-set switches vs standard's 4")
+    assert r["robust_beats_standard"]["holds"] == "yes"
+
+
 def test_missing_laws_are_not_evaluated_and_diverged_fails(tmp_path):
     two = {k: HOLDING[k] for k in ("standard", "hydrodynamic")}
     r = by_id(claims.write_claims(write_sweep(tmp_path / "a", two)))
