@@ -184,7 +184,12 @@ def write_page(root: Path, page: Path, command: str, log: list[dict] | None = No
              "fails (`**no**`) or is not evaluated (`n.e.`: a run failed or a law is "
              "missing). Claims, thresholds and rules: [claims.md](claims.md). A claim that "
              "fails on a plant is a finding; the plants, scenarios and thresholds were not "
-             "tuned to make any hold.", "", "## The claims matrix", "", _md(matrix(df)), ""]
+             "tuned to make any hold.", "", "## The claims matrix", ""]
+    full = matrix(df)
+    for plant in PLANTS:  # one table per plant: claims x (gains, f)
+        cols = [c for c in full.columns if c.startswith(f"{plant}<br>")]
+        part = full[["claim", *cols]].rename(columns={c: c.split("<br>", 1)[1] for c in cols})
+        parts += [f"### {plant}", "", _md(part), ""]
     if log:
         total = sum(e["wall_s"] for e in log)
         each = ", ".join(f"{e['plant']}/{e['f']} {e['wall_s']:.0f} s" for e in log)
