@@ -19,7 +19,7 @@ DIR:
   median over the seeds of the paired ratio ``law_a / law_b`` (below 1: law_a smaller).
 - ``stats.png`` / ``.pdf``: the distributions, one box per law with every run as a point, one
   panel per metric of :data:`FIGURE_METRICS`; a logarithmic axis where a panel's values span
-  more than two decades.
+  more than a decade.
 
 Written at the end of ``experiment=montecarlo`` (:class:`benchmarks.aggregate.AggregateCallback`)
 and of any table-2-like sweep with more than one seed per law (:mod:`benchmarks.claims`).
@@ -272,7 +272,7 @@ def write_figure(frame: pd.DataFrame, out: Path, by: list[str],
         ax.boxplot([x if len(x) else np.array([np.nan]) for x in data], showfliers=False)
         ax.set_xticks(range(1, len(names) + 1), names, fontsize=7, rotation=30)
         pos = np.concatenate([x[x > 0] for x in data]) if data else np.array([])
-        if len(pos) and pos.max() / pos.min() > 100:  # spans more than two decades
+        if len(pos) and pos.max() / pos.min() > 10:  # spans more than a decade
             ax.set_yscale("log")
         ax.set_title(metric, fontsize=9)
         ax.grid(True, axis="y", alpha=0.3)

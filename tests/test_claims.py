@@ -360,3 +360,23 @@ def test_cross_plant_page_from_cells(tmp_path):
     assert set(m[cross_plant.column_label("space", "plant", "f0")]) == {""}  # not run
     assert "smc: joints saturated 30 % of the run" in text
     assert "**uvms, tuned gains, scenario's f**, `smc_beats_csma` (no)" in text
+
+
+def test_stats_group_by_a_swept_cell_and_pair_within_it(tmp_path):
+    # robustness cells with repeats: disturbance.value swept beside the seed
+    num = 0
+    for dv in ("0.0", "1.0"):
+        for law, k in (("standard", 1.0), ("csma", 0.1)):
+            for s in range(3):
+                write_job(tmp_path, num, law, {"pos_mean_cm": k * (1 + s) * (1 + float(dv))},
+                          seed=s, overrides=(f"disturbance.value={dv}",))
+                num += 1
+    out = stats.write_stats(tmp_path, figures=False, metrics=("pos_mean_cm",))
+    st, pw = out["stats"], out["pairwise"]
+    assert list(st.columns) == ["disturbance.value", *stats.STATS_COLUMNS]
+    cell = st.set_index(["disturbance.value", "law"])
+    assert cell.loc[("1.0", "standard"), "mean"] == pytest.approx(4.0)  # 2 x (1 + 2 + 3) / 3
+    assert cell.loc[("0.0", "csma"), "median"] == pytest.approx(0.2)
+    assert len(pw) == 2 and list(pw["effect"]) == pytest.approx([10.0, 10.0])
+    assert list(pw["n"]) == [3, 3]
+    assert list(pw["p_holm"]) == pytest.approx(list(pw["p"]))  # one pair per cell: no change

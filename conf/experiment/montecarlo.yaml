@@ -5,7 +5,9 @@
 # The seed drives the model error and the noise (model_error.seed = sensing.seed = seed).
 #   python -m benchmarks.run -m experiment=montecarlo hydra/launcher=joblib [hydra.sweep.dir=DIR]
 # 4 laws x 10 seeds = 40 runs of 7 s (more seeds: seed='range(0,50)'). At the end DIR holds
-# montecarlo.{csv,md}, montecarlo_runs.csv, montecarlo.{png,pdf} (benchmarks/robustness.py).
+# montecarlo.{csv,md}, montecarlo_runs.csv, montecarlo.{png,pdf} (benchmarks/robustness.py),
+# stats.{csv,md}, pairwise.{csv,md}, stats.{png,pdf} (benchmarks/stats.py, docs/statistics.md)
+# and claims.{csv,md} judged on the intervals (benchmarks/claims.py).
 defaults:
   - override /model_error: random
   - override /disturbance: paper
