@@ -328,7 +328,7 @@ def pinned_actuators(job_dir: str | Path, transient: float, threshold: float,
     path = Path(job_dir) / "timeseries.csv.gz"
     if not path.is_file():
         return []
-    ts = pd.read_csv(path)
+    ts = pd.read_csv(path, usecols=lambda c: c == "t" or c.startswith("sat_"))
     flags = [c for c in ts.columns if c.startswith("sat_")]
     if "t" not in ts or not flags:
         return []
