@@ -361,20 +361,23 @@ def _resume_enabled(container: dict) -> bool:
     return flag and env not in ("1", "true", "yes", "on")
 
 
-def code_identity(container: dict) -> dict[str, str | None]:
-    """The code a job of ``container`` runs: ``code_sha256`` and ``mjcf_sha256`` as in its
-    provenance (:func:`vmsctl.provenance.code_hash`, :func:`vmsctl.provenance.mjcf_hash`)."""
-    return {"code_sha256": provenance.code_hash(), "mjcf_sha256": provenance.mjcf_hash(container)}
+def code_identity(container: dict) -> dict:
+    """The code a job of ``container`` runs: ``code_sha256``, ``mjcf_sha256`` and the library
+    ``versions`` as in its provenance (:func:`vmsctl.provenance.code_hash`,
+    :func:`vmsctl.provenance.mjcf_hash`, :func:`vmsctl.provenance.versions`)."""
+    return {"code_sha256": provenance.code_hash(), "mjcf_sha256": provenance.mjcf_hash(container),
+            "versions": provenance.versions()}
 
 
-_CODE_WHAT = {"code_sha256": "code", "mjcf_sha256": "plant MJCF"}
+_CODE_WHAT = {"code_sha256": "code", "mjcf_sha256": "plant MJCF", "versions": "library versions"}
 
 
 def existing_result(out_dir: Path, config_sha256: str,
-                    code: dict[str, str | None] | None = None) -> tuple[dict | None, str]:
+                    code: dict | None = None) -> tuple[dict | None, str]:
     """``(metrics, "")`` if ``out_dir/metrics.json`` is a result resume may re-use (readable,
     status in :data:`RESUME_STATUSES`, the same config hash and, where ``code`` is given
-    (:func:`code_identity`), the same code and MJCF hashes), else ``(None, why not)``."""
+    (:func:`code_identity`), the same code and MJCF hashes and library versions), else
+    ``(None, why not)``."""
     f = Path(out_dir) / "metrics.json"
     if not f.is_file():
         return None, "no metrics.json"
@@ -391,6 +394,9 @@ def existing_result(out_dir: Path, config_sha256: str,
         was = (m.get("provenance") or {}).get(key)
         if was != new:
             what = _CODE_WHAT.get(key, key)
+            if key == "versions":
+                return None, (f"the result came from other {what} "
+                              f"({provenance.versions_difference(was, new)})")
             if was is None:
                 return None, f"the result records no {what} hash (written by older code)"
             return None, (f"the result came from other {what} ({what} hash {str(was)[:12]} != "
@@ -491,7 +497,7 @@ def run_job(cfg: DictConfig) -> dict:
                 return old
             # a result of other code is dropped: say so even with quiet=true
             if why != "no metrics.json" and (not container.get("quiet") or "code" in why
-                                              or "MJCF" in why):
+                                              or "MJCF" in why or "versions" in why):
                 print(f"vmsctl: re-running {out_dir}: {why}", file=sys.stderr, flush=True)
         _remove_stale_temporaries(out_dir)
         result = build_experiment(container).run()

@@ -9,6 +9,7 @@ why; the same result with the running code's hash is skipped.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -33,12 +34,7 @@ def _cli(args) -> subprocess.CompletedProcess:
 
 
 def test_code_hash_sees_a_source_edit_and_ignores_caches(tmp_path):
-    src = tmp_path / "proj"
-    shutil.copytree(ROOT / "vmsctl", src / "vmsctl",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    (src / "benchmarks").mkdir()
-    for f in ("__init__.py", "run.py"):
-        shutil.copy(ROOT / "benchmarks" / f, src / "benchmarks" / f)
+    src = _code_copy(tmp_path)
     h0 = provenance.code_hash.__wrapped__(src)
     assert h0 == provenance.code_hash()  # the copy is the running code
     (src / "vmsctl" / "__pycache__").mkdir(exist_ok=True)
@@ -53,6 +49,89 @@ def test_code_hash_sees_a_source_edit_and_ignores_caches(tmp_path):
     assert provenance.code_hash.__wrapped__(src) == h0
     laws.rename(src / "vmsctl" / "laws2.py")
     assert provenance.code_hash.__wrapped__(src) != h0
+
+
+def _code_copy(tmp_path: Path) -> Path:
+    """The hashed sources (the .py files of vmsctl/, benchmarks/, hydra_plugins/) copied under
+    tmp_path."""
+    src = tmp_path / "proj"
+    for d in ("vmsctl", "benchmarks", "hydra_plugins"):
+        for f in (ROOT / d).rglob("*.py"):
+            if "__pycache__" not in f.parts:
+                (src / f.relative_to(ROOT)).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy(f, src / f.relative_to(ROOT))
+    return src
+
+
+def test_code_hash_covers_the_whole_harness_and_the_launcher_plugin(tmp_path):
+    # issue 27 item 3: an edit of the aggregation, the tuner or the Slurm launcher is another
+    # code (the old hash covered only benchmarks/__init__.py and run.py); conf/ is not hashed
+    src = _code_copy(tmp_path)
+    h0 = provenance.code_hash.__wrapped__(src)
+    assert h0 == provenance.code_hash()
+    for rel in ("benchmarks/aggregate.py", "benchmarks/tune.py",
+                "hydra_plugins/vmsctl_launcher/slurm_launcher.py"):
+        f = src / rel
+        text = f.read_text()
+        f.write_text(text + "\n# edited\n")
+        assert provenance.code_hash.__wrapped__(src) != h0, rel
+        f.write_text(text)
+    (src / "conf").mkdir()
+    (src / "conf" / "config.yaml").write_text("# a config comment\n")
+    assert provenance.code_hash.__wrapped__(src) == h0
+
+
+def test_mjcf_hash_follows_includes_and_assets(tmp_path):
+    # issue 27 item 3: the model's <include>d files and its mesh / texture files are part of
+    # the plant; paths as MuJoCo resolves them (compiler meshdir / texturedir)
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "tex").mkdir()
+    (tmp_path / "main.xml").write_text(
+        '<mujoco><compiler meshdir="meshes" texturedir="tex"/>'
+        '<include file="parts/arm.xml"/></mujoco>')
+    (tmp_path / "parts" / "arm.xml").write_text(
+        '<mujoco><asset><mesh name="m" file="link.obj"/>'
+        '<texture name="t" type="2d" file="skin.png"/></asset>'
+        '<worldbody><geom type="mesh" mesh="m"/></worldbody></mujoco>')
+    obj = tmp_path / "meshes" / "link.obj"
+    obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    png = tmp_path / "tex" / "skin.png"
+    png.write_bytes(b"\x89PNG fake")
+    cfg = {"plant": {"mjcf": str(tmp_path / "main.xml")}}
+    files = provenance.mjcf_files(tmp_path / "main.xml")
+    assert files == [(tmp_path / "main.xml", True), (tmp_path / "parts" / "arm.xml", True),
+                     (obj, True), (png, True)]
+    h0 = provenance.mjcf_hash(cfg)
+    for f, edit in ((tmp_path / "parts" / "arm.xml", b"<!-- -->"), (obj, b"# c\n"),
+                    (png, b"\0")):
+        data = f.read_bytes()
+        f.write_bytes(data + edit)
+        assert provenance.mjcf_hash(cfg) != h0, f
+        f.write_bytes(data)
+    assert provenance.mjcf_hash(cfg) == h0
+    obj.unlink()  # a missing asset is another model too (MuJoCo would not load it)
+    assert provenance.mjcf_hash(cfg) not in (h0, None)
+    # a model without other files keeps the hash of its bytes (what older results recorded)
+    xml = ROOT / "mjcf" / "aiauv.xml"
+    assert provenance.mjcf_files(xml) == [(xml, True)]
+    assert provenance.mjcf_hash({"plant": {"mjcf": str(xml)}}) == hashlib.sha256(
+        xml.read_bytes()).hexdigest()
+
+
+def test_a_result_of_other_library_versions_is_not_reused(tmp_path):
+    # issue 27 item 3: a mujoco / numpy / numba upgrade re-runs the jobs
+    code = run_mod.code_identity({"plant": {"mjcf": "mjcf/aiauv.xml"}})
+    assert {"mujoco", "numpy", "scipy", "numba", "llvmlite", "hydra", "omegaconf",
+            "python"} <= set(code["versions"])
+    m = {"status": "ok", "provenance": {"config_sha256": "a" * 64, **code}}
+    (tmp_path / "metrics.json").write_text(json.dumps(m))
+    assert run_mod.existing_result(tmp_path, "a" * 64, code) == (m, "")
+    m["provenance"]["versions"] = dict(code["versions"], mujoco="4.1.0")
+    (tmp_path / "metrics.json").write_text(json.dumps(m))
+    got, why = run_mod.existing_result(tmp_path, "a" * 64, code)
+    assert got is None and why == ("the result came from other library versions (mujoco 4.1.0 "
+                                   f"!= {code['versions']['mujoco']})")
 
 
 def test_mjcf_hash_is_the_plant_file(tmp_path):

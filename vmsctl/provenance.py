@@ -13,9 +13,14 @@ recorded ``config`` keeps them. ``benchmarks.run`` uses the hash to resume a swe
 
 The code is identified by :func:`code_hash` (``code_sha256``: the sources a job runs, the
 files of :data:`CODE_FILES` under the project root, by relative path and content) and
-:func:`mjcf_hash` (``mjcf_sha256``: the bytes of the plant's MJCF file). Unlike the git commit
-they also see uncommitted edits, and they ignore edits elsewhere (docs, tests, other
-benchmarks). Resume re-uses a result only where both equal the running code's.
+:func:`mjcf_hash` (``mjcf_sha256``: the plant's MJCF file and every file it loads: its
+``<include>`` files, meshes, textures, height fields, skins; :func:`mjcf_files`). Unlike the
+git commit they also see uncommitted edits, and they ignore edits elsewhere (docs, tests).
+``conf/`` is not hashed: a job reads its configuration only through the resolved config, which
+:func:`config_hash` covers value by value, so hashing the files would only re-run results after
+edits that change nothing a job reads (a comment, a new option file). Resume re-uses a result
+only where both hashes and :func:`versions` (the libraries results depend on) equal the running
+code's.
 """
 
 from __future__ import annotations
@@ -32,7 +37,8 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["collect", "config_hash", "experiment_config", "canonical_json", "git_info", "versions",
-           "HASH_EXCLUDED_KEYS", "CODE_FILES", "code_hash", "mjcf_hash"]
+           "HASH_EXCLUDED_KEYS", "CODE_FILES", "code_hash", "mjcf_hash", "mjcf_files",
+           "versions_difference"]
 
 #: top-level keys that do not change the experiment and are left out of :func:`config_hash`
 HASH_EXCLUDED_KEYS = ("hydra", "quiet", "resume")
@@ -75,8 +81,9 @@ def config_hash(cfg_container: dict) -> str:
 
 
 #: glob patterns (relative to the project root) of the sources :func:`code_hash` covers: the
-#: package and the harness module a job runs (configs are covered by the config hash)
-CODE_FILES = ("vmsctl/**/*.py", "benchmarks/__init__.py", "benchmarks/run.py")
+#: package, the whole harness (a job, a study or a sweep's aggregation runs any of its modules)
+#: and the Hydra launcher plugin (configs are covered by the config hash, module docstring)
+CODE_FILES = ("vmsctl/**/*.py", "benchmarks/**/*.py", "hydra_plugins/**/*.py")
 
 
 @functools.lru_cache(maxsize=8)
@@ -96,9 +103,9 @@ def code_hash(root: str | Path = PROJECT_ROOT, patterns: tuple[str, ...] = CODE_
     return h.hexdigest()
 
 
-def mjcf_hash(cfg_container: dict) -> str | None:
-    """sha256 (hex) of the plant's MJCF file (``plant.mjcf``, resolved as
-    :func:`vmsctl.simulate.resolve_mjcf` does), or None where it names no readable file."""
+def _mjcf_path(cfg_container: dict) -> Path | None:
+    """The plant's MJCF file (``plant.mjcf``, resolved as :func:`vmsctl.simulate.resolve_mjcf`
+    does), or None where the config names none."""
     path = (cfg_container.get("plant") or {}).get("mjcf") if isinstance(cfg_container, dict) \
         else None
     if not isinstance(path, str):
@@ -106,10 +113,90 @@ def mjcf_hash(cfg_container: dict) -> str | None:
     p = Path(path).expanduser()
     if not p.is_file() and not p.is_absolute():
         p = PROJECT_ROOT / path
+    return p
+
+
+#: asset elements whose file attributes MuJoCo loads, and the compiler directory each is
+#: relative to (MuJoCo's XML reference, ``compiler``: meshdir for meshes, height fields and
+#: skins, texturedir for textures, assetdir for both where those are unset)
+_ASSET_DIRS = {"mesh": "meshdir", "hfield": "meshdir", "skin": "meshdir", "texture": "texturedir"}
+_FILE_ATTRS = ("file", "fileright", "fileleft", "fileup", "filedown", "filefront", "fileback")
+
+
+def _first_file(*candidates: Path) -> Path:
+    """The first of ``candidates`` that is a file, else the first (a missing file)."""
+    return next((c for c in candidates if c.is_file()), candidates[0])
+
+
+def mjcf_files(model: str | Path) -> list[tuple[Path, bool]]:
+    """``(path, exists)`` of the MJCF file ``model`` and of every file it loads, in the order
+    met: ``<include file>`` (recursively) and the files of meshes, height fields, skins and
+    textures. Paths are resolved as MuJoCo 4.2 resolves them (checked on it: an include or asset
+    relative to the main model's directory, asset files below the compiler's meshdir /
+    texturedir / assetdir there, falling back to the directory of the file naming it), absolute
+    paths as they are. An unreadable or malformed file is listed and not followed."""
+    import xml.etree.ElementTree as ET
+
+    main = Path(model)
+    base = main.parent
+    seen: dict[Path, bool] = {}
+    dirs: dict[str, str] = {}
+    assets: list[tuple[str, str, Path]] = []
+
+    def visit(f: Path) -> None:
+        if f in seen:
+            return
+        seen[f] = f.is_file()
+        try:
+            root = ET.parse(f).getroot()
+        except (OSError, ET.ParseError):
+            return
+        for el in root.iter():
+            if el.tag == "include" and el.get("file"):
+                name = Path(el.get("file"))
+                visit(name if name.is_absolute() else _first_file(base / name, f.parent / name))
+            elif el.tag == "compiler":
+                dirs.update({k: el.get(k) for k in ("meshdir", "texturedir", "assetdir")
+                             if el.get(k) is not None})
+            elif el.tag in _ASSET_DIRS:
+                assets.extend((el.tag, el.get(a), f.parent) for a in _FILE_ATTRS if el.get(a))
+
+    visit(main)
+    for tag, name, where in assets:
+        p = Path(name)
+        if not p.is_absolute():
+            sub = dirs.get(_ASSET_DIRS[tag], dirs.get("assetdir", ""))
+            p = _first_file(base / sub / p, where / p)
+        seen.setdefault(p, p.is_file())
+    return list(seen.items())
+
+
+def mjcf_hash(cfg_container: dict) -> str | None:
+    """sha256 (hex) of the plant's MJCF file and the files it loads (:func:`mjcf_files`), or None
+    where the config names no readable model file. A model that loads no other file hashes as
+    its bytes alone (the hash older results recorded); otherwise each file's path (relative to
+    the model's directory where below it) and content, a missing one marked as missing."""
+    p = _mjcf_path(cfg_container)
+    if p is None:
+        return None
     try:
-        return hashlib.sha256(p.read_bytes()).hexdigest()
+        data = p.read_bytes()
     except OSError:
         return None
+    files = mjcf_files(p)
+    if len(files) == 1:
+        return hashlib.sha256(data).hexdigest()
+    h = hashlib.sha256()
+    for f, exists in files:
+        try:
+            rel = f.relative_to(p.parent).as_posix()
+        except ValueError:
+            rel = f.as_posix()
+        content = f.read_bytes() if exists else b""
+        h.update(b"%d:%s%s%d:" % (len(rel.encode()), rel.encode(), b"+" if exists else b"-",
+                                  len(content)))
+        h.update(content)
+    return h.hexdigest()
 
 
 def _git(*args: str) -> str | None:
@@ -200,13 +287,24 @@ def _versions() -> tuple:
     return (("vmsctl", _version("vmsctl")), ("mujoco", mujoco.__version__),
             ("numpy", numpy.__version__), ("scipy", _version("scipy", "scipy")),
             ("python", platform.python_version()), ("hydra", _version("hydra-core", "hydra")),
-            ("omegaconf", _version("omegaconf", "omegaconf")))
+            ("omegaconf", _version("omegaconf", "omegaconf")),
+            ("numba", _version("numba", "numba")), ("llvmlite", _version("llvmlite", "llvmlite")))
 
 
 def versions() -> dict:
-    """Versions of vmsctl and of what its results depend on (None where not installed); looked
+    """Versions of vmsctl and of what its results depend on (None where not installed): MuJoCo,
+    numpy, scipy, Python, Hydra, OmegaConf, numba and llvmlite (the compiled kernels); looked
     up once per process."""
     return dict(_versions())
+
+
+def versions_difference(old: dict | None, new: dict) -> str:
+    """The libraries whose versions differ between two :func:`versions` records, as
+    ``"mujoco 4.1.0 != 4.2.0, numba None != 0.61.2"`` ("" where none differs; a library the
+    older record lacks shows as None)."""
+    old = old if isinstance(old, dict) else {}
+    return ", ".join(f"{k} {old.get(k)} != {new.get(k)}" for k in sorted({*old, *new})
+                     if old.get(k) != new.get(k))
 
 
 def collect(cfg_container: dict, seed: int | None, wall_time: float | None) -> dict:
