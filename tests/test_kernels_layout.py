@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-import hashlib
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -43,10 +46,37 @@ def test_context_checks_dtype_and_rank():
         K.context(arrays, upto="fsc")
 
 
-def test_cache_stamp_is_the_hash_of_the_current_sources():
-    here = Path(K.__file__).resolve().parent
-    h = hashlib.sha1()
-    for p in sorted(here.glob("*.py")):
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    assert (here / "__pycache__" / "kernels.sources").read_text() == h.hexdigest()
+def _import_kernels(root: Path) -> None:
+    """Import vmsctl.kernels from the copy under ``root`` in a fresh interpreter (its cache
+    guard runs at import)."""
+    code = ("import vmsctl.kernels as K, pathlib, sys; "
+            f"assert pathlib.Path(K.__file__).is_relative_to({str(root)!r}), K.__file__")
+    env = dict(os.environ, PYTHONPATH=str(root))
+    p = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True,
+                       text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-2000:]
+
+
+def test_an_edit_of_one_kernel_file_drops_its_callers_cache(tmp_path):
+    # numba re-validates a cached function against its own file only: fused_evaluate
+    # (kernels/fused.py) calls the linear algebra of kernels/linalg.py, so an edit of linalg.py
+    # must drop fused.py's cache too (vmsctl.kernels' guard, one hash over the package's
+    # sources). On a copy of the package: an import with unchanged sources keeps the cache,
+    # an import after the edit drops the caller's entries and records the new sources.
+    src = Path(K.__file__).resolve().parent.parent
+    shutil.copytree(src, tmp_path / "vmsctl", copy_function=shutil.copy2)
+    cache = tmp_path / "vmsctl" / "kernels" / "__pycache__"
+    cache.mkdir(exist_ok=True)
+    # the caller's entries as numba names them (real ones where this checkout compiled them)
+    (cache / "fused.fused_evaluate-1.py311.nbi").write_bytes(b"index")
+    (cache / "fused.fused_evaluate-1.py311.1.nbc").write_bytes(b"object code")
+    _import_kernels(tmp_path)
+    callers = sorted(cache.glob("fused.*.nb[ic]"))
+    assert len(callers) >= 2  # unchanged sources: the cache is kept
+    stamp = (cache / "kernels.sources").read_text()
+    linalg = tmp_path / "vmsctl" / "kernels" / "linalg.py"
+    linalg.write_text(linalg.read_text() + "\n# an edited kernel file\n")
+    _import_kernels(tmp_path)
+    assert not any(f.exists() for f in callers)
+    assert sorted(cache.glob("*.nb[ic]")) == []
+    assert (cache / "kernels.sources").read_text() != stamp
