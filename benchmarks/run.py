@@ -84,6 +84,7 @@ from vmsctl.errors import ConfigError, VmsctlError
 __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRIC_KEYS",
            "RESUME_STATUSES", "NO_RESUME_ENV", "existing_result", "describe_hydra_error",
            "build_experiment", "error_message", "summary_line", "code_identity",
+           "unknown_key_message",
            "warning_lines"]
 
 #: The keys SPEC §6 guarantees in every metrics.json (``provenance`` is added on top).
@@ -177,9 +178,10 @@ def _user_full_error() -> bool:
     return os.environ.get("HYDRA_FULL_ERROR") == "1" and not os.environ.get(_IMPLIED_FULL_ERROR)
 
 
-def _schema_node(dotted: str) -> type | None:
-    """The dataclass of ExperimentConf at ``dotted`` ('' is the root), or None."""
-    cls: typing.Any = ExperimentConf
+def _schema_node(dotted: str, root: type | None = None) -> type | None:
+    """The dataclass of ``root`` (default ExperimentConf) at ``dotted`` ('' is the root), or
+    None."""
+    cls: typing.Any = root or ExperimentConf
     for part in [p for p in dotted.split(".") if p]:
         if not dataclasses.is_dataclass(cls):
             return None
@@ -201,9 +203,15 @@ def _field_type(dotted: str) -> str | None:
     return getattr(t, "__name__", None) or str(t)
 
 
-def _unknown_key_message(key: str, value: object) -> str:
-    parent, _, name = key.rpartition(".")
-    cls = _schema_node(parent)
+def unknown_key_message(key: str, value: object, root: type | None = None,
+                        prefix: str = "") -> str:
+    """``ConfigError: KEY=VALUE is not a config key: expected a key of PARENT (one of ...);
+    did you mean ...?`` for ``key`` of the schema dataclass ``root`` (default ExperimentConf;
+    ``prefix``: the dotted place of ``root`` in the command line, e.g. ``tune``)."""
+    rel = key.removeprefix(prefix + ".") if prefix else key
+    parent, _, name = rel.rpartition(".")
+    cls = _schema_node(parent, root)
+    parent = ".".join(p for p in (prefix, parent) if p)
     where = parent or "the top level"
     if cls is None:
         keys: list[str] = []
@@ -265,7 +273,7 @@ def describe_hydra_error(exc: BaseException, overrides: list[str]) -> str:
         value = _override_value(key, overrides) if key else None
         reason = _one_line(getattr(cause, "msg", None) or str(cause)).split("; full_key")[0]
         if isinstance(cause, (ConfigKeyError, ConfigAttributeError)) and key:
-            return _unknown_key_message(key, value)
+            return unknown_key_message(key, value)
         if key:
             want = _field_type(key)
             return (f"ConfigError: {key}={value} is invalid: expected "
@@ -304,7 +312,7 @@ def _validate(container: dict) -> DictConfig:
         value = OmegaConf.select(OmegaConf.create(container), key, default=None)
         if isinstance(exc, (ConfigKeyError, ConfigAttributeError)):
             raise ConfigError(key, value, "a key of vmsctl.config.ExperimentConf",
-                              _unknown_key_message(key, value).split(": ", 1)[1]) from None
+                              unknown_key_message(key, value).split(": ", 1)[1]) from None
         reason = _one_line(exc.msg or str(exc)).split("; full_key")[0]
         raise ConfigError(key, value, f"a value of the schema vmsctl.config.ExperimentConf "
                           f"({reason})") from None

@@ -79,7 +79,7 @@ from typing import Any
 
 import numpy as np
 from omegaconf import OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
 import benchmarks  # registers the config schemas
 from benchmarks import run as brun
@@ -111,6 +111,11 @@ _RUN_METRICS = ("pos_mean_cm", "ori_mean", "pos_max_cm", "pos_std_mm", "ori_max"
                 "saturated_fraction_joints", "peak_thrusters", "peak_joints",
                 "chattering_thrusters", "chattering_joints", "active_set_switches", "wall_time")
 _HOST = socket.gethostname()
+#: the fairness rule the baselines were specified with (the same energy budget as the
+#: reference law, no more saturation than it, up to a floor of 0.5 % of the actuator-samples:
+#: one of ten thrusters at its limit for 1 s of a 20 s run), as TuneConf's budget defaults
+FAIRNESS = {"energy_budget": 1.0, "saturation_budget": 1.0, "saturation_floor": 0.0,
+            "saturation_margin": 0.005}
 
 
 @dataclass
@@ -128,12 +133,17 @@ class TuneConf:
     plant_space: dict = field(default_factory=dict)
     reference: str = "standard"  # the reference law (same plant and conditions)
     reference_gain_set: str | None = None  # default: the plant's (plant.gain_set)
-    energy_budget: float = 1.2  # energy proxy <= budget x reference's (thrusters, joints each)
-    saturation_budget: float = 1.5  # saturated fraction <= budget x max(ref, floor)
-    saturation_floor: float = 0.01
+    # feasibility (module docstring; defaults: the fairness rule, FAIRNESS): energy proxy <=
+    # energy_budget x reference's, saturated fraction <= saturation_budget x max(ref,
+    # saturation_floor) + saturation_margin (thrusters, joints each)
+    energy_budget: float = 1.0
+    saturation_budget: float = 1.0
+    saturation_floor: float = 0.0
+    saturation_margin: float = 0.005
     pos_weight: float = 0.5  # w of the error (module docstring)
     penalty: float = 10.0
     startup_trials: int = 10  # random trials before TPE's model
+    batch_size: int = 2  # trials asked together, told back in trial order (reproducible)
     plots: bool = True
     reap_after: float | None = None  # s: a RUNNING trial older than this is lost (any host)
     worker_offset: int = 0  # added to the worker indices (one per Slurm array task)
@@ -159,11 +169,13 @@ def score(metrics: dict, ref: dict, t: TuneConf | dict) -> dict:
     for g in ("thrusters", "joints"):
         r = num(metrics, f"energy_{g}") / num(ref, f"energy_{g}")
         limit = float(t["saturation_budget"]) * max(num(ref, f"saturated_fraction_{g}"),
-                                                    float(t["saturation_floor"]))
+                                                    float(t["saturation_floor"])) + float(
+            t.get("saturation_margin", 0.0))
         s = num(metrics, f"saturated_fraction_{g}")
         out[f"energy_ratio_{g}"] = r
         out[f"saturation_limit_{g}"] = limit
-        violation += max(0.0, r / float(t["energy_budget"]) - 1.0) + max(0.0, s / limit - 1.0)
+        over = (max(0.0, s / limit - 1.0) if limit > 0 else (0.0 if s <= 0 else 1.0 + s))
+        violation += max(0.0, r / float(t["energy_budget"]) - 1.0) + over
     ok_run = metrics.get("status") == "ok" and math.isfinite(err) and math.isfinite(violation)
     feasible = ok_run and violation == 0.0
     if not ok_run:
@@ -174,6 +186,24 @@ def score(metrics: dict, ref: dict, t: TuneConf | dict) -> dict:
         objective = err + penalty * (1.0 + violation)
     out.update(objective=objective, error=err, feasible=bool(feasible), violation=violation)
     return out
+
+
+def budget_overrides(t: TuneConf) -> dict:
+    """The budget keys of ``t`` that differ from the fairness rule (:data:`FAIRNESS`), with
+    their values ({} under the rule as written)."""
+    return {k: getattr(t, k) for k, v in FAIRNESS.items() if getattr(t, k) != v}
+
+
+def feasibility_text(t: TuneConf) -> str:
+    """The feasibility rule of ``t`` in words (the start line, best.yaml)."""
+    if not budget_overrides(t):
+        return (f"the fairness rule: energy_<g> <= ref and saturated_fraction_<g> <= ref + "
+                f"{t.saturation_margin:g} for g = thrusters, joints")
+    over = ", ".join(f"tune.{k}={v:g} (rule: {FAIRNESS[k]:g})"
+                     for k, v in budget_overrides(t).items())
+    return (f"an OVERRIDE of the fairness rule ({over}): energy_<g> <= {t.energy_budget:g} x "
+            f"ref and saturated_fraction_<g> <= {t.saturation_budget:g} x max(ref, "
+            f"{t.saturation_floor:g}) + {t.saturation_margin:g} for g = thrusters, joints")
 
 
 # ---------------------------------------------------------------------------- config
@@ -258,6 +288,10 @@ def load_tune_conf(law: str, overrides: list[str], plant: str | None = None) -> 
     except OmegaConfBaseException as exc:
         key = str(getattr(exc, "full_key", "") or "tune")
         value = OmegaConf.select(node, key, default=None)
+        if isinstance(exc, ConfigKeyError):  # a key TuneConf lacks: the run CLI's message
+            msg = brun.unknown_key_message(f"tune.{key}", value, TuneConf, "tune")
+            raise ConfigError(f"tune.{key}", value, "a key of benchmarks.tune.TuneConf",
+                              message=msg.split(": ", 1)[1]) from None
         fields = [f.name for f in dataclasses.fields(TuneConf)]
         raise ConfigError(f"tune.{key}", value,
                           f"a key of benchmarks.tune.TuneConf (one of {', '.join(fields)}) "
@@ -272,8 +306,11 @@ def _check_tune(t: TuneConf, law: str) -> None:
     _check_number("seed", t.seed, whole=True, minimum=0)
     _check_number("startup_trials", t.startup_trials, whole=True, minimum=0)
     _check_number("worker_offset", t.worker_offset, whole=True, minimum=0)
-    for key in ("energy_budget", "saturation_budget", "saturation_floor", "penalty"):
+    _check_number("batch_size", t.batch_size, whole=True, minimum=1)
+    for key in ("energy_budget", "saturation_budget", "penalty"):
         _check_number(key, getattr(t, key))
+    for key in ("saturation_floor", "saturation_margin"):
+        _check_number(key, getattr(t, key), minimum=0.0)
     if t.reap_after is not None:
         _check_number("reap_after", t.reap_after)
     if not (isinstance(t.pos_weight, (int, float)) and 0.0 <= t.pos_weight <= 1.0):
@@ -381,20 +418,41 @@ def run_metrics(container: dict) -> dict:
     return out
 
 
+def code_difference(old: dict | None, new: dict) -> str:
+    """What differs between two :func:`benchmarks.run.code_identity` records, in words ("" if
+    nothing; a record without them is "no code identity recorded (older code)")."""
+    if not isinstance(old, dict):
+        return "no code identity recorded (written by older code)"
+    out = []
+    for key, what in (("code_sha256", "code"), ("mjcf_sha256", "plant MJCF")):
+        if old.get(key) != new.get(key):
+            out.append(f"{what} hash {str(old.get(key))[:12]} != {str(new.get(key))[:12]}")
+    if old.get("versions") != new.get("versions"):
+        out.append("library versions "
+                   + provenance.versions_difference(old.get("versions"), new["versions"]))
+    return "; ".join(out)
+
+
 def _cached_run(path: Path, container: dict, label: str) -> dict:
-    """Metrics of ``container``, cached in ``path`` under its config hash."""
+    """Metrics of ``container``, cached in ``path`` under its config hash and the code that
+    ran it (:func:`benchmarks.run.code_identity`: code and MJCF hashes, library versions); a
+    cache of another config or code is run again, the reason printed."""
     chash = provenance.config_hash(container)
+    code = brun.code_identity(container)
     if path.is_file():
         try:
             old = json.loads(path.read_text())
-            if old.get("config_sha256") == chash:
+            why = ("another config" if old.get("config_sha256") != chash else
+                   code_difference(old.get("code"), code))
+            if not why:
                 return old["metrics"]
+            print(f"[tune] {path} is of {why}: running it again", flush=True)
         except (OSError, ValueError, KeyError):
             pass
     print(f"[tune] running {label} once ({container['controller']['name']}, gains "
           f"{_gains_text(_set_of(container['controller']))}) -> {path}", flush=True)
     m = run_metrics(dict(container, quiet=True))
-    brun.write_json_atomic(path, {"config_sha256": chash, "label": label,
+    brun.write_json_atomic(path, {"config_sha256": chash, "code": code, "label": label,
                                   "gains": _set_of(container["controller"]),
                                   "metrics": m, "config": container})
     return m
@@ -433,26 +491,44 @@ def study_identity(container: dict, t: TuneConf) -> str:
     n_trials, n_jobs, seed, dir, storage, plots)."""
     keep = {k: v for k, v in dataclasses.asdict(t).items()
             if k not in ("n_trials", "n_jobs", "seed", "dir", "storage", "study_name", "plots",
-                         "plant_space",
+                         "plant_space", "batch_size",
                          "startup_trials", "reap_after", "worker_offset", "enqueue_paper")}
     text = provenance.canonical_json({"experiment": provenance.experiment_config(container),
                                       "tune": provenance._jsonable(keep)})
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _open_study(t: TuneConf, out_dir: Path, identity: str):
+def _open_study(t: TuneConf, out_dir: Path, identity: str, code: dict | None = None):
+    """The study of ``t`` (created where new); refused (ConfigError) where the storage holds
+    a study of another configuration (``identity``), of other code (``code``,
+    :func:`benchmarks.run.code_identity`: a resume must not mix trials of old and new code)
+    or made with another ``tune.batch_size`` (the trial sequence depends on it). ``code``
+    None (the report) skips the code and batch checks."""
     import optuna
 
     study = optuna.create_study(study_name=t.study_name, storage=_storage(t, out_dir),
                                 direction="minimize", load_if_exists=True)
-    old = study.user_attrs.get("identity")
+    attrs = study.user_attrs
+    old = attrs.get("identity")
+    where = "a dir (or tune.storage/tune.study_name) without a study of"
+    if old is not None and old != identity:
+        raise ConfigError("tune.dir", str(out_dir),
+                          f"{where} another configuration (its identity {old[:12]} != "
+                          f"{identity[:12]}: the experiment, space, budgets or objective differ)")
+    if code is not None and old is not None:
+        why = code_difference(attrs.get("code"), code)
+        if why:
+            raise ConfigError("tune.dir", str(out_dir), f"{where} other code ({why}): a resumed "
+                              "study would mix trials of old and new code; use a new tune.dir")
+        if attrs.get("batch_size", t.batch_size) != t.batch_size:
+            raise ConfigError("tune.batch_size", t.batch_size,
+                              f"{attrs['batch_size']}, the batch size the study in {out_dir} "
+                              "was made with (its trial sequence depends on it)")
     if old is None:
         study.set_user_attr("identity", identity)
-    elif old != identity:
-        raise ConfigError("tune.dir", str(out_dir),
-                          f"a dir (or tune.storage/tune.study_name) without a study of another "
-                          f"configuration (its identity {old[:12]} != {identity[:12]}: the "
-                          "experiment, space, budgets or objective differ)")
+    if code is not None and "code" not in attrs:
+        study.set_user_attr("code", code)
+        study.set_user_attr("batch_size", t.batch_size)
     return study
 
 
@@ -506,8 +582,11 @@ def _reap(study, law: str, reap_after: float | None = None) -> None:
               f"({w}); marked FAIL, its gains re-queued", flush=True)
 
 
-def _ask(study, t: TuneConf, law: str, worker: int, lock: Path):
-    """Under the lock: reap, count, and ask the next trial (None when the study is full)."""
+def _ask_batch(study, t: TuneConf, law: str, lock: Path) -> list[tuple]:
+    """Under the lock: reap, count, and ask the next batch of up to ``tune.batch_size`` trials
+    ([] when the study is full): ``(trial, gains)`` in trial order. Each proposal comes from a
+    TPE sampler seeded with (seed, complete trials, worker offset, place in the batch): the
+    same history gives the same batch whatever ``tune.n_jobs`` runs it."""
     import optuna
     from optuna.trial import TrialState
 
@@ -516,18 +595,22 @@ def _ask(study, t: TuneConf, law: str, worker: int, lock: Path):
         trials = study.get_trials(deepcopy=False,
                                   states=(TrialState.COMPLETE, TrialState.RUNNING))
         n_complete = sum(tr.state == TrialState.COMPLETE for tr in trials)
-        if len(trials) >= t.n_trials:
-            return None
-        # SeedSequence: nearby integer seeds give correlated first draws of MT19937
-        seed = int(np.random.SeedSequence([t.seed, n_complete, worker]).generate_state(1)[0])
-        study.sampler = optuna.samplers.TPESampler(  # constant liar: no effect with 1 worker
-            seed=seed, n_startup_trials=t.startup_trials, multivariate=True, constant_liar=True)
-        trial = study.ask()
-        gains = {g: float(f"{trial.suggest_float(g, lo, hi, log=True):.4g}")
-                 for g, (lo, hi) in t.space.items()}
-        trial.set_user_attr("worker", {"host": _HOST, "pid": os.getpid(),
-                                       "start": _proc_start(os.getpid()), "index": worker})
-        return trial, gains
+        batch = []
+        for k in range(min(t.batch_size, t.n_trials - len(trials))):
+            # SeedSequence: nearby integer seeds give correlated first draws of MT19937
+            seed = int(np.random.SeedSequence([t.seed, n_complete, t.worker_offset, k]
+                                              ).generate_state(1)[0])
+            study.sampler = optuna.samplers.TPESampler(  # constant liar: the batch's RUNNING
+                seed=seed, n_startup_trials=t.startup_trials, multivariate=True,
+                constant_liar=True)
+            trial = study.ask()
+            gains = {g: float(f"{trial.suggest_float(g, lo, hi, log=True):.4g}")
+                     for g, (lo, hi) in t.space.items()}
+            trial.set_user_attr("worker", {"host": _HOST, "pid": os.getpid(),
+                                           "start": _proc_start(os.getpid()),
+                                           "index": t.worker_offset})
+            batch.append((trial, gains))
+        return batch
 
 
 def _enqueue_start(t: TuneConf, out: Path, identity: str, ctrl: dict, law: str) -> None:
@@ -547,79 +630,71 @@ def _enqueue_start(t: TuneConf, out: Path, identity: str, ctrl: dict, law: str) 
         study.enqueue_trial(start, user_attrs={"enqueued": ctrl["gain_set"]})
 
 
-def _progress(law, trial, n_trials, worker, m, s, best) -> str:
+def _progress(law, number, params, n_trials, worker, m, s, best) -> str:
     def f(v, spec):
         return "nan" if v is None or not math.isfinite(v) else format(v, spec)
 
-    return (f"[tune {law}] trial {trial.number} (worker {worker}) {m['status']}: "
+    return (f"[tune {law}] trial {number} (worker {worker}) {m['status']}: "
             f"objective {f(s['objective'], '.4g')}"
             f" ({'feasible' if s['feasible'] else 'infeasible'})"
             f" error {f(s['error'], '.4g')}: pos {f(m['pos_mean_cm'], '.3f')} cm,"
             f" ori {f(m['ori_mean'], '.3e')}; energy x ref thr"
             f" {f(s['energy_ratio_thrusters'], '.2f')} joints {f(s['energy_ratio_joints'], '.2f')};"
             f" sat {f(m['saturated_fraction_thrusters'], '.3f')}/"
-            f"{f(m['saturated_fraction_joints'], '.3f')}; gains {_gains_text(trial.params)};"
+            f"{f(m['saturated_fraction_joints'], '.3f')}; gains {_gains_text(params)};"
             f" wall {f(m['wall_time'], '.1f')} s; best so far {f(best, '.4g')}"
             f" [{n_trials} wanted]")
 
 
-def worker_loop(container: dict, tconf: dict, ref: dict, law: str, out_dir: str,
-                identity: str, worker: int = 0) -> int:
-    """Run trials until the study holds ``tune.n_trials`` COMPLETE ones; returns how many this
-    worker ran. A worker process's entry point (also called in-process for n_jobs=1)."""
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    t = TuneConf(**tconf)
-    out = Path(out_dir)
-    study = _open_study(t, out, identity)
-    done = 0
-    while True:
-        asked = _ask(study, t, law, worker, out / ".tune.lock")
-        if asked is None:
-            return done
-        trial, gains = asked
-        ran = with_gains(container, resolve_gains(container["controller"], gains))
-        m = run_metrics(ran)
-        s = score(m, ref, t)
-        trial.set_user_attr("metrics", m)
-        trial.set_user_attr("score", provenance._jsonable(s))
-        trial.set_user_attr("gains", _set_of(ran["controller"]))
-        try:
-            study.tell(trial, s["objective"])
-        except ValueError as exc:  # reaped meanwhile (tune.reap_after too short): re-queued
-            print(f"[tune {law}] trial {trial.number} finished after it was reaped "
-                  f"({exc}); its re-queued copy counts instead", flush=True)
-            continue
-        done += 1
-        try:
-            best = study.best_value
-        except ValueError:
-            best = math.nan
-        print(_progress(law, trial, t.n_trials, worker, m, s, best), flush=True)
+def _evaluate(containers: list[dict], pool) -> list[dict]:
+    """:func:`run_metrics` of each of ``containers``, in order: in this process (``pool``
+    None) or on the pool's worker processes."""
+    if pool is None:
+        return [run_metrics(c) for c in containers]
+    return list(pool.map(run_metrics, containers))
 
 
-def _run_workers(args: tuple, n_jobs: int, law: str) -> int:
-    """``n_jobs`` worker processes (spawned); the number of workers that did not exit 0."""
-    offset = args[1]["worker_offset"]
+def _worker_pool(n_jobs: int):
+    """``n_jobs`` spawned worker processes (a context manager; None for one job: in-process)."""
     if n_jobs == 1:
-        worker_loop(*args, offset)
-        return 0
-    ctx = multiprocessing.get_context("spawn")
-    procs = [ctx.Process(target=worker_loop, args=(*args, offset + i), name=f"tune-worker-{i}")
-             for i in range(n_jobs)]
-    for p in procs:
-        p.start()
-    print(f"[tune {law}] {n_jobs} workers: pids {', '.join(str(p.pid) for p in procs)}",
-          flush=True)
-    bad = 0
-    for p in procs:
-        p.join()
-        if p.exitcode != 0:
-            bad += 1
-            print(f"[tune {law}] worker {p.name} (pid {p.pid}) exited with {p.exitcode}",
-                  file=sys.stderr, flush=True)
-    return bad
+        return contextlib.nullcontext(None)
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(max_workers=n_jobs,
+                               mp_context=multiprocessing.get_context("spawn"))
+
+
+def study_loop(container: dict, t: TuneConf, ref: dict, law: str, out: Path, identity: str,
+               code: dict, pool=None) -> int:
+    """Ask a batch (:func:`_ask_batch`), run it (on ``pool``'s workers, or here), tell the
+    results back in trial order, until the study holds ``tune.n_trials`` COMPLETE trials;
+    returns how many trials this command ran. Telling in trial order after the whole batch
+    makes the sequence of trials independent of ``tune.n_jobs`` and of the workers' timing."""
+    study = _open_study(t, out, identity, code)
+    done = 0
+    while batch := _ask_batch(study, t, law, out / ".tune.lock"):
+        runs = [with_gains(container, resolve_gains(container["controller"], g))
+                for _, g in batch]
+        for (trial, _), ran, m in zip(batch, runs, _evaluate(runs, pool), strict=True):
+            params = dict(trial.params)
+            s = score(m, ref, t)
+            trial.set_user_attr("metrics", m)
+            trial.set_user_attr("score", provenance._jsonable(s))
+            trial.set_user_attr("gains", _set_of(ran["controller"]))
+            try:
+                study.tell(trial, s["objective"])
+            except ValueError as exc:  # reaped meanwhile (tune.reap_after too short)
+                print(f"[tune {law}] trial {trial.number} finished after it was reaped "
+                      f"({exc}); its re-queued copy counts instead", flush=True)
+                continue
+            done += 1
+            try:
+                best = study.best_value
+            except ValueError:
+                best = math.nan
+            print(_progress(law, trial.number, params, t.n_trials, t.worker_offset, m, s,
+                            best), flush=True)
+    return done
 
 
 # ---------------------------------------------------------------------------- main
@@ -639,6 +714,55 @@ def _setup(argv: list[str]):
     return exp_over, container, law, t, ref_container
 
 
+def dirty_warning(law: str) -> str | None:
+    """One warning line where the checkout has uncommitted changes to tracked files or
+    untracked files (best.yaml records both), else None."""
+    git = provenance.git_info()
+    if not git or not (git.get("dirty") or git.get("untracked")):
+        return None
+    return (f"[tune {law}] WARNING: the checkout (commit {git['commit'][:12]}) is not clean "
+            f"(tracked files changed: {git.get('dirty')}, untracked files: "
+            f"{git.get('untracked')}); best.yaml records it: a shipped set is made at a clean "
+            "commit (python -m benchmarks.tune_shipped)")
+
+
+def _start_lines(law: str, t: TuneConf, out: Path, container: dict, ref: dict,
+                 paper: dict) -> list[str]:
+    """What a study prints before its first trial: the study, the feasibility rule, and
+    warnings (idle workers, a paper set over the energy budget on a short scenario)."""
+    lines = [f"[tune {law}] study {t.study_name} in {t.storage or out / 'study.journal'}: "
+             f"{t.n_trials} trials in batches of {t.batch_size}, {t.n_jobs} worker(s), seed "
+             f"{t.seed}; reference {t.reference} ({t.reference_gain_set}): pos "
+             f"{ref['pos_mean_cm']:.3f} cm, ori {ref['ori_mean']:.3e}",
+             f"[tune {law}] feasible: {feasibility_text(t)}"]
+    if t.n_jobs > t.batch_size:
+        lines.append(f"[tune {law}] note: tune.n_jobs={t.n_jobs} > tune.batch_size="
+                     f"{t.batch_size}: {t.n_jobs - t.batch_size} worker(s) idle (the trial "
+                     "sequence depends on the batch size, not on n_jobs)")
+    lines.extend(filter(None, [dirty_warning(law), short_budget_note(law, t, container,
+                                                                       ref, paper)]))
+    return lines
+
+
+def short_budget_note(law: str, t: TuneConf, container: dict, ref: dict,
+                      paper: dict) -> str | None:
+    """A line where the scenario's steady state is short against its transient (the energy
+    proxy integrates the whole run, so the first transient dominates it) and the composed
+    gains exceed the energy budget there; None otherwise."""
+    sc = container["scenario"]
+    if sc["duration"] - sc["transient"] >= sc["transient"]:
+        return None
+    s = score(paper, ref, t)
+    ratio = max(s["energy_ratio_thrusters"], s["energy_ratio_joints"])
+    if not (math.isfinite(ratio) and ratio > t.energy_budget):
+        return None
+    return (f"[tune {law}] note: on scenario {sc['name']} ({sc['duration']:g} s, transient "
+            f"{sc['transient']:g} s) the energy is dominated by the first transient: the "
+            f"{container['controller']['gain_set']} gains use {ratio:.2f} x the reference's "
+            f"(budget {t.energy_budget:g} x); feasible sets may be few, and a set tuned here is "
+            "not one for the paper's 20 s scenario")
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     import optuna
@@ -651,6 +775,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         exp_over, container, law, t, ref_container = _setup(argv)
+        out = Path(t.dir)
+        identity, code = study_identity(container, t), brun.code_identity(container)
+        out.mkdir(parents=True, exist_ok=True)
+        _open_study(t, out, identity, code)
     except (VmsctlError, brun._BuildError) as exc:
         cause = exc.__cause__ if isinstance(exc, brun._BuildError) else exc
         print(f"vmsctl: error: {brun.error_message(cause)}", file=sys.stderr, flush=True)
@@ -658,14 +786,6 @@ def main(argv: list[str] | None = None) -> int:
     except brun._COMPOSE_ERRORS as exc:
         print(f"vmsctl: error: {brun.describe_hydra_error(exc, argv)}", file=sys.stderr,
               flush=True)
-        return 2
-    out = Path(t.dir)
-    out.mkdir(parents=True, exist_ok=True)
-    identity = study_identity(container, t)
-    try:
-        _open_study(t, out, identity)
-    except ConfigError as exc:
-        print(f"vmsctl: error: {brun.error_message(exc)}", file=sys.stderr, flush=True)
         return 2
     if t.enqueue_paper:
         _enqueue_start(t, out, identity, container["controller"], law)
@@ -681,12 +801,8 @@ def main(argv: list[str] | None = None) -> int:
         dict(ref_container, quiet=True)) else _cached_run(
         out / "paper.json", paper_container,
         f"{law} with its {container['controller']['gain_set']} gains"))
-    print(f"[tune {law}] study {t.study_name} in {t.storage or out / 'study.journal'}: "
-          f"{t.n_trials} trials, {t.n_jobs} worker(s), seed {t.seed}; reference "
-          f"{t.reference} ({t.reference_gain_set}): pos {ref['pos_mean_cm']:.3f} cm, ori "
-          f"{ref['ori_mean']:.3e}", flush=True)
-    bad = _run_workers((container, dataclasses.asdict(t), ref, law, str(out), identity),
-                       t.n_jobs, law)
+    print("\n".join(_start_lines(law, t, out, container, ref, paper)), flush=True)
+    bad = _run_study(container, t, ref, law, out, identity, code)
     from benchmarks import tune_report
 
     # under the ask lock: with several commands on one study (Slurm tasks), the last to stop
@@ -696,6 +812,21 @@ def main(argv: list[str] | None = None) -> int:
                                             paper, identity, wall=time.perf_counter() - t0)
     print(summary, flush=True)
     return 1 if bad else 0
+
+
+def _run_study(container, t, ref, law, out, identity, code) -> bool:
+    """:func:`study_loop` on ``tune.n_jobs`` workers; True where a worker process died (its
+    batch stays RUNNING: the same command re-queues it once this process is gone)."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        with _worker_pool(t.n_jobs) as pool:
+            study_loop(container, t, ref, law, out, identity, code, pool)
+    except BrokenProcessPool as exc:
+        print(f"vmsctl: error: a worker process of the study died ({exc}); its batch is "
+              "re-queued when the same command runs again", file=sys.stderr, flush=True)
+        return True
+    return False
 
 
 if __name__ == "__main__":

@@ -138,7 +138,7 @@ def _plain(x):
 def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, identity) -> dict:
     import optuna
 
-    from benchmarks.tune import _set_of, score, set_gains
+    from benchmarks.tune import _set_of, budget_overrides, feasibility_text, score, set_gains
 
     law = container["controller"]["name"]
     gains = {g: _plain(best[g]) for g in set_gains(container["controller"])}
@@ -153,10 +153,8 @@ def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, iden
             "value": best["objective"], "error": best["error"],
             "definition": (f"error = {t.pos_weight:g} * pos_mean_cm / ref + "
                            f"{1 - t.pos_weight:g} * ori_mean / ref (steady state after "
-                           f"{container['scenario']['transient']:g} s); feasible: energy_<g> <= "
-                           f"{t.energy_budget:g} x ref and saturated_fraction_<g> <= "
-                           f"{t.saturation_budget:g} x max(ref, {t.saturation_floor:g}) for "
-                           f"g = thrusters, joints; infeasible: error + {t.penalty:g} * "
+                           f"{container['scenario']['transient']:g} s); feasible: "
+                           f"{feasibility_text(t)}; infeasible: error + {t.penalty:g} * "
                            f"(1 + violation); diverged/failed: {10 * t.penalty:g}"),
         },
         "metrics": _metric_subset(best.to_dict()),
@@ -169,8 +167,11 @@ def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, iden
         "reference": {"law": t.reference, "gain_set": t.reference_gain_set,
                       "gains": _set_of(ref_container["controller"]),
                       "metrics": _metric_subset(ref)},
-        "budgets": {"energy": t.energy_budget, "saturation": t.saturation_budget,
-                    "saturation_floor": t.saturation_floor},
+        "budgets": {"rule": "override" if budget_overrides(t) else "fairness",
+                    "energy": t.energy_budget, "saturation": t.saturation_budget,
+                    "saturation_floor": t.saturation_floor,
+                    "saturation_margin": t.saturation_margin,
+                    "overrides": {f"tune.{k}": v for k, v in budget_overrides(t).items()}},
         "space": {k: list(v) for k, v in t.space.items()},
         "plant": container["plant"]["name"],
         "scenario": {k: container["scenario"][k] for k in ("name", "duration", "transient")},
@@ -178,13 +179,18 @@ def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, iden
         "reproduce": reproduce_command(exp_over, gains),
         "study": {"name": t.study_name, "storage": t.storage or "study.journal",
                   "trials": {k: int(v) for k, v in n.items()}, "n_trials": t.n_trials,
-                  "n_jobs": t.n_jobs, "seed": t.seed, "identity": identity,
+                  "n_jobs": t.n_jobs, "batch_size": t.batch_size, "seed": t.seed,
+                  "identity": identity,
                   "sampler": f"TPESampler(multivariate=True, n_startup_trials="
                              f"{t.startup_trials}, constant_liar=True), seeded per "
-                             "proposal with (seed, complete trials, worker)",
+                             "proposal with (seed, complete trials, worker offset, place in "
+                             f"the batch); batches of {t.batch_size} told in trial order",
                   "optuna": optuna.__version__},
         "provenance": {"commit": git.get("commit"), "dirty": git.get("dirty"),
+                       "untracked": git.get("untracked"),
                        "config_sha256": provenance.config_hash(container),
+                       "code_sha256": provenance.code_hash(),
+                       "mjcf_sha256": provenance.mjcf_hash(container),
                        "versions": provenance.versions()},
     })
 

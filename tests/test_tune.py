@@ -18,9 +18,11 @@ import pandas as pd
 import pytest
 import yaml
 
+from benchmarks import run as run_mod
 from benchmarks import tune
 from benchmarks.regress import DEFAULT_TOLERANCES
 from benchmarks.tune_report import pareto_front
+from vmsctl.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
 #: a tiny study: 1.5 s runs, steady state after 0.5 s, 4 trials (2 random, then TPE)
@@ -35,21 +37,50 @@ REF = {"status": "ok", "pos_mean_cm": 2.0, "ori_mean": 0.04, "energy_thrusters":
 def test_score_normalises_by_the_reference_and_penalises_infeasible_runs():
     t = tune.TuneConf()
     assert tune.score(REF, REF, t)["objective"] == pytest.approx(1.0)  # the reference scores 1
-    good = dict(REF, pos_mean_cm=0.5, ori_mean=0.02, energy_thrusters=119.0)
+    assert tune.score(REF, REF, t)["feasible"]  # the reference meets the fairness rule
+    good = dict(REF, pos_mean_cm=0.5, ori_mean=0.02, energy_thrusters=99.0)
     s = tune.score(good, REF, t)
     assert s["feasible"] and s["objective"] == pytest.approx(0.5 * 0.25 + 0.5 * 0.5)
-    # energy 30 % above the reference's: infeasible at the default budget 1.2
-    hot = dict(good, energy_joints=13.0)
+    # energy 3 % above the reference's: infeasible under the fairness rule (energy <= ref's)
+    hot = dict(good, energy_joints=10.3)
     s = tune.score(hot, REF, t)
-    assert not s["feasible"] and s["violation"] == pytest.approx(13 / 12 - 1)
+    assert not s["feasible"] and s["violation"] == pytest.approx(10.3 / 10 - 1)
     assert s["objective"] == pytest.approx(s["error"] + t.penalty * (1 + s["violation"]))
-    # saturation: limit 1.5 x max(ref, floor 0.01) -> 0.03 (thrusters), 0.015 (joints)
-    assert s["saturation_limit_thrusters"] == pytest.approx(0.03)
-    assert not tune.score(dict(good, saturated_fraction_joints=0.016), REF, t)["feasible"]
-    assert tune.score(dict(good, saturated_fraction_joints=0.014), REF, t)["feasible"]
+    # saturation: limit ref + 0.005 -> 0.025 (thrusters), 0.005 (joints: the reference's 0)
+    assert s["saturation_limit_thrusters"] == pytest.approx(0.025)
+    assert s["saturation_limit_joints"] == pytest.approx(0.005)
+    assert not tune.score(dict(good, saturated_fraction_joints=0.006), REF, t)["feasible"]
+    assert tune.score(dict(good, saturated_fraction_joints=0.004), REF, t)["feasible"]
+    assert not tune.score(dict(good, saturated_fraction_thrusters=0.026), REF, t)["feasible"]
     # a diverged run is a result with the largest score
     s = tune.score(dict(good, status="diverged", pos_mean_cm=None), REF, t)
     assert not s["feasible"] and s["objective"] == 10 * t.penalty
+
+
+def test_the_fairness_rule_is_the_default_and_any_other_budget_an_override():
+    # issue 26 item 4: feasible = energy <= the reference's and saturation <= the
+    # reference's + a floor (0.005); the old 1.2 x / 1.5 x rule is an explicit override
+    t = tune.TuneConf()
+    assert (t.energy_budget, t.saturation_budget, t.saturation_floor,
+            t.saturation_margin) == (1.0, 1.0, 0.0, 0.005)
+    assert tune.budget_overrides(t) == {}
+    assert tune.feasibility_text(t).startswith("the fairness rule: energy_<g> <= ref and "
+                                               "saturated_fraction_<g> <= ref + 0.005")
+    old = tune.load_tune_conf("csma", ["tune.energy_budget=1.2", "tune.saturation_budget=1.5",
+                                       "tune.saturation_floor=0.01",
+                                       "tune.saturation_margin=0"])
+    assert tune.budget_overrides(old) == {"energy_budget": 1.2, "saturation_budget": 1.5,
+                                          "saturation_floor": 0.01, "saturation_margin": 0}
+    assert "OVERRIDE of the fairness rule (tune.energy_budget=1.2 (rule: 1)" in \
+        tune.feasibility_text(old)
+    good = dict(REF, pos_mean_cm=0.5, energy_thrusters=119.0, saturated_fraction_joints=0.014)
+    assert tune.score(good, REF, old)["feasible"]  # 1.2 x energy, 1.5 x max(ref, 0.01)
+    assert tune.score(good, REF, old)["saturation_limit_thrusters"] == pytest.approx(0.03)
+    assert not tune.score(good, REF, t)["feasible"]
+    # no floor and no margin: a reference that never saturates allows no saturation at all
+    zero = tune.load_tune_conf("csma", ["tune.saturation_margin=0"])
+    assert not tune.score(dict(REF, saturated_fraction_joints=1e-4), REF, zero)["feasible"]
+    assert tune.score(REF, REF, zero)["feasible"]
 
 
 def test_pareto_front():
@@ -71,6 +102,8 @@ def test_pareto_front():
     ("tune.n_jobs=0", "tune.n_jobs"),
     ("tune.worker_offset=-1", "tune.worker_offset"),
     ("tune.nope=1", "tune.nope"),
+    ("tune.batch_size=0", "tune.batch_size"),
+    ("tune.saturation_margin=-0.1", "tune.saturation_margin"),
     ("tune.reference=nosuch", "tune.reference"),
     ("tune.space.k1=[1,2]", "tune.space.k1"),  # a super-twisting gain: not one of csma's
     ("tune.space.kd_scale=[0.5,2]", "tune.space.kd_scale"),  # kd is searched as well
@@ -132,6 +165,69 @@ def test_scale_factors_keep_a_per_task_vector_and_the_gain_set_has_the_laws_keys
     assert tune.set_gains(gsta) == ("kp", "kd", "ks", "k1", "k2", "k3")
     tpik = tune.compose_experiment(["controller=tpik"])["controller"]
     assert tune.set_gains(tpik) == ("kp", "kd", "ks", "ki", "dls_damping")
+
+
+def test_a_mistyped_tune_key_suggests_the_right_one(tmp_path, capsys):
+    # issue 27 item 12: the run CLI's "did you mean" (benchmarks.run.unknown_key_message)
+    assert tune.main(["controller=csma", "tune.n_trial=3", f"tune.dir={tmp_path / 's'}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith("vmsctl: error: ConfigError: tune.n_trial=3 is not a config key: "
+                             "expected a key of tune (one of n_trials, n_jobs,"), err
+    assert err[0].endswith("; did you mean tune.n_trials?"), err
+    assert not (tmp_path / "s").exists()
+
+
+def _journal_study(tmp_path, t, code, identity="id"):
+    return tune._open_study(t, tmp_path, identity, code)
+
+
+def test_a_study_of_other_code_or_batch_size_is_refused(tmp_path):
+    # issue 27 item 3: the study's identity includes the code (code and MJCF hashes, library
+    # versions); a resume with other code or another batch size would mix trial sequences
+    t = tune.TuneConf(study_name="s")
+    code = {"code_sha256": "c" * 64, "mjcf_sha256": "d" * 64, "versions": {"mujoco": "4.2.0"}}
+    study = _journal_study(tmp_path, t, code)
+    assert study.user_attrs["code"] == code and study.user_attrs["batch_size"] == 2
+    _journal_study(tmp_path, t, code)  # the same code: resumed
+    for other, want in (({**code, "code_sha256": "e" * 64}, "code hash cccccccccccc != eeee"),
+                        ({**code, "mjcf_sha256": "e" * 64}, "plant MJCF hash dddddddddddd"),
+                        ({**code, "versions": {"mujoco": "4.3.0"}},
+                         "library versions mujoco 4.2.0 != 4.3.0")):
+        with pytest.raises(ConfigError, match="other code") as err:
+            _journal_study(tmp_path, t, other)
+        assert want in str(err.value) and "use a new tune.dir" in str(err.value)
+    with pytest.raises(ConfigError, match="tune.batch_size=4 is invalid: expected 2"):
+        _journal_study(tmp_path, tune.TuneConf(study_name="s", batch_size=4), code)
+    with pytest.raises(ConfigError, match="another configuration"):
+        _journal_study(tmp_path, t, code, identity="other")
+    # a study written before the code was recorded is refused too
+    old = tune._open_study(tune.TuneConf(study_name="old"), tmp_path, "id")
+    assert "code" not in old.user_attrs
+    with pytest.raises(ConfigError, match="no code identity recorded"):
+        _journal_study(tmp_path, tune.TuneConf(study_name="old"), code)
+
+
+def test_cached_reference_is_rerun_for_other_code(tmp_path, monkeypatch, capsys):
+    # issue 27 item 3: reference.json / paper.json are reused only for the same config and
+    # the same code (code, MJCF, versions)
+    calls = []
+    monkeypatch.setattr(tune, "run_metrics", lambda c: calls.append(1) or {"status": "ok",
+                                                                           "n": len(calls)})
+    container = tune.compose_experiment(["controller=standard", "scenario=short"])
+    path = tmp_path / "reference.json"
+    assert tune._cached_run(path, container, "ref") == {"status": "ok", "n": 1}
+    assert tune._cached_run(path, container, "ref")["n"] == 1  # cached
+    doc = json.loads(path.read_text())
+    assert doc["code"] == run_mod.code_identity(container)
+    doc["code"]["code_sha256"] = "0" * 64
+    path.write_text(json.dumps(doc))
+    assert tune._cached_run(path, container, "ref")["n"] == 2
+    assert f"{path} is of code hash 000000000000 != " in capsys.readouterr().out
+    doc = json.loads(path.read_text())
+    del doc["code"]  # a cache of the older tuner (no code recorded): run again
+    path.write_text(json.dumps(doc))
+    assert tune._cached_run(path, container, "ref")["n"] == 3
 
 
 def test_bad_experiment_override_is_one_line_and_exit_2(tmp_path, capsys):
