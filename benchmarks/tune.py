@@ -23,9 +23,16 @@ per-task vector's shape (the UVMS and space plants' lambda_rate sets).
 
 (Table 2's means after the transient, each normalised by the reference's: the reference scores
 1). A trial is *feasible* when, for thrusters and joints each, its input-energy proxy is at most
-``tune.energy_budget`` times the reference's (default 1.2: "similar size" read as within 20 %)
-and its saturated fraction at most ``tune.saturation_budget * max(ref, tune.saturation_floor)``
-(default 1.5 x, floor 1 % of the samples). An infeasible trial scores
+``tune.energy_budget`` times the reference's and its saturated fraction at most
+``tune.saturation_budget * max(ref, tune.saturation_floor) + tune.saturation_margin``. The
+defaults are the fairness rule the baselines were specified with (:data:`FAIRNESS`): the same
+energy budget as the reference (1.0 x) and no more saturation than it, up to a floor of 0.005
+(0.5 % of the actuator-samples: one of ten thrusters at its limit for 1 s of a 20 s run, so a
+reference that never saturates does not make a single saturated sample infeasible). Any other
+value is an override: the study's first lines and ``best.yaml`` (``budgets.rule: override``,
+``budgets.overrides``) name it; the rule before issue 26 was ``tune.energy_budget=1.2
+tune.saturation_budget=1.5 tune.saturation_floor=0.01 tune.saturation_margin=0``. An
+infeasible trial scores
 ``error + tune.penalty * (1 + violation)`` (violation: the summed relative excess over the
 limits), so every feasible trial beats every infeasible one while ``error < tune.penalty``; a
 diverged or failed run scores ``10 * tune.penalty`` and is kept as a result.
@@ -35,25 +42,33 @@ diverged or failed run scores ``10 * tune.penalty`` and is kept as a result.
 trials first), log-uniform gains
 rounded to 4 significant digits (so ``best.yaml`` reproduces the trial exactly). The study lives
 in ``tune.dir`` (an Optuna journal file ``study.journal``) or in ``tune.storage`` (any Optuna
-storage URL, e.g. ``sqlite:///study.db`` or ``postgresql://...``). ``tune.n_jobs`` worker
-processes share it; each trial runs in-process in a worker through
-:meth:`vmsctl.simulate.Experiment.run`. The same command again resumes: a trial left RUNNING by
-a killed worker on this host (its pid is gone) is marked FAIL and its parameters re-queued, and
-the workers run until ``tune.n_trials`` trials are COMPLETE (the count and the ask are taken
-under a file lock in ``tune.dir``, so workers never overshoot). A study whose configuration
-(experiment, space, budgets, objective) differs from the one in the storage is refused.
+storage URL, e.g. ``sqlite:///study.db`` or ``postgresql://...``). The command asks
+``tune.batch_size`` trials at a time (:func:`_ask_batch`, under a file lock in ``tune.dir``),
+runs them on ``tune.n_jobs`` spawned worker processes (each trial in-process there through
+:meth:`vmsctl.simulate.Experiment.run`; in this process for one job) and tells the results back
+in trial order once the whole batch has run (:func:`study_loop`), until ``tune.n_trials``
+trials are COMPLETE. The same command again resumes: a trial left RUNNING by a killed command
+on this host (its pid is gone) is marked FAIL and its parameters re-queued. A study whose
+configuration (experiment, space, budgets, objective), code (:func:`benchmarks.run.code_identity`:
+code and MJCF hashes, library versions) or batch size differs from the one in the storage is
+refused; so is a study recorded without its code (older tuner). ``reference.json`` and
+``paper.json`` are re-used only for the same config and code (:func:`_cached_run`).
 
 **Reproducibility.** Each proposal is drawn by a TPE sampler seeded with ``(tune.seed, number
-of complete trials, worker index)`` (indices start at ``tune.worker_offset``: give each command
-sharing one storage, e.g. each Slurm array task, its own) and every run is deterministic, so
-with ``tune.n_jobs=1`` the same command gives the same trials (also after a kill and resume:
-the re-queued trial has the same gains, and the proposals after it see the same history).
-With ``n_jobs > 1`` every trial's metrics are reproducible from its gains, but which worker
-proposes next depends on timing, so the sequence of trials (and possibly the best) is not.
+of complete trials, tune.worker_offset, place in the batch)`` (give each command sharing one
+storage, e.g. each Slurm array task, its own offset) and every run is deterministic, so the
+same command gives the same trials for any ``tune.n_jobs`` (trials.csv equal but for
+:data:`benchmarks.tune_report.PROCESS_COLUMNS`), also after a kill and resume (the re-queued
+trials have the same gains, and the proposals after them see the same history). The sequence
+depends on ``tune.batch_size`` (default 2; the studies before issue 26 asked one trial per
+worker as it came free, so those made with ``n_jobs=2`` cannot be reproduced). Several
+commands sharing one storage are not reproducible as a sequence: which one asks next depends
+on timing.
 
 **Output** in ``tune.dir``: ``trials.csv``, ``best.yaml`` (:mod:`benchmarks.tune_report`),
 ``objective.png`` (objective vs trial) and ``pareto.png`` (error vs energy with the reference
 and the paper's gains marked), and one progress line per finished trial on stdout.
+``python -m benchmarks.tune_shipped`` re-makes every shipped set (:mod:`benchmarks.tune_shipped`).
 
 Bad input (an unknown gain in ``tune.space``, an empty or reversed range, a budget <= 0,
 ``tune.n_trials`` < 1, ...) is one ``vmsctl: error: ...`` line and exit 2, before any run.

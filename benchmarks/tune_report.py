@@ -6,6 +6,8 @@
   reference and the saturation limits, the gains, ``retry_of`` (the trial a re-queued one
   repeats), ``worker``, then the run's metrics under their metrics.json names
   (``pos_mean_cm``, ``ori_mean``, ``energy_thrusters``, ``saturated_fraction_joints``, ...);
+  all but :data:`PROCESS_COLUMNS` (pid, wall time, real-time factor) are the same for any
+  ``tune.n_jobs``;
 - ``best.yaml``: the best feasible trial's gains as a gain set (``gain_sets.tuned``) with its
   provenance (plant, scenario, overrides, reference law and its metrics, budgets, space,
   objective, trials, seed, sampler, Optuna version, commit) and the ``benchmarks.run`` command
@@ -34,9 +36,12 @@ import yaml
 from benchmarks import run as brun
 from vmsctl import provenance
 
-__all__ = ["trials_frame", "best_row", "write_outputs", "pareto_front", "reproduce_command",
-           "summary_rows", "summary_markdown", "main"]
+__all__ = ["PROCESS_COLUMNS", "trials_frame", "best_row", "write_outputs", "pareto_front",
+           "reproduce_command", "summary_rows", "summary_markdown", "main"]
 
+#: trials.csv columns that depend on the process and the machine's load, not on the study:
+#: the rest of trials.csv is the same for any ``tune.n_jobs`` (benchmarks.tune, batches)
+PROCESS_COLUMNS = ("worker_pid", "wall_time", "rtf")
 _SCORE_COLS = ("objective", "error", "feasible", "violation", "energy_ratio_thrusters",
                "energy_ratio_joints", "saturation_limit_thrusters", "saturation_limit_joints")
 

@@ -21,7 +21,7 @@ import yaml
 from benchmarks import run as run_mod
 from benchmarks import tune
 from benchmarks.regress import DEFAULT_TOLERANCES
-from benchmarks.tune_report import pareto_front
+from benchmarks.tune_report import PROCESS_COLUMNS, pareto_front
 from vmsctl.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -324,6 +324,26 @@ def test_kill_then_the_same_command_completes_the_same_study(tiny_study, tmp_pat
     assert set(df["state"]) <= {"COMPLETE", "FAIL"}
     # one worker: the resumed study has the uninterrupted one's trials (same gains, in order)
     assert _complete_gains(out) == _complete_gains(tiny_study[0])
+
+
+def test_two_workers_give_the_same_trials_as_one(tiny_study, tmp_path):
+    # issue 26 item 4: trials asked in fixed batches (tune.batch_size) and told back in trial
+    # order: tune.n_jobs=2 gives n_jobs=1's trials.csv (but for the pid and timing columns)
+    out = tmp_path / "study"
+    p = _tune([*TINY, f"tune.dir={out}", "tune.n_jobs=2"])
+    assert p.returncode == 0, p.stderr[-3000:]
+    one = pd.read_csv(tiny_study[0] / "trials.csv")
+    two = pd.read_csv(out / "trials.csv")
+    assert list(one.columns) == list(two.columns)
+    assert set(PROCESS_COLUMNS) <= set(one.columns)
+    assert len(set(one["kp"])) == 4  # 4 distinct trials, TPE's included (2 startup)
+    pd.testing.assert_frame_equal(one.drop(columns=list(PROCESS_COLUMNS)),
+                                  two.drop(columns=list(PROCESS_COLUMNS)))
+    b1 = yaml.safe_load((tiny_study[0] / "best.yaml").read_text())
+    b2 = yaml.safe_load((out / "best.yaml").read_text())
+    assert (b2["study"]["n_jobs"], b2["study"]["batch_size"]) == (2, 2)
+    assert b2["gain_sets"] == b1["gain_sets"] and b2["trial"] == b1["trial"]
+    assert b2["budgets"]["rule"] == "fairness" and b2["budgets"]["overrides"] == {}
 
 
 def test_summary_table_of_the_shipped_studies():
