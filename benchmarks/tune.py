@@ -774,8 +774,8 @@ def short_budget_note(law: str, t: TuneConf, container: dict, ref: dict,
     return (f"[tune {law}] note: on scenario {sc['name']} ({sc['duration']:g} s, transient "
             f"{sc['transient']:g} s) the energy is dominated by the first transient: the "
             f"{container['controller']['gain_set']} gains use {ratio:.2f} x the reference's "
-            f"(budget {t.energy_budget:g} x); feasible sets may be few, and a set tuned here is "
-            "not one for the paper's 20 s scenario")
+            f"(budget {t.energy_budget:g} x): the budget may be out of reach on this scenario "
+            "(docs/tuning.md); tune on the plant's 20 s scenario for a set to ship")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -83,6 +83,22 @@ def test_the_fairness_rule_is_the_default_and_any_other_budget_an_override():
     assert tune.score(REF, REF, zero)["feasible"]
 
 
+def test_a_short_scenario_over_budget_is_said_at_the_start():
+    # issue 27 item 12: on scenario=short the first transient dominates the energy; measured
+    # (docs/tuning.md): no csma trial of 16 met the budget there, so the study says so
+    t = tune.TuneConf()
+    short = tune.compose_experiment(["controller=csma", "scenario=short"])
+    paper = dict(REF, energy_thrusters=174.7, energy_joints=17.79)
+    note = tune.short_budget_note("csma", t, short, REF, paper)
+    assert note == ("[tune csma] note: on scenario short (7 s, transient 5 s) the energy is "
+                    "dominated by the first transient: the paper gains use 1.78 x the "
+                    "reference's (budget 1 x): the budget may be out of reach on this scenario "
+                    "(docs/tuning.md); tune on the plant's 20 s scenario for a set to ship")
+    assert tune.short_budget_note("csma", t, short, REF, REF) is None  # within the budget
+    full = tune.compose_experiment(["controller=csma", "scenario=paper"])
+    assert tune.short_budget_note("csma", t, full, REF, paper) is None  # 15 s steady state
+
+
 def test_pareto_front():
     x, y = [1.0, 2.0, 0.5, 3.0, math.nan], [3.0, 1.0, 4.0, 0.5, 0.1]
     assert pareto_front(x, y) == [2, 0, 1, 3]
