@@ -539,11 +539,11 @@ def _open_study(t: TuneConf, out_dir: Path, identity: str, code: dict | None = N
             raise ConfigError("tune.batch_size", t.batch_size,
                               f"{attrs['batch_size']}, the batch size the study in {out_dir} "
                               "was made with (its trial sequence depends on it)")
+    if code is not None and "code" not in attrs:  # before the identity: a command that
+        study.set_user_attr("code", code)  # sees the identity sees the code too
+        study.set_user_attr("batch_size", t.batch_size)
     if old is None:
         study.set_user_attr("identity", identity)
-    if code is not None and "code" not in attrs:
-        study.set_user_attr("code", code)
-        study.set_user_attr("batch_size", t.batch_size)
     return study
 
 
