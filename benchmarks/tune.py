@@ -780,6 +780,10 @@ def short_budget_note(law: str, t: TuneConf, container: dict, ref: dict,
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    # the checkout's commit, state and code hash as this process imported it (both cached
+    # per process): a commit made while the study runs must not be recorded as its code
+    provenance.git_info()
+    provenance.code_hash()
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)

@@ -123,6 +123,17 @@ def _install(stage: Path, plant: str, law: str) -> str:
             f"conf/controller/{law}.yaml tuned_{plant}")
 
 
+def _not_of(stage: Path, commit: str, allow_dirty: bool) -> str:
+    """Why the finished study in ``stage`` is not one of ``commit`` on a clean tree ("" if it
+    is): its best.yaml records the commit and tree state the study process started from."""
+    prov = yaml.safe_load((stage / "best.yaml").read_text()).get("provenance") or {}
+    if prov.get("commit") != commit:
+        return f"commit {str(prov.get('commit'))[:12]}"
+    if not allow_dirty and (prov.get("dirty") or prov.get("untracked")):
+        return "a tree that was not clean"
+    return ""
+
+
 def _parse(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.tune_shipped",
                                  description=__doc__.split("\n\n")[0])
@@ -194,6 +205,13 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.dry_run or args.no_install:
         return 0
+    stale = [f"{plant}-{law} ({why})" for plant, law in pairs
+             if (why := _not_of(stage_root / f"{plant}-{law}", commit, args.allow_dirty))]
+    if stale:
+        print(f"vmsctl: error: {len(stale)} studies are not of commit {commit[:12]}: "
+              f"{', '.join(stale)}; nothing installed (the checkout changed during the "
+              "re-make?)", file=sys.stderr)
+        return 1
     for plant, law in pairs:
         print(f"[tune_shipped] installed {_install(stage_root / f'{plant}-{law}', plant, law)}",
               flush=True)

@@ -69,3 +69,40 @@ def test_the_gain_set_replaces_its_entry_and_keeps_the_rest(tmp_path):
     ts.write_gain_set(f, "tuned_mars", ["  tuned_mars:", "    kp: 1.0"])
     assert yaml.safe_load(f.read_text())["gain_sets"]["tuned_mars"] == {"kp": 1.0}
     assert yaml.safe_load(f.read_text())["kp"] == before["kp"]
+
+
+class _Done:
+    returncode = 0
+
+
+def test_install_needs_every_study_of_the_commit(tmp_path, monkeypatch, capsys):
+    # the studies ran (subprocess stubbed); their best.yaml must record the re-make's commit
+    # on a clean tree, else nothing is installed; then files and the conf set are installed
+    commit = "a" * 40
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(ts.provenance, "git_info",
+                        lambda: {"commit": commit, "dirty": False, "untracked": 0})
+    monkeypatch.setattr(ts.subprocess, "run", lambda *a, **k: _Done())
+    monkeypatch.setattr(ts, "SHIPPED_DIR", tmp_path / "tuned")
+    monkeypatch.setattr(ts, "CONTROLLER_DIR", tmp_path / "controller")
+    (tmp_path / "controller").mkdir()
+    shutil.copy(ROOT / "conf" / "controller" / "csma.yaml", tmp_path / "controller")
+    src = ROOT / "benchmarks" / "tuned" / "aiauv-csma"
+    stage = tmp_path / "studies" / f"shipped-{commit[:12]}" / "aiauv-csma"
+    shutil.copytree(src, stage)
+    (stage / "study.journal").write_text("{}\n")
+    best = yaml.safe_load((src / "best.yaml").read_text())
+    for prov, why in (({"commit": "b" * 40, "dirty": False}, "commit bbbbbbbbbbbb"),
+                      ({"commit": commit, "dirty": True}, "a tree that was not clean")):
+        (stage / "best.yaml").write_text(yaml.safe_dump(dict(best, provenance=prov)))
+        assert ts.main(["--plants", "aiauv", "--laws", "csma"]) == 1
+        assert f"aiauv-csma ({why}); nothing installed" in capsys.readouterr().err
+        assert not (tmp_path / "tuned").exists()
+    best["gain_sets"]["tuned"]["kp"] = 2.5
+    (stage / "best.yaml").write_text(yaml.safe_dump(dict(best, provenance={
+        "commit": commit, "dirty": False, "untracked": 0})))
+    assert ts.main(["--plants", "aiauv", "--laws", "csma"]) == 0
+    for name in ("best.yaml", "trials.csv", "objective.png", "pareto.png", "study.journal"):
+        assert (tmp_path / "tuned" / "aiauv-csma" / name).is_file(), name
+    conf = yaml.safe_load((tmp_path / "controller" / "csma.yaml").read_text())
+    assert conf["gain_sets"]["tuned_aiauv"] == {"kp": 2.5, "kd": 3.0, "ks": 5.0}
