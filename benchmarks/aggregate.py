@@ -216,7 +216,7 @@ def swept_keys(jobs: list[Job]) -> list[str]:
 
 #: override keys that do not change the experiment (output, resume) or that only select a
 #: preset whose keys show on their own (``experiment``)
-_NOT_EXPERIMENT = ("quiet", "resume", "experiment")
+_NOT_EXPERIMENT = ("quiet", "resume", "experiment", "results")
 
 
 def experiment_keys(jobs: list[Job]) -> list[str]:
@@ -226,7 +226,8 @@ def experiment_keys(jobs: list[Job]) -> list[str]:
     beside the paper's row as if it were the paper's experiment)."""
     keys: list[str] = []
     for j in jobs:
-        keys += [k for k in j.overrides if k not in keys and k not in _NOT_EXPERIMENT]
+        keys += [k for k in j.overrides
+                 if k not in keys and k.split(".")[0] not in _NOT_EXPERIMENT]
     return keys
 
 

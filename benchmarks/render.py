@@ -430,6 +430,9 @@ def main(argv: list[str] | None = None) -> int:
     except VmsctlError as exc:
         print(f"vmsctl: error: {error_message(exc)}", file=sys.stderr, flush=True)
         return 2
+    from benchmarks.report import write_report_quietly
+
+    write_report_quietly(a.dir, "the render", quiet=a.quiet)  # the video beside the sweep's report
     return 0
 
 

@@ -488,6 +488,7 @@ def run_job(cfg: DictConfig) -> dict:
             if old is not None:
                 print(f"[{old.get('controller')}] skip (result exists, config hash "
                       f"{chash[:12]}, status {old.get('status')}) -> {out_dir}", flush=True)
+                _record_results(old, container, out_dir, only_missing=True)
                 return old
             # a result of other code is dropped: say so even with quiet=true
             if why != "no metrics.json" and (not container.get("quiet") or "code" in why
@@ -526,6 +527,7 @@ def run_job(cfg: DictConfig) -> dict:
     metrics["overrides"] = list(hc.overrides.task)
     metrics["output_dir"] = str(out_dir)
     metrics["provenance"] = provenance.collect(container, container.get("seed"), wall)
+    _record_results(metrics, container, out_dir)
     write_json_atomic(out_dir / "metrics.json", metrics)
     if exit_code != 2:
         print(summary_line(metrics, out_dir), flush=True)
@@ -557,8 +559,20 @@ def record_failed_job(out_dir: Path, container: dict, message: str,
     metrics["provenance"] = provenance.collect(container, container.get("seed"), None)
     _remove_stale_temporaries(out_dir)
     (out_dir / "timeseries.csv.gz").unlink(missing_ok=True)
+    from benchmarks.results import record_row
+
+    record_row(metrics, container, list(overrides), out_dir, container.get("results"),
+               os.getcwd(), sweep_dir=out_dir.parent)
     write_json_atomic(out_dir / "metrics.json", metrics)
     return metrics
+
+
+def _record_results(metrics: dict, container: dict, out_dir: Path,
+                    only_missing: bool = False) -> None:
+    """The job's row in the results dataset (``results.dir``, :mod:`benchmarks.results`)."""
+    from benchmarks.results import record_job
+
+    record_job(metrics, container, out_dir, only_missing)
 
 
 @hydra.main(config_path=str(benchmarks.CONF_DIR), config_name="config", version_base="1.3")

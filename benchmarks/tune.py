@@ -695,6 +695,9 @@ def main(argv: list[str] | None = None) -> int:
         summary = tune_report.write_outputs(out, t, container, exp_over, ref_container, ref,
                                             paper, identity, wall=time.perf_counter() - t0)
     print(summary, flush=True)
+    from benchmarks.report import write_report_quietly
+
+    write_report_quietly(out, "the study")
     return 1 if bad else 0
 
 

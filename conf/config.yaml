@@ -18,6 +18,9 @@ defaults:
 
 seed: 0
 quiet: false  # true: no progress lines on stderr
+results:  # each job's row in one Parquet dataset (vmsctl/results_db.py, docs/results-sql.md)
+  enabled: true
+  dir: ${oc.env:VMSCTL_RESULTS_DIR,results}  # relative: to the command's working dir
 
 hydra:
   run:
@@ -28,6 +31,10 @@ hydra:
   job:
     chdir: false
   callbacks:
+    report:
+      # report.html in the sweep dir; first here so that Hydra, which runs the multirun-end
+      # callbacks in reverse order, runs it after every other one (their files are in it)
+      _target_: benchmarks.report.ReportCallback
     aggregate:
       # At the end of a multirun: table2.{csv,md,tex}, fig1/fig2/energy figures in the sweep dir.
       _target_: benchmarks.aggregate.AggregateCallback

@@ -29,6 +29,7 @@ __all__ = [
     "PlantConf",
     "SensingConf",
     "WarningsConf",
+    "ResultsConf",
     "ExperimentConf",
 ]
 
@@ -164,6 +165,15 @@ class WarningsConf:
 
 
 @dataclass
+class ResultsConf:
+    """The results dataset (:mod:`vmsctl.results_db`): each job writes one Parquet row into
+    ``dir`` (relative: to the command's working dir); not part of the config hash."""
+
+    enabled: bool = True
+    dir: str = "results"  # conf/config.yaml: ${oc.env:VMSCTL_RESULTS_DIR,results}
+
+
+@dataclass
 class ExperimentConf:
     controller: ControllerConf = field(default_factory=ControllerConf)
     model_error: ModelErrorConf = field(default_factory=ModelErrorConf)
@@ -173,5 +183,6 @@ class ExperimentConf:
     plant: PlantConf = field(default_factory=PlantConf)
     sensing: SensingConf = field(default_factory=SensingConf)
     warnings: WarningsConf = field(default_factory=WarningsConf)
+    results: ResultsConf = field(default_factory=ResultsConf)
     seed: int = 0
     quiet: bool = False

@@ -8,7 +8,7 @@ are the same experiment.
 
 The hash covers the experiment only: the top-level keys in :data:`HASH_EXCLUDED_KEYS`
 (``hydra``: Hydra's runtime settings, ``quiet``: console output, ``resume``: the harness's
-resume switch) are left out, so ``quiet=true`` or another output dir gives the same hash; the
+resume switch, ``results``: where the job's row goes, :mod:`vmsctl.results_db`) are left out, so ``quiet=true`` or another output dir gives the same hash; the
 recorded ``config`` keeps them. ``benchmarks.run`` uses the hash to resume a sweep.
 
 The code is identified by :func:`code_hash` (``code_sha256``: the sources a job runs, the
@@ -35,7 +35,7 @@ __all__ = ["collect", "config_hash", "experiment_config", "canonical_json", "git
            "HASH_EXCLUDED_KEYS", "CODE_FILES", "code_hash", "mjcf_hash"]
 
 #: top-level keys that do not change the experiment and are left out of :func:`config_hash`
-HASH_EXCLUDED_KEYS = ("hydra", "quiet", "resume")
+HASH_EXCLUDED_KEYS = ("hydra", "quiet", "resume", "results")
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
