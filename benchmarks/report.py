@@ -243,21 +243,26 @@ def _table_section(name: str, caption: str, header: list[str], rows: list[list[s
             f"{H.link(name)}</p>" + H.table(header, rows, tid, row_class=row_class))
 
 
+_CLAIM_FIRST = ("id", "holds", "plant", "statement", "numbers", "cause")
+
+
 def _claims_section(rep: Report) -> str:
     if rep.claims is not None:
         header, rows = rep.claims
-        hi = header.index("holds") if "holds" in header else None
+        order = [c for c in _CLAIM_FIRST if c in header] + [c for c in header
+                                                             if c not in _CLAIM_FIRST]
+        idx = [header.index(c) for c in order]
         shown = []
         for r in rows:
-            r = list(r)
-            if hi is not None and hi < len(r):
-                val = r[hi].strip().lower()
-                ok = val in ("true", "1", "yes")
-                cls = "yes" if ok else ("no" if val in ("false", "0", "no") else "")
-                r[hi] = f'<span class="{cls}">{H.esc(r[hi])}</span>'
-            shown.append(r)
-        raw = ("holds",) if hi is not None else ()
-        return H.table(header, shown, "t-claims", raw_columns=raw) + \
+            cells = [H.esc(r[i]) if i < len(r) else "" for i in idx]
+            if "holds" in order:
+                k = order.index("holds")
+                val = cells[k].strip().lower()
+                cls = "yes" if val in ("true", "1", "yes") else (
+                    "no" if val in ("false", "0", "no") else "")
+                cells[k] = f'<span class="{cls}">{cells[k]}</span>'
+            shown.append(cells)
+        return H.table(order, shown, "t-claims", raw_columns=order, wrap=True) + \
             f"<p class=\"sub\">{H.link('claims.csv')}</p>"
     if rep.claims_md is not None:
         return f"<pre>{H.esc(rep.claims_md)}</pre><p class=\"sub\">{H.link('claims.md')}</p>"

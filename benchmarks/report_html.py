@@ -24,6 +24,7 @@ __all__ = ["page", "table", "figure", "video", "intervals_svg", "definition_list
 #: the error trap, first in <head> so it sees every later script's errors
 _TRAP = """window.vmsctlErrors = [];
 window.addEventListener('error', function (e) {
+  if (!(e instanceof ErrorEvent)) { return; }  // an image that fails: counted by the check
   window.vmsctlErrors.push(String(e.message || e.type) + (e.filename ? ' (' + e.filename + ':' +
     e.lineno + ')' : ''));
 }, true);"""
@@ -96,6 +97,7 @@ table { border-collapse: collapse; font-size: 12.5px; font-variant-numeric: tabu
 th, td { padding: 3px 7px; border-bottom: 1px solid var(--line); white-space: nowrap;
   text-align: left; }
 td.n { text-align: right; }
+table.wrap td { white-space: normal; max-width: 460px; vertical-align: top; }
 thead th { position: sticky; top: 0; background: var(--bg2); cursor: pointer; }
 th[aria-sort=ascending]::after { content: " \\25B2"; } th[aria-sort=descending]::after {
   content: " \\25BC"; }
@@ -104,7 +106,7 @@ tr.paper td { color: var(--mute); font-style: italic; }
   font-weight: 600; }
 .figs { display: flex; flex-wrap: wrap; gap: 14px; }
 figure { margin: 0; border: 1px solid var(--line); padding: 6px; background: #fff; }
-figure img, figure video { max-width: 600px; width: 100%; height: auto; display: block; }
+figure img, figure video { max-width: 580px; width: 100%; height: auto; display: block; }
 figcaption { color: var(--mute); font-size: 12px; margin-top: 4px; }
 pre, code { font: 12px/1.4 ui-monospace, SFMono-Regular, Menlo, Consolas, monospace; }
 pre { background: var(--bg2); padding: 8px 10px; overflow-x: auto; white-space: pre-wrap; }
@@ -139,10 +141,12 @@ def link(href: str, text: str | None = None) -> str:
 
 
 def table(header: Sequence[str], rows: Iterable[Sequence[object]], tid: str,
-          raw_columns: Sequence[str] = (), row_class=None) -> str:
+          raw_columns: Sequence[str] = (), row_class=None, wrap: bool = False) -> str:
     """A sortable table; cells are escaped text except in ``raw_columns`` (already HTML, e.g.
-    links). ``row_class(row)``: a CSS class per row (e.g. the paper's rows)."""
-    out = [f'<div class="scroll"><table class="sortable" id="{esc(tid)}"><thead><tr>']
+    links). ``row_class(row)``: a CSS class per row (e.g. the paper's rows); ``wrap``: long
+    text wraps (claims) instead of scrolling."""
+    cls = "sortable wrap" if wrap else "sortable"
+    out = [f'<div class="scroll"><table class="{cls}" id="{esc(tid)}"><thead><tr>']
     out += [f"<th>{esc(h)}</th>" for h in header]
     out.append("</tr></thead><tbody>")
     raw = {header.index(c) for c in raw_columns if c in header}

@@ -78,7 +78,8 @@ def _print(df, fmt: str) -> None:
     from tabulate import tabulate
 
     tablefmt = "github" if fmt == "markdown" else "simple"
-    print(tabulate(df, headers="keys", tablefmt=tablefmt, showindex=False, missingval="NULL"))
+    shown = df.astype(object).where(df.notna(), None) if len(df) else df  # NULL, not <NA>
+    print(tabulate(shown, headers="keys", tablefmt=tablefmt, showindex=False, missingval="NULL"))
     print(f"({len(df)} row{'s' if len(df) != 1 else ''})")
 
 

@@ -8,8 +8,9 @@ are the same experiment.
 
 The hash covers the experiment only: the top-level keys in :data:`HASH_EXCLUDED_KEYS`
 (``hydra``: Hydra's runtime settings, ``quiet``: console output, ``resume``: the harness's
-resume switch, ``results``: where the job's row goes, :mod:`vmsctl.results_db`) are left out, so ``quiet=true`` or another output dir gives the same hash; the
-recorded ``config`` keeps them. ``benchmarks.run`` uses the hash to resume a sweep.
+resume switch, ``results``: where the job's row goes, :mod:`vmsctl.results_db`) are left out,
+so ``quiet=true`` or another output dir gives the same hash; the recorded ``config`` keeps
+them. ``benchmarks.run`` uses the hash to resume a sweep.
 
 The code is identified by :func:`code_hash` (``code_sha256``: the sources a job runs, the
 files of :data:`CODE_FILES` under the project root, by relative path and content) and
