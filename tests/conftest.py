@@ -15,6 +15,7 @@ copy with :func:`fresh_model`.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import mujoco
@@ -27,6 +28,20 @@ TESTS_DIR = Path(__file__).resolve().parent
 BOX_ARM_XML = TESTS_DIR / "models" / "box_arm.xml"
 
 PLANT_NAMES = ("aiauv", "box_arm")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _results_dataset(tmp_path_factory):
+    """The jobs tests run write their results rows (:mod:`vmsctl.results_db`) into a temporary
+    dir (``VMSCTL_RESULTS_DIR``, the default of ``results.dir``), not into ``./results`` of the
+    checkout nor the user's own dataset; a test of the dataset names its own ``results.dir``."""
+    before = os.environ.get("VMSCTL_RESULTS_DIR")
+    os.environ["VMSCTL_RESULTS_DIR"] = str(tmp_path_factory.mktemp("results"))
+    yield
+    if before is None:
+        os.environ.pop("VMSCTL_RESULTS_DIR", None)
+    else:
+        os.environ["VMSCTL_RESULTS_DIR"] = before
 
 
 def load_plant(name: str) -> Plant:

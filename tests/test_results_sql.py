@@ -120,10 +120,26 @@ def test_missing_dataset_is_one_line(tmp_path):
     assert results_db.results(tmp_path).empty  # an empty dir: no runs yet
 
 
-def _py(args, timeout=240, env=None):
-    return subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True,
+def _py(args, timeout=240, env=None, cwd=ROOT):
+    return subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout, env=dict(os.environ, PYTHONWARNINGS="ignore",
                                                     MPLBACKEND="Agg", **(env or {})))
+
+
+def test_a_single_run_writes_into_results_beside_outputs(tmp_path):
+    """The default ``results.dir``: ``results/`` in the command's working dir, beside Hydra's
+    ``outputs/``; a single run has no sweep dir and no job number."""
+    env = {k: v for k, v in os.environ.items() if k != results_db.DIR_ENV}
+    env.update(PYTHONWARNINGS="ignore", PYTHONPATH=os.pathsep.join(
+        [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    r = subprocess.run([sys.executable, "-m", "benchmarks.run", *TINY], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-3000:]
+    (run_dir,) = [p.parent for p in (tmp_path / "outputs").rglob("metrics.json")]
+    df = results_db.results(tmp_path / "results")
+    assert len(df) == 1 and df["job_dir"].iloc[0] == str(run_dir.resolve())
+    assert df["sweep_dir"].isna().all() and df["job_num"].isna().all()
+    assert df["overrides"].iloc[0] == " ".join(TINY)
 
 
 @pytest.fixture(scope="module")
