@@ -104,7 +104,7 @@ th[aria-sort=ascending]::after { content: " \\25B2"; } th[aria-sort=descending]:
 tr.paper td { color: var(--mute); font-style: italic; }
 .st-ok, .yes { color: var(--ok); } .st-diverged, .st-failed, .st-missing, .no { color: var(--bad);
   font-weight: 600; }
-.figs { display: flex; flex-wrap: wrap; gap: 14px; }
+.figs { display: flex; flex-wrap: wrap; gap: 14px; align-items: flex-start; }
 figure { margin: 0; border: 1px solid var(--line); padding: 6px; background: #fff; }
 figure img, figure video { max-width: 580px; width: 100%; height: auto; display: block; }
 figcaption { color: var(--mute); font-size: 12px; margin-top: 4px; }
