@@ -36,11 +36,13 @@ without pandas; :func:`results` needs pandas (a core dependency).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import os
 import platform
 import tempfile
+import threading
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -174,12 +176,20 @@ def _literal(text: str) -> str:
     return "'" + text.replace("'", "''") + "'"
 
 
+@functools.lru_cache(maxsize=1)
+def _writer_for(pid: int):
+    """One in-memory DuckDB connection per process for the rows it writes (a new connection
+    per row costs more than the row's COPY). Keyed by the process id, so a forked child opens
+    its own."""
+    import duckdb
+
+    return duckdb.connect(":memory:"), threading.Lock()
+
+
 def write_run(directory: str | Path, row: Mapping[str, tuple[str, Any]]) -> Path:
     """Write ``row`` (:func:`run_row`) as ``directory/<run_id>.parquet``, atomically: DuckDB
     writes a temporary file in ``directory``, ``os.replace`` moves it onto the final name.
     Returns the file written."""
-    import duckdb
-
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     final = directory / f"{row['run_id'][1]}.parquet"
@@ -187,7 +197,8 @@ def write_run(directory: str | Path, row: Mapping[str, tuple[str, Any]]) -> Path
     os.close(fd)
     cols = ", ".join(f"CAST(? AS {typ}) AS {_ident(name)}" for name, (typ, _) in row.items())
     try:
-        with duckdb.connect(":memory:") as con:
+        con, lock = _writer_for(os.getpid())
+        with lock:
             con.execute(f"COPY (SELECT {cols}) TO {_literal(tmp)} (FORMAT parquet)",
                         [value for _, value in row.values()])
         os.replace(tmp, final)
