@@ -171,3 +171,18 @@ def test_chromium_check_sees_a_broken_page(sweep, tmp_path):
     body = _body(r.stdout)
     assert body["data-script-errors"] == "1" and body["data-images-failed"] == "broken.png"
     assert "noSuchFunction" in r.stderr  # chromium's console log says so too
+
+
+def test_a_robustness_study_shows_its_grid_margins_and_heatmap(tmp_path):
+    """A 2 x 2 grid of experiment=robustness for one law (4 short runs)."""
+    out = tmp_path / "rob"
+    r = _py(["-m", "benchmarks.run", "-m", "experiment=robustness", "controller=csma",
+             "model_error.inertia_scale=1.0,1.4", "disturbance.value=0.0,1.0", *TINY,
+             f"hydra.sweep.dir={out}"], timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    html = (out / "report.html").read_text()
+    assert "<title>vmsctl: Robustness study rob</title>" in html
+    assert len(_tbody_rows(html, "t-robustness-csv")) == len(pd.read_csv(out / "robustness.csv"))
+    assert len(_tbody_rows(html, "t-margins-csv")) == 1
+    assert 'alt="heatmap.png"' in html and 'href="heatmap.pdf"' in html
+    assert len(_tbody_rows(html, "t-jobs")) == 4
