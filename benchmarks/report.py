@@ -141,9 +141,10 @@ def collect(directory: str | Path) -> Report:
                           ".hydra/config.yaml), a run dir (metrics.json) or a tuning study dir "
                           "(trials.csv, best.yaml); it holds none of them")
     rep = Report(root, kind)
-    for name, caption in TABLE_FILES.items():
+    main = "trials.csv" if kind == "tune" else f"{kind}.csv"  # the study's own table first
+    for name in sorted(TABLE_FILES, key=lambda n: n != main):
         if (root / name).is_file():
-            rep.tables.append((name, caption, *_csv(root / name)))
+            rep.tables.append((name, TABLE_FILES[name], *_csv(root / name)))
     if (root / "claims.csv").is_file():
         rep.claims = _csv(root / "claims.csv")
     elif (root / "claims.md").is_file():
@@ -192,7 +193,8 @@ def reproduce_command(root: Path, kind: str, best: dict | None = None) -> str | 
         return None
     task, hyd = ov
     key = "hydra.run.dir" if kind == "run" else "hydra.sweep.dir"
-    hyd = [h for h in hyd if not h.startswith(key + "=")] + [f"{key}={root}"]
+    # -m says hydra.mode=MULTIRUN (Hydra records it among the hydra overrides)
+    hyd = [h for h in hyd if not h.startswith((key + "=", "hydra.mode="))] + [f"{key}={root}"]
     mode = [] if kind == "run" else ["-m"]
     return "python -m benchmarks.run " + _quoted(mode + task + hyd)
 
@@ -314,7 +316,7 @@ def _video_section(rep: Report) -> str:
 
 
 def _jobs_section(rep: Report) -> str:
-    header = ["job", "law", "status", "overrides", "warnings", "wall_s", "files"]
+    header = ["job", "law", "status", "warnings", "wall_s", "files", "overrides"]
     rows = []
     for j in rep.jobs:
         rel = _rel(rep, j.dir)
@@ -322,9 +324,10 @@ def _jobs_section(rep: Report) -> str:
         ov = " ".join(f"{k}={v}" for k, v in j.overrides.items())
         rows.append([H.link(rel + "/", rel), H.esc(j.controller),
                      f'<span class="st-{H.esc(j.metrics.get("status"))}">'
-                     f'{H.esc(j.metrics.get("status"))}</span>', H.esc(ov),
+                     f'{H.esc(j.metrics.get("status"))}</span>',
                      str(len(j.metrics.get("warnings") or [])),
-                     H.esc(H.number_text(str(j.metrics.get("wall_time", "")))[0]), files])
+                     H.esc(H.number_text(str(j.metrics.get("wall_time", "")))[0]), files,
+                     H.esc(ov)])
     return H.table(header, rows, "t-jobs", raw_columns=header)
 
 

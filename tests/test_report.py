@@ -77,7 +77,7 @@ def test_the_sweep_writes_a_self_contained_report(sweep):
         assert commit["commit"] in html
     assert ("python -m benchmarks.run -m experiment=table2 scenario=short "
             "scenario.duration=0.3 scenario.transient=0.1 quiet=true results.dir=") in html
-    assert f"hydra.sweep.dir={sweep}" in html
+    assert f"hydra.sweep.dir={sweep}" in html and "hydra.mode=" not in html
 
 
 def test_benchmarks_report_rewrites_it_and_rejects_foreign_dirs(sweep, tmp_path):
