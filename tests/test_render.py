@@ -169,6 +169,8 @@ def test_render_a_sweep_as_a_labelled_grid(run_dir, gl, tmp_path):
     v = _read_video(sweep / "video.mp4")
     assert v.shape == (3, 120, 160, 3)  # 3 jobs: 2 x 2 panels of 80 x 60
     assert np.abs(v[:, :60, :80].astype(float) - v[:, :60, 80:]).mean() > 0.5  # own labels
+    page = (sweep / "report.html").read_text()  # benchmarks.report: the video beside the jobs
+    assert '<video controls preload="metadata" src="video.mp4">' in page and 'href="1/"' in page
     r = _py(["-m", "benchmarks.render", str(sweep), "--only", "standard,0", "--format", "gif",
              "--width", "80", "--height", "60", "--fps", "10", "--end", "0.3"])
     assert r.returncode == 0, r.stderr
