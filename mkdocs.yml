@@ -37,27 +37,22 @@ nav:
   - Home: index.md
   - Implementation choices: implementation.md
   - Plants: plants.md
+  - Known model: known-model.md
   - Baselines:
       - baselines.md
       - Full comparison table: baselines/baselines.md
-  - Tuning notes: tuning-notes.md
+  - Claims: claims.md
+  - Cross-plant results: results.md
+  - Statistics over seeds: statistics.md
+  - Tuning:
+      - tuning.md
+      - Tuned sets as shipped: tuning-notes.md
   - Robustness: robustness.md
+  - Reports: reports.md
+  - Results in SQL: results-sql.md
   - Video: video.md
   - Outputs: outputs.md
   - Launchers: launchers.md
   - Performance: performance.md
   - Design: design.md
   - Changelog: changelog.md
-  # Pages other engineers of this session write; the lead adds each here when it lands:
-  # - Known model: known-model.md
-  # - Disturbances and gains: disturbances-and-gains.md
-  # - Claims: claims.md
-  # - Statistics: statistics.md
-  # - Results: results.md
-  # - Tuning: tuning.md            (folds in tuning-notes.md)
-  # - Reports: reports.md
-  # - Results in SQL: results-sql.md
-  # - Python API: python-api.md
-  # - Tracking: tracking.md
-  # - Status and warnings: status-and-warnings.md
-  # - Gate: gate.md
