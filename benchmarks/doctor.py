@@ -12,6 +12,9 @@ prints, without running the closed loop:
 - the damping the controller will know (the linear Stokes part of MuJoCo's fluid model) and
   whether the plant has more (quadratic drag, unknown to the paper's controller);
 - MuJoCo warnings and the base drift after 1 s of zero control;
+- each DoF's authority (:mod:`vmsctl.authority`: the largest force / moment the actuators
+  produce along it alone, an LP) against the disturbance's level f_i there, flagging every
+  f_i / authority_i above :data:`AUTHORITY_FLAG` (no law can be expected to reject it);
 - per task of the stack: its rank at the start, the eigenvalues of Lambda_i, the fastest
   closed-loop rate (K'_d + K'_s / eps) / lambda_min(Lambda_i) against what 1 ms RK4 resolves,
   and the sliding-condition margin K'_s - max_k |(Jbar_i^+T f)_k| of the paper's proof
@@ -35,7 +38,8 @@ import mujoco
 import numpy as np
 
 __all__ = ["main", "sliding_margins", "lambda_rate_gains", "closed_loop_rate", "report",
-           "REF_LAMBDA", "PAPER_GAINS", "RK4_LIMIT"]
+           "REF_LAMBDA", "PAPER_GAINS", "RK4_LIMIT", "AUTHORITY_FLAG", "dof_labels",
+           "authority_rows"]
 
 #: geometric mean of the eigenvalues of the AIAUV's end-effector Lambda at ``c_shape`` (kg, the
 #: controller's 1.4 M of the paper's model error): the mass scale the paper's gains were tuned on
@@ -45,6 +49,9 @@ PAPER_GAINS = {"standard": (1.2, 200.0, 0.0), "hydrodynamic": (1.2, 200.0, 0.0),
                "smc": (3.0, 3.0, 5.0), "csma": (3.0, 3.0, 5.0)}
 #: h * |lambda| below which classical RK4 is stable on a linear decay (2.785)
 RK4_LIMIT = 2.785
+#: f_i / authority_i above which the doctor flags a DoF (issue 26: a scenario is not degenerate
+#: when every component stays at or below half the plant's authority)
+AUTHORITY_FLAG = 0.5
 
 
 def _task_blocks(dec) -> list[slice]:
@@ -136,6 +143,54 @@ def lambda_rate_gains(exp, x, law: str, ref_lambda: float = REF_LAMBDA) -> dict:
         kd_l.append(r3(kd * scale) if len(scale) > 1 else r3(kd * scale)[0])
         ks_l.append(r3(ks * scale) if len(scale) > 1 else r3(ks * scale)[0])
     return {"kp": kp, "kd": kd_l, "ks": ks_l}
+
+
+def dof_labels(plant) -> list[str]:
+    """The DoF names in the paper's coordinates: base surge ... yaw, then the joints."""
+    return ["base x", "base y", "base z", "base roll", "base pitch", "base yaw",
+            *plant.names["joints"]]
+
+
+def authority_rows(exp) -> list[dict]:
+    """Per DoF: authority (+, -, min; :func:`vmsctl.authority.dof_authority` at the start),
+    the disturbance's level f_i (paper coordinates; 0 for a kind without one) and
+    |f_i| / authority_i (inf where the authority is 0 and f_i is not)."""
+    from vmsctl.authority import dof_authority
+
+    a, plus, minus = dof_authority(exp.plant, exp.data, both=True)
+    f = np.asarray(getattr(exp.disturbance, "f", np.zeros(exp.plant.nv)), dtype=float)
+    rows = []
+    for i, label in enumerate(dof_labels(exp.plant)):
+        fi = abs(float(f[i]))
+        r = fi / a[i] if a[i] > 0 else (math.inf if fi > 0 else 0.0)
+        rows.append({"dof": label, "plus": float(plus[i]), "minus": float(minus[i]),
+                     "authority": float(a[i]), "f": float(f[i]), "ratio": float(r),
+                     "flag": bool(r > AUTHORITY_FLAG)})
+    return rows
+
+
+def _authority_report(exp, w, todo) -> None:
+    """The doctor's authority table and its findings."""
+    from vmsctl.errors import ConfigError
+
+    c = exp.cfg.disturbance
+    try:
+        rows = authority_rows(exp)
+    except ConfigError as exc:
+        w(f"authority per DoF: not defined ({exc})")
+        return
+    w(f"authority per DoF (vmsctl.authority: largest force / moment along it alone within the "
+      f"limits, LP; min of + and -) vs the disturbance {c.name!r} (scale {c.scale!r}"
+      f"{f', ratio {c.ratio}' if c.scale == 'authority' else ''}):")
+    w("  DoF                 +auth      -auth  authority          f  f/authority")
+    for r in rows:
+        w(f"  {r['dof']:<14} {r['plus']:10.4g} {r['minus']:10.4g} {r['authority']:10.4g} "
+          f"{r['f']:10.4g}  {r['ratio']:10.3g}{'  > 0.5 !' if r['flag'] else ''}")
+        if r["flag"]:
+            todo.append(f"the disturbance on {r['dof']} ({r['f']:.3g}) is {r['ratio']:.3g} of "
+                        f"its authority {r['authority']:.3g} (> {AUTHORITY_FLAG:g}): no law can "
+                        "be expected to reject it; size it to the plant with "
+                        "disturbance.scale=authority (disturbance.ratio, default 0.1)")
 
 
 def _zero_control_check(exp, seconds: float = 1.0) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -248,6 +303,7 @@ def report(exp) -> tuple[str, list[str]]:
     if warns:
         todo.append(f"MuJoCo warnings with zero control {warns}: fix the model "
                     "(inertias, time step, limits) before any controller")
+    _authority_report(exp, w, todo)
     # tasks: rank, Lambda, rates, sliding margins
     f = disturbance_qfrc(exp)
     eps = float(c.controller.eps)

@@ -93,6 +93,11 @@ class DisturbanceConf:
     gamma: float = 3.3  # waves (JONSWAP peak enhancement; 1: Pierson-Moskowitz)
     current_std: float = 0.05  # m/s, current_field
     current_period: float = 60.0  # s, current_field
+    # how the level is given (vmsctl.authority): absolute (`value`, N / N m) | authority
+    # (f_i = ratio x the authority of DoF i: its motor limit, the thrusters' LP maximum);
+    # conf/disturbance/*.yaml take it from scenario.disturbance_scale
+    scale: str = "absolute"
+    ratio: Any = 0.1  # scale=authority: f_i / authority_i (scalar or list of nv), >= 0
 
 
 @dataclass
@@ -116,6 +121,9 @@ class ScenarioConf:
     ee_period: float = 10.0  # s
     tasks: list[str] = field(default_factory=lambda: ["ee_pose", "base_pose", "joints"])
     allow_underdetermined: bool = False  # allow m < d (Assumption 4 off)
+    # the disturbance.scale this scenario sizes f with (absolute: the paper's f = 1; the
+    # UVMS and space scenarios: authority, vmsctl.authority)
+    disturbance_scale: str = "absolute"
 
 
 @dataclass

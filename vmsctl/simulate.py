@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from .allocation import Allocator
+from .authority import disturbance_level
 from .config import ExperimentConf
 from .controller import Gains, ModelError
 from .disturbances import make_disturbance
@@ -156,8 +157,10 @@ class Experiment:
         if hasattr(law, "bind"):
             law.bind(self.stack.dims)
         dc = c.disturbance
+        # the level: disturbance.value, or ratio x each DoF's authority (vmsctl.authority)
+        level = disturbance_level(self.plant, self.data, dc.scale, dc.value, dc.ratio)
         self.disturbance = make_disturbance(
-            self.plant, dc.kind, value=dc.value, t_start=dc.t_start, frequency=dc.frequency,
+            self.plant, dc.kind, value=level, t_start=dc.t_start, frequency=dc.frequency,
             bandwidth=dc.bandwidth, seed=dc.seed, current=list(dc.current),
             peak_period=dc.peak_period, gamma=dc.gamma, current_std=dc.current_std,
             current_period=dc.current_period,

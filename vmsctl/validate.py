@@ -172,6 +172,11 @@ def validate(c: ExperimentConf) -> None:
 
     if d.kind not in DISTURBANCES:
         raise ConfigError("disturbance.kind", d.kind, f"one of {sorted(DISTURBANCES)}")
+    from .authority import SCALES
+
+    if d.scale not in SCALES:
+        raise ConfigError("disturbance.scale", d.scale, f"one of {list(SCALES)}")
+    _ratio("disturbance.ratio", d.ratio)
     if d.kind == "step":
         _finite_positive("disturbance.t_start", d.t_start, allow_zero=True)
     if d.kind == "sinusoid":
@@ -190,6 +195,20 @@ def validate(c: ExperimentConf) -> None:
         cur = np.asarray(d.current, dtype=float) if isinstance(d.current, (list, tuple)) else None
         if cur is None or cur.shape != (3,) or not np.all(np.isfinite(cur)):
             raise ConfigError("disturbance.current", d.current, "a list of 3 finite numbers (m/s)")
+
+
+def _ratio(key: str, v) -> None:
+    """A finite number >= 0 or a list of them (its length is checked with the plant)."""
+    what = "a finite number >= 0 or a list of nv such numbers (f_i / authority_i)"
+    if isinstance(v, (bool, str)) or (isinstance(v, (list, tuple))
+                                      and any(isinstance(x, (bool, str)) for x in v)):
+        raise ConfigError(key, v, what)
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(key, v, what) from None
+    if a.ndim > 1 or not np.all(np.isfinite(a)) or np.any(a < 0):
+        raise ConfigError(key, v, what)
 
 
 def _validate_baseline_gains(cc) -> None:

@@ -8,3 +8,4 @@ name: current
 kind: current
 value: 0.0
 current: [0.1, 0.0, 0.0]  # m/s
+scale: ${scenario.disturbance_scale}  # absolute | authority (vmsctl.authority); the scenario's

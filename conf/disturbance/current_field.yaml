@@ -12,3 +12,4 @@ current: [0.1, 0.0, 0.0]  # m/s, mean
 current_std: 0.05  # m/s
 current_period: 60.0  # s
 seed: ${seed}
+scale: ${scenario.disturbance_scale}  # absolute | authority (vmsctl.authority); the scenario's

@@ -9,3 +9,4 @@ kind: noise
 value: 1.0  # standard deviation
 bandwidth: 1.0  # Hz
 seed: ${seed}
+scale: ${scenario.disturbance_scale}  # absolute | authority (vmsctl.authority); the scenario's

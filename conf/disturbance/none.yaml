@@ -6,3 +6,4 @@ defaults:
 name: none
 kind: none
 value: 0.0
+scale: ${scenario.disturbance_scale}  # absolute | authority (vmsctl.authority); the scenario's

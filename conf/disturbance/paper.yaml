@@ -7,3 +7,4 @@ defaults:
 name: paper
 kind: constant
 value: 1.0
+scale: ${scenario.disturbance_scale}  # absolute | authority (vmsctl.authority); the scenario's

@@ -7,3 +7,4 @@ name: sinusoid
 kind: sinusoid
 value: 1.0
 frequency: 0.1  # Hz
+scale: ${scenario.disturbance_scale}  # absolute | authority (vmsctl.authority); the scenario's

@@ -8,3 +8,4 @@ name: step
 kind: step
 value: 1.0
 t_start: 10.0  # s
+scale: ${scenario.disturbance_scale}  # absolute | authority (vmsctl.authority); the scenario's

@@ -11,3 +11,4 @@ value: 1.0  # std per component
 peak_period: 8.0  # s
 gamma: 3.3
 seed: ${seed}
+scale: ${scenario.disturbance_scale}  # absolute | authority (vmsctl.authority); the scenario's

@@ -13,3 +13,4 @@ offset: [0.1, 0.1, 0.1]
 ee_amplitude: [0.2, 0.0, 0.0]
 ee_period: 10.0
 tasks: [ee_pose, base_pose, joints]
+disturbance_scale: authority  # f_i = disturbance.ratio x authority of DoF i (vmsctl.authority)

@@ -14,3 +14,4 @@ offset: [0.03, 0.03, 0.03]
 ee_amplitude: [0.05, 0.0, 0.0]
 ee_period: 10.0
 tasks: [ee_pose, base_pose, joints]
+disturbance_scale: authority  # f_i = disturbance.ratio x authority of DoF i (vmsctl.authority)
