@@ -94,6 +94,7 @@ def sliding_margins(exp, x, dec, f: np.ndarray) -> list[dict]:
             "lambda_min": float(nz.min()) if nz.size else float("nan"),
             "lambda_max": float(nz.max()) if nz.size else float("nan"),
             "disturbance": float(np.max(np.abs(Jf))) if rank else 0.0,
+            "Jf": np.abs(Jf) if rank else np.zeros(sl.stop - sl.start),  # |(Jbar_i^+T f)_k|
             "margin": float(margins[i]) if rank else float("nan"),
             "kd": _gain_vector(ctl.Kd, sl), "ks": ks,
             "Lambda": x.Lambda[sl, sl].copy(), "Kd": np.asarray(ctl.Kd)[sl, sl].copy(),

@@ -25,7 +25,10 @@ import numpy as np
 from .hierarchy import Decomposition, block_slices
 
 __all__ = ["sliding_margin", "task_margins", "boundary_layer_bandwidth", "run_warnings",
-           "warning_tags"]
+           "warning_tags", "saturation_onsets", "loss_cause", "SUSTAINED_S"]
+
+#: s: an actuator held at a limit at least this long counts as a sustained saturation
+SUSTAINED_S = 0.1
 
 
 def sliding_margin(dec: Decomposition, Ks: np.ndarray, qfrc: np.ndarray) -> np.ndarray:
@@ -70,6 +73,56 @@ def boundary_layer_bandwidth(dec: Decomposition, Kd: np.ndarray, Ks: np.ndarray,
         W = U[:, keep] / np.sqrt(lam[keep])  # Lambda^{-1/2} on its range
         out.append(float(np.linalg.eigvalsh(W.T @ (g[sl, None] * W)).max()))
     return np.array(out)
+
+
+def saturation_onsets(t: np.ndarray, u: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                      names: list[str], sustained: float = SUSTAINED_S) -> list[dict]:
+    """Every actuator's first sustained saturation, earliest first: ``{"actuator", "t",
+    "duration", "limit", "fraction_after"}`` for each actuator held at a limit (within 1e-9 of
+    lo or hi) for at least ``sustained`` s without a break; ``t`` its start, ``duration`` that
+    interval's length, ``limit`` ``"upper"`` / ``"lower"``, ``fraction_after`` the share of the
+    samples from ``t`` on at a limit. From the run's per-step time series (t, u: n x nu)."""
+    out = []
+    ok = np.all(np.isfinite(u), axis=1)
+    t, u = t[ok], u[ok]
+    if len(t) < 2:
+        return out
+    for a, name in enumerate(names):
+        up, dn = u[:, a] >= hi[a] - 1e-9, u[:, a] <= lo[a] + 1e-9
+        for flags, side in ((up, "upper"), (dn, "lower")):
+            if not flags.any():
+                continue
+            # runs of consecutive True samples: starts and (exclusive) ends
+            edge = np.diff(np.concatenate([[0], flags.astype(np.int8), [0]]))
+            starts, ends = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1)
+            dur = t[np.minimum(ends, len(t) - 1)] - t[starts]
+            long = np.flatnonzero(dur >= sustained)
+            if long.size:
+                j = long[0]
+                k = starts[j]
+                out.append({"actuator": name, "t": float(t[k]), "duration": float(dur[j]),
+                            "limit": side, "fraction_after": float(np.mean((up | dn)[k:]))})
+    out.sort(key=lambda r: r["t"])
+    return out
+
+
+def loss_cause(metrics: dict, onsets: list[dict]) -> str | None:
+    """Why a run that ends above its initial error lost control, from its diagnostics (None
+    for a run that did not): the first sustained saturations (:func:`saturation_onsets`) if
+    any precede the end, else that no actuator was held at a limit."""
+    ss, p0 = metrics.get("pos_mean_cm"), metrics.get("initial_pos_cm")
+    if not (isinstance(ss, float) and isinstance(p0, float) and math.isfinite(ss)
+            and p0 > 0 and ss > p0):
+        return None
+    head = f"ee position error grew ({ss:.3g} cm in the steady state > {p0:.3g} cm initial)"
+    if not onsets:
+        return f"{head}; no actuator held at a limit >= {SUSTAINED_S:g} s: not saturation"
+    first = onsets[0]
+    near = [r for r in onsets if r["t"] - first["t"] <= 0.5]
+    parts = [f"{r['actuator']} at its {r['limit']} limit from t={r['t']:.3g} s for "
+             f"{r['duration']:.3g} s ({100 * r['fraction_after']:.0f} % of the run after)"
+             for r in near]
+    return f"{head}; first sustained saturation: " + "; ".join(parts)
 
 
 def _fmt(x: float) -> str:

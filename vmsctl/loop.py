@@ -78,6 +78,22 @@ class RunResult:
         return self.series.frame
 
 
+def _saturation_metrics(metrics: dict, t, u, plant) -> None:
+    """``saturation_onsets`` (vmsctl.diagnostics.saturation_onsets, at most 8) and, for a run
+    whose error grew, ``cause`` (vmsctl.diagnostics.loss_cause) into ``metrics``."""
+    from .diagnostics import loss_cause, saturation_onsets
+
+    m = plant.model
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"#{a}"
+             for a in range(m.nu)]
+    lo, hi = plant.ctrl_limits()
+    onsets = saturation_onsets(t, u, lo, hi, names)
+    metrics["saturation_onsets"] = onsets[:8]
+    cause = loss_cause(metrics, onsets)
+    if cause is not None:
+        metrics["cause"] = cause
+
+
 class _ClosedLoop:
     """The stepping loop, the callback and the recorder of one run."""
 
@@ -332,6 +348,7 @@ class _ClosedLoop:
         )
         if k_done:
             metrics["initial_pos_cm"] = float(ee_pos[0] * 100)
+        _saturation_metrics(metrics, t_arr[:k_done], u_arr[:k_done], plant)
         if diag is not None:
             metrics.update(diag.metrics())
         ctrl_period = dt * exp.hold
