@@ -50,7 +50,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["MARGIN", "SATURATION_FLOOR", "LAWS", "start_gains", "sliding_floor", "judge",
+__all__ = ["MARGIN", "SATURATION_FLOOR", "LAWS", "start_gains", "start_state", "with_set",
+           "sliding_floor", "judge",
            "write_gain_set", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -76,7 +77,7 @@ def _compose(overrides: list[str]) -> dict:
     return compose_experiment(overrides)
 
 
-def _experiment_at_start(container: dict):
+def start_state(container: dict):
     """The built experiment, its law inputs and the doctor's sliding margins at the start."""
     from benchmarks.doctor import disturbance_qfrc, sliding_margins
     from benchmarks.run import build_experiment
@@ -90,7 +91,7 @@ def start_gains(container: dict, law: str) -> dict:
     """Step 1: the lambda_rate set of ``law`` on the composed experiment's start state."""
     from benchmarks.doctor import lambda_rate_gains
 
-    exp, x, _ = _experiment_at_start(container)
+    exp, x, _ = start_state(container)
     return lambda_rate_gains(exp, x, law)
 
 
@@ -117,7 +118,7 @@ def _run(container: dict) -> dict:
     return run_metrics(container)
 
 
-def _with(container: dict, gains: dict, f_zero: bool) -> dict:
+def with_set(container: dict, gains: dict, f_zero: bool) -> dict:
     from benchmarks.tune import with_gains
 
     c = with_gains(container, gains, name="plant_gains")
@@ -164,9 +165,11 @@ def _fmt_gain(v) -> str:
     return np.format_float_positional(float(f"{float(v):.4g}"), trim="-")
 
 
-def write_gain_set(law: str, name: str, gains: dict, comment: str) -> Path:
-    """Replace gain set ``name`` of conf/controller/<law>.yaml (or add it after ``paper``)."""
-    path = ROOT / "conf" / "controller" / f"{law}.yaml"
+def write_gain_set(law: str, name: str, gains: dict, comment: str,
+                   conf_dir: Path = ROOT / "conf") -> Path:
+    """Replace gain set ``name`` of ``conf_dir``/controller/<law>.yaml (or add it after
+    ``paper``)."""
+    path = Path(conf_dir) / "controller" / f"{law}.yaml"
     text = path.read_text()
     block = (f"  {name}:  # {comment}\n"
              + "".join(f"    {k}: {_fmt_gain(gains[k])}\n" for k in ("kp", "kd", "ks")))
@@ -204,19 +207,19 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
     for law in LAWS:
         g = start_gains(cont[law], law)
         if law in SLIDING:
-            _, _, mg = _experiment_at_start(_with(cont[law], g, False))
+            _, _, mg = start_state(with_set(cont[law], g, False))
             g = dict(g, ks=sliding_floor(mg, g["ks"]))
-            _, _, mg = _experiment_at_start(_with(cont[law], g, False))
+            _, _, mg = start_state(with_set(cont[law], g, False))
             start[law] = {r["task"]: r["margin"] for r in mg if r["rank"]}
         gains[law] = g
     todo = [(law, z) for law in LAWS for z in (False, True)]
-    res = dict(zip(todo, _pool_map(_run, [_with(cont[law], gains[law], z) for law, z in todo],
+    res = dict(zip(todo, _pool_map(_run, [with_set(cont[law], gains[law], z) for law, z in todo],
                                    jobs), strict=True))
     for _ in range(iterations):
         redo = []
         for law in SLIDING:
             m = res[(law, False)]
-            _, _, mg = _experiment_at_start(_with(cont[law], gains[law], False))
+            _, _, mg = start_state(with_set(cont[law], gains[law], False))
             scale, any_neg = [], False
             for r in mg:
                 v = m.get(f"sliding_margin_{r['task']}")
@@ -228,7 +231,7 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
                 redo += [(law, False), (law, True)]
         if not redo:
             break
-        new = _pool_map(_run, [_with(cont[law], gains[law], z) for law, z in redo], jobs)
+        new = _pool_map(_run, [with_set(cont[law], gains[law], z) for law, z in redo], jobs)
         res.update(dict(zip(redo, new, strict=True)))
     ref = res[("standard", False)]
     laws = {}

@@ -324,7 +324,8 @@ def test_aiauv_keeps_the_paper_gain_set():
 
 @pytest.mark.parametrize("plant", ["uvms", "space"])
 def test_plant_gain_sets_are_the_procedure_output(plant):
-    """conf/controller/*.yaml's `uvms` / `space` sets equal lambda_rate_gains at the start."""
+    """conf/controller/*.yaml's `uvms` / `space` sets are benchmarks.plant_gains' output:
+    lambda_rate_gains at the start, SMC's K'_s raised to (1 + MARGIN) |Jbar^+T f|."""
     from benchmarks.doctor import lambda_rate_gains
     from vmsctl.simulate import Experiment
 
@@ -334,6 +335,11 @@ def test_plant_gain_sets_are_the_procedure_output(plant):
         e = Experiment(c)
         x, _, _ = e.controller.law_inputs(e.data, 0.0)
         g = lambda_rate_gains(e, x, law)
+        if law == "smc":  # benchmarks.plant_gains step 2: K'_s raised to the sliding floor
+            from benchmarks import plant_gains as pg
+
+            _, _, mg = pg.start_state(pg.with_set(c, g, False))
+            g = dict(g, ks=pg.sliding_floor(mg, g["ks"]))
         assert c["controller"]["kp"] == g["kp"]
         for key in ("kd", "ks"):
             for a, b in zip(c["controller"][key], g[key], strict=True):
