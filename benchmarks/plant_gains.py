@@ -17,8 +17,9 @@ authority of DoF i, :mod:`vmsctl.authority`):
    |(Jbar_i^+T f)_k| (never lowered). One run at the scenario's f then gives the margin's
    minimum over the run (``sliding_margin_<task>``); where it is still negative, every
    direction of that task's floor is raised in proportion to the deficit (task i's floor x
-   (D_i + deficit_i) / D_i, D_i its largest |Jbar_i^+T f| at the start) and the run repeated,
-   at most ``--iterations`` times (default 1).
+   (D_i + deficit_i) / D_i, D_i its largest |Jbar_i^+T f| at the start; a task inactive at
+   the start, D_i = 0, gets (1 + MARGIN) deficit_i added) and the run repeated, at most
+   ``--iterations`` times (default 1) (:func:`raise_for_run_margins`).
 3. **Budget.** The reference is (12) with its step-1 gains at the scenario's f. A set is
    *inside the budget* when, for thrusters and joints each, its energy proxy is at most the
    reference's and its saturated fraction at most max(the reference's,
@@ -51,7 +52,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["MARGIN", "SATURATION_FLOOR", "LAWS", "start_gains", "start_state", "with_set",
-           "sliding_floor", "judge",
+           "sliding_floor", "raise_for_run_margins", "judge",
            "write_gain_set", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -109,6 +110,25 @@ def sliding_floor(margins: list[dict], ks: list, scale=None) -> list:
         kv = np.maximum(np.atleast_1d(np.asarray(k, dtype=float)), floor)
         out.append([_r4(a) for a in kv] if np.ndim(k) else _r4(kv[0]))
     return out
+
+
+def raise_for_run_margins(margins: list[dict], ks: list, metrics: dict) -> tuple[list, bool]:
+    """Step 2's correction from a run's minimum margins (``sliding_margin_<task>``): a task
+    with margin v < 0 that the disturbance reaches at the start (D_i > 0) gets its floor
+    scaled by (D_i - v) / D_i (:func:`sliding_floor`); one it does not reach there (inactive
+    at the start, D_i = 0) gets (1 + MARGIN) |v| added to every direction. (new K'_s, whether
+    anything was raised)."""
+    scale, add = [], []
+    for r in margins:
+        v = metrics.get(f"sliding_margin_{r['task']}")
+        neg = isinstance(v, float) and v < 0
+        d = r["disturbance"]
+        scale.append((d - v) / d if neg and d > 0 else 1.0)
+        add.append((1.0 + MARGIN) * -v if neg and not d > 0 else 0.0)
+    out = sliding_floor(margins, ks, scale)
+    out = [[_r4(a + add[i]) for a in k] if isinstance(k, list) else _r4(k + add[i])
+           for i, k in enumerate(out)]
+    return out, any(s != 1.0 for s in scale) or any(add)
 
 
 def _run(container: dict) -> dict:
@@ -220,14 +240,9 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
         for law in SLIDING:
             m = res[(law, False)]
             _, _, mg = start_state(with_set(cont[law], gains[law], False))
-            scale, any_neg = [], False
-            for r in mg:
-                v = m.get(f"sliding_margin_{r['task']}")
-                neg = isinstance(v, float) and v < 0 and r["disturbance"] > 0
-                any_neg |= neg
-                scale.append((r["disturbance"] - v) / r["disturbance"] if neg else 1.0)
+            ks, any_neg = raise_for_run_margins(mg, gains[law]["ks"], m)
             if any_neg:
-                gains[law] = dict(gains[law], ks=sliding_floor(mg, gains[law]["ks"], scale))
+                gains[law] = dict(gains[law], ks=ks)
                 redo += [(law, False), (law, True)]
         if not redo:
             break

@@ -187,3 +187,21 @@ def test_write_gain_set_replaces_only_its_block(tmp_path):
     import yaml
 
     assert yaml.safe_load(new)["gain_sets"]["uvms"]["kd"] == [[1, 2], 10000]
+
+
+def test_run_margin_correction():
+    """A task the disturbance reaches at the start (D = 4) with run margin -2 gets its floor
+    x (4 + 2) / 4; one inactive at the start (D = 0) with margin -1 gets 1.25 added."""
+    from benchmarks.plant_gains import MARGIN, raise_for_run_margins
+
+    margins = [{"task": "ee", "Jf": np.array([4.0, 1.0]), "disturbance": 4.0},
+               {"task": "j", "Jf": np.array([0.0]), "disturbance": 0.0},
+               {"task": "k", "Jf": np.array([0.0]), "disturbance": 0.0}]
+    ks, raised = raise_for_run_margins(margins, [[5.0, 5.0], 0.5, 0.7],
+                                       {"sliding_margin_ee": -2.0, "sliding_margin_j": -1.0,
+                                        "sliding_margin_k": 0.3})
+    assert raised
+    assert ks[0] == [pytest.approx((1 + MARGIN) * 4.0 * 1.5), 5.0]
+    assert ks[1] == pytest.approx(0.5 + (1 + MARGIN) * 1.0) and ks[2] == 0.7
+    assert raise_for_run_margins(margins, [[5.0, 5.0], 0.5, 0.7], {}) == \
+        ([[5.0, 5.0], 0.5, 0.7], False)
