@@ -152,8 +152,9 @@ def test_saturation_onsets_and_cause():
     on = saturation_onsets(t, u, np.array([-1.0, -10.0]), np.array([1.0, 10.0]), ["a", "b"])
     assert [(r["actuator"], r["limit"]) for r in on] == [("b", "upper")]
     assert on[0]["t"] == pytest.approx(2.3) and on[0]["fraction_after"] == 1.0
-    cause = loss_cause({"pos_mean_cm": 30.0, "initial_pos_cm": 17.0}, on)
-    assert "b at its upper limit from t=2.3 s" in cause
+    e = np.where(t < 2.2, 0.17 - 0.05 * t, 0.06 + 0.2 * (t - 2.2))  # min at t = 2.2 s
+    cause = loss_cause({"pos_mean_cm": 30.0, "initial_pos_cm": 17.0}, on, t, e)
+    assert "growing from t=2.2 s" in cause and "b at its upper limit from t=2.3 s" in cause
     assert loss_cause({"pos_mean_cm": 3.0, "initial_pos_cm": 17.0}, on) is None
     assert "not saturation" in loss_cause({"pos_mean_cm": 30.0, "initial_pos_cm": 17.0}, [])
 

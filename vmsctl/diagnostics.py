@@ -106,23 +106,33 @@ def saturation_onsets(t: np.ndarray, u: np.ndarray, lo: np.ndarray, hi: np.ndarr
     return out
 
 
-def loss_cause(metrics: dict, onsets: list[dict]) -> str | None:
+def loss_cause(metrics: dict, onsets: list[dict], t: np.ndarray | None = None,
+               ee_pos: np.ndarray | None = None) -> str | None:
     """Why a run that ends above its initial error lost control, from its diagnostics (None
-    for a run that did not): the first sustained saturations (:func:`saturation_onsets`) if
-    any precede the end, else that no actuator was held at a limit."""
+    for a run that did not). The error's growth starts at its minimum over the run, t_min
+    (from ``t``, ``ee_pos``; the end of the run without them); the cause named is every
+    sustained saturation (:func:`saturation_onsets`) that begins in [t_min - 1 s,
+    t_min + 0.5 s] and keeps its actuator at a limit at least half of the rest of the run;
+    else those holding at least half the rest wherever they begin; else that no actuator was
+    held at a limit (not a saturation)."""
     ss, p0 = metrics.get("pos_mean_cm"), metrics.get("initial_pos_cm")
     if not (isinstance(ss, float) and isinstance(p0, float) and math.isfinite(ss)
             and p0 > 0 and ss > p0):
         return None
-    head = f"ee position error grew ({ss:.3g} cm in the steady state > {p0:.3g} cm initial)"
-    if not onsets:
-        return f"{head}; no actuator held at a limit >= {SUSTAINED_S:g} s: not saturation"
-    first = onsets[0]
-    near = [r for r in onsets if r["t"] - first["t"] <= 0.5]
-    parts = [f"{r['actuator']} at its {r['limit']} limit from t={r['t']:.3g} s for "
-             f"{r['duration']:.3g} s ({100 * r['fraction_after']:.0f} % of the run after)"
-             for r in near]
-    return f"{head}; first sustained saturation: " + "; ".join(parts)
+    t_min = math.inf
+    if t is not None and ee_pos is not None and len(ee_pos) and np.any(np.isfinite(ee_pos)):
+        t_min = float(t[int(np.nanargmin(ee_pos))])
+    head = f"ee position error grew ({ss:.3g} cm in the steady state > {p0:.3g} cm initial"
+    head += f", growing from t={t_min:.3g} s)" if math.isfinite(t_min) else ")"
+    held = [r for r in onsets if r["fraction_after"] >= 0.5]
+    near = [r for r in held if t_min - 1.0 <= r["t"] <= t_min + 0.5]
+    pick = near or held
+    if not pick:
+        return f"{head}; no actuator held at a limit >= {SUSTAINED_S:g} s for half the rest " \
+               "of the run: not saturation"
+    parts = [f"{r['actuator']} at its {r['limit']} limit from t={r['t']:.3g} s "
+             f"({100 * r['fraction_after']:.0f} % of the run after)" for r in pick[:4]]
+    return f"{head}; sustained saturation: " + "; ".join(parts)
 
 
 def _fmt(x: float) -> str:

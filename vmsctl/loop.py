@@ -78,7 +78,7 @@ class RunResult:
         return self.series.frame
 
 
-def _saturation_metrics(metrics: dict, t, u, plant) -> None:
+def _saturation_metrics(metrics: dict, t, u, ee_pos, plant) -> None:
     """``saturation_onsets`` (vmsctl.diagnostics.saturation_onsets, at most 8) and, for a run
     whose error grew, ``cause`` (vmsctl.diagnostics.loss_cause) into ``metrics``."""
     from .diagnostics import loss_cause, saturation_onsets
@@ -89,7 +89,7 @@ def _saturation_metrics(metrics: dict, t, u, plant) -> None:
     lo, hi = plant.ctrl_limits()
     onsets = saturation_onsets(t, u, lo, hi, names)
     metrics["saturation_onsets"] = onsets[:8]
-    cause = loss_cause(metrics, onsets)
+    cause = loss_cause(metrics, onsets, t, ee_pos)
     if cause is not None:
         metrics["cause"] = cause
 
@@ -348,7 +348,7 @@ class _ClosedLoop:
         )
         if k_done:
             metrics["initial_pos_cm"] = float(ee_pos[0] * 100)
-        _saturation_metrics(metrics, t_arr[:k_done], u_arr[:k_done], plant)
+        _saturation_metrics(metrics, t_arr[:k_done], u_arr[:k_done], ee_pos[:k_done], plant)
         if diag is not None:
             metrics.update(diag.metrics())
         ctrl_period = dt * exp.hold
