@@ -21,11 +21,11 @@ gain_sets:
     kp: 2.883
     kd: 374.1
     ks: 0.0
-  uvms:  # benchmarks.plant_gains plant=uvms scenario=uvms_short (benchmarks/plant_gains/uvms.json): verdict pending
+  uvms:  # benchmarks.plant_gains plant=uvms scenario=uvms_short (benchmarks/plant_gains/uvms.json): feasible
     kp: 1.2
     kd: [[424, 205, 260, 2.19, 91.3, 23], [1010, 991, 1270, 200, 471, 451], 0.83, 2.91, 1.1, 0.549]
     ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0]
-  space:  # benchmarks.plant_gains plant=space scenario=space_short (benchmarks/plant_gains/space.json): verdict pending
+  space:  # benchmarks.plant_gains plant=space scenario=space_short (benchmarks/plant_gains/space.json): feasible
     kp: 1.2
     kd: [[9200, 7130, 6960, 65.8, 4220, 3530], [259000, 260000, 261000, 14.4, 53.3, 3.84], 190000, 73100, 4320, 677000, 229, 16.4]
     ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0, 0, 0]
