@@ -206,3 +206,15 @@ def test_run_margin_correction():
     assert ks[1] == pytest.approx(0.5 + (1 + MARGIN) * 1.0) and ks[2] == 0.7
     assert raise_for_run_margins(margins, [[5.0, 5.0], 0.5, 0.7], {}) == \
         ([[5.0, 5.0], 0.5, 0.7], False)
+
+
+def test_joints_at_limit():
+    """A UVMS joint set to its range's upper end is reported; the keyframe's are not."""
+    from vmsctl.loop import joints_at_limit
+
+    p = Plant.load(ROOT / "mjcf" / "uvms" / "uvms.xml", "ee", "base", "work")
+    d = p.make_data()
+    assert joints_at_limit(p, d) == []
+    j = p.hinge_joints[-1]
+    d.qpos[p.model.jnt_qposadr[j]] = p.model.jnt_range[j][1]
+    assert joints_at_limit(p, d) == [p.names["joints"][-1]]

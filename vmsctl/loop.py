@@ -78,6 +78,25 @@ class RunResult:
         return self.series.frame
 
 
+#: rad: a joint this close to a limit of its range counts as at the limit (joints_at_limit)
+JOINT_LIMIT_TOL = 1e-3
+
+
+def joints_at_limit(plant, data, tol: float = JOINT_LIMIT_TOL) -> list[str]:
+    """The hinge joints of ``plant`` within ``tol`` rad of (or past) a limit of their range
+    at the state ``data`` (limited joints only): at the run's end, the joints a law left
+    pinned at a limit in the steady state."""
+    m = plant.model
+    out = []
+    for j, name in zip(plant.hinge_joints, plant.names["joints"], strict=True):
+        if m.jnt_limited[j]:
+            q = float(data.qpos[m.jnt_qposadr[j]])
+            lo, hi = m.jnt_range[j]
+            if q <= lo + tol or q >= hi - tol:
+                out.append(name)
+    return out
+
+
 def _saturation_metrics(metrics: dict, t, u, ee_pos, plant) -> None:
     """``saturation_onsets`` (vmsctl.diagnostics.saturation_onsets, at most 8) and, for a run
     whose error grew, ``cause`` (vmsctl.diagnostics.loss_cause) into ``metrics``."""
@@ -349,6 +368,7 @@ class _ClosedLoop:
         if k_done:
             metrics["initial_pos_cm"] = float(ee_pos[0] * 100)
         _saturation_metrics(metrics, t_arr[:k_done], u_arr[:k_done], ee_pos[:k_done], plant)
+        metrics["joints_at_limit"] = joints_at_limit(plant, d)  # at the run's end
         if diag is not None:
             metrics.update(diag.metrics())
         ctrl_period = dt * exp.hold
