@@ -11,7 +11,9 @@ the paper's values (Section 6), the AIAUV's set. ``tuned`` is the plant's tuned 
 a ``benchmarks.tune`` study on that plant under the paper's fairness criterion (energy and
 saturation budgets relative to (12) with the plant's gains), with provenance in
 ``benchmarks/tuned/<plant>-<law>/best.yaml``. The UVMS and the space plant have their own sets
-(``uvms``, ``space``: the lambda_rate procedure of :mod:`benchmarks.doctor`); users add their own
+(``uvms``, ``space``: ``python -m benchmarks.plant_gains plant=NAME``, the lambda_rate procedure
+of :mod:`benchmarks.doctor` with K'_s raised to the sliding condition, docs/disturbances-and-gains.md);
+users add their own
 under ``controller.gain_sets``.
 """
 
