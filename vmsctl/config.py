@@ -12,9 +12,8 @@ a ``benchmarks.tune`` study on that plant under the paper's fairness criterion (
 saturation budgets relative to (12) with the plant's gains), with provenance in
 ``benchmarks/tuned/<plant>-<law>/best.yaml``. The UVMS and the space plant have their own sets
 (``uvms``, ``space``: ``python -m benchmarks.plant_gains plant=NAME``, the lambda_rate procedure
-of :mod:`benchmarks.doctor` with K'_s raised to the sliding condition, docs/disturbances-and-gains.md);
-users add their own
-under ``controller.gain_sets``.
+of :mod:`benchmarks.doctor` with K'_s raised to the sliding condition;
+docs/disturbances-and-gains.md); users add their own under ``controller.gain_sets``.
 """
 
 from __future__ import annotations
