@@ -120,6 +120,9 @@ def test_plant_scenarios_size_f_to_authority(plant):
     e = Experiment(_compose(f"plant={plant}", f"scenario={plant}_short"))
     a = dof_authority(e.plant, e.data)
     np.testing.assert_allclose(e.disturbance.f, 0.1 * a, rtol=1e-12)
+    e2 = Experiment(_compose(f"plant={plant}", f"scenario={plant}_short",
+                             "disturbance.value=2"))  # a multiple of ratio x authority
+    np.testing.assert_allclose(e2.disturbance.f, 0.2 * a, rtol=1e-12)
     e = Experiment(_compose(f"plant={plant}", f"scenario={plant}_short",
                             "disturbance.scale=absolute"))
     assert e.disturbance.f.tolist() == [1.0] * e.plant.nv

@@ -25,8 +25,10 @@ alone has authority 0; an unbounded LP (an unlimited actuator in the way) is ref
 
 ``disturbance.scale=authority`` sets the level of f (the constant value, the step's and
 sinusoid's amplitude, the noise's and waves' standard deviation) to
-f_i = ``disturbance.ratio`` x a_i; ``disturbance.ratio`` defaults to 0.1, the paper's f = 1 N m
-against its 10 N m joints. ``scale=absolute`` (the default) keeps ``disturbance.value``.
+f_i = ``disturbance.value`` x ``disturbance.ratio`` x a_i, ``value`` then a dimensionless
+multiple (1 in every shipped disturbance: f_i = ratio x a_i); ``disturbance.ratio`` defaults to
+0.1, the paper's f = 1 N m against its 10 N m joints. ``scale=absolute`` (the default) keeps
+``disturbance.value`` in N and N m.
 """
 
 from __future__ import annotations
@@ -127,11 +129,23 @@ def check_ratio(ratio, nv: int) -> np.ndarray:
 
 
 def disturbance_level(plant: Plant, data: mujoco.MjData, scale: str, value, ratio):
-    """The level the disturbance is built with: ``value`` as given (``scale=absolute``) or
-    ratio x authority per DoF (``scale=authority``)."""
+    """The level the disturbance is built with: ``value`` as given (``scale=absolute``, N and
+    N m) or value x ratio x authority per DoF (``scale=authority``: ``value`` is then a
+    dimensionless multiple, 1 in every shipped disturbance, so a sweep of
+    ``disturbance.value`` scales the plant-sized f instead of being ignored)."""
     if scale == "absolute":
         return value
     if scale != "authority":
         raise ConfigError("disturbance.scale", scale, f"one of {list(SCALES)}")
     r = check_ratio(ratio, plant.nv)
-    return (r * dof_authority(plant, data)).tolist()
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        v = np.full(0, np.nan)
+    if v.ndim == 0:
+        v = np.full(plant.nv, float(v))
+    if v.shape != (plant.nv,) or not np.all(np.isfinite(v)):
+        raise ConfigError("disturbance.value", value, f"a finite scalar or a list of "
+                          f"{plant.nv} numbers (with disturbance.scale=authority: multiples "
+                          "of disturbance.ratio x authority)")
+    return (v * r * dof_authority(plant, data)).tolist()
