@@ -335,12 +335,21 @@ def test_plant_gain_sets_are_the_procedure_output(plant):
         e = Experiment(c)
         x, _, _ = e.controller.law_inputs(e.data, 0.0)
         g = lambda_rate_gains(e, x, law)
-        if law == "smc":  # benchmarks.plant_gains step 2: K'_s raised to the sliding floor
-            from benchmarks import plant_gains as pg
-
-            _, _, mg = pg.start_state(pg.with_set(c, g, False))
-            g = dict(g, ks=pg.sliding_floor(mg, g["ks"]))
         assert c["controller"]["kp"] == g["kp"]
-        for key in ("kd", "ks"):
-            for a, b in zip(c["controller"][key], g[key], strict=True):
+        for a, b in zip(c["controller"]["kd"], g["kd"], strict=True):
+            np.testing.assert_allclose(a, b, rtol=1e-9)
+        if law != "smc":
+            for a, b in zip(c["controller"]["ks"], g["ks"], strict=True):
                 np.testing.assert_allclose(a, b, rtol=1e-9)
+            continue
+        # benchmarks.plant_gains step 2: K'_s at least the sliding floor at the start (a task
+        # inactive there may be raised further by the run correction), as the record says
+        import json
+
+        from benchmarks import plant_gains as pg
+
+        rec = json.loads((ROOT / "benchmarks" / "plant_gains" / f"{plant}.json").read_text())
+        assert rec["laws"]["smc"]["gains"]["ks"] == c["controller"]["ks"]
+        _, _, mg = pg.start_state(pg.with_set(c, g, False))
+        for a, b in zip(c["controller"]["ks"], pg.sliding_floor(mg, g["ks"]), strict=True):
+            assert np.all(np.asarray(a) >= np.asarray(b) * (1 - 1e-9))
