@@ -300,7 +300,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except Exception as exc:  # Hydra's composition errors (unknown group or key)
         if type(exc).__module__.startswith(("hydra", "omegaconf")):
-            print(f"vmsctl: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+            from benchmarks.run import describe_hydra_error
+
+            print(f"vmsctl: error: {describe_hydra_error(exc, a.overrides)}", file=sys.stderr)
             return 2
         raise
     rec["provenance"] = {"git": provenance.git_info(), "versions": provenance.versions()}
