@@ -338,6 +338,13 @@ def report(exp) -> tuple[str, list[str]]:
             todo.append(f"the disturbance on {name(mujoco.mjtObj.mjOBJ_ACTUATOR, a)} "
                         f"({f[dof]:.3g} N m) exceeds its torque limit "
                         f"{min(abs(lo[a]), abs(hi[a])):g}: no law can reject it there")
+    from benchmarks.plant_gains import recorded_verdict
+
+    verdict = recorded_verdict(c.plant.name, c.controller.name) \
+        if c.controller.gain_set == c.plant.name else None
+    if verdict is not None:
+        w(f"gain set {c.controller.gain_set!r} of {c.controller.name} (benchmarks.plant_gains, "
+          f"benchmarks/plant_gains/{c.plant.name}.json): {verdict}")
     w("gains of the lambda_rate procedure (benchmarks.doctor.lambda_rate_gains) for this plant:")
     for law in PAPER_GAINS:
         g = lambda_rate_gains(exp, x, law)

@@ -52,7 +52,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["MARGIN", "SATURATION_FLOOR", "LAWS", "start_gains", "start_state", "with_set",
-           "sliding_floor", "raise_for_run_margins", "judge",
+           "sliding_floor", "raise_for_run_margins", "judge", "recorded_verdict",
            "write_gain_set", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -129,6 +129,16 @@ def raise_for_run_margins(margins: list[dict], ks: list, metrics: dict) -> tuple
     out = [[_r4(a + add[i]) for a in k] if isinstance(k, list) else _r4(k + add[i])
            for i, k in enumerate(out)]
     return out, any(s != 1.0 for s in scale) or any(add)
+
+
+def recorded_verdict(plant: str, law: str, out_dir: Path = OUT_DIR) -> str | None:
+    """The verdict the procedure recorded for ``law`` on ``plant``
+    (``benchmarks/plant_gains/<plant>.json``), or None where there is no record."""
+    try:
+        rec = json.loads((Path(out_dir) / f"{plant}.json").read_text())
+        return str(rec["laws"][law]["verdict"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def _run(container: dict) -> dict:

@@ -221,3 +221,16 @@ def test_joints_at_limit():
     j = p.hinge_joints[-1]
     d.qpos[p.model.jnt_qposadr[j]] = p.model.jnt_range[j][1]
     assert joints_at_limit(p, d) == [p.names["joints"][-1]]
+
+
+def test_recorded_verdicts():
+    """Every law of both plant records has a verdict that starts with feasible / infeasible
+    and gives its reasons; the reference (12) is feasible by construction of the budget."""
+    from benchmarks.plant_gains import LAWS, recorded_verdict
+
+    for plant in ("uvms", "space"):
+        for law in LAWS:
+            v = recorded_verdict(plant, law)
+            assert v == "feasible" or v.startswith("infeasible: "), (plant, law, v)
+        assert recorded_verdict(plant, "standard") == "feasible"
+    assert recorded_verdict("nosuch", "smc") is None
