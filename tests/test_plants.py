@@ -278,10 +278,12 @@ def test_doctor_on_a_model_with_other_site_names(capsys):
 
 
 def test_doctor_on_the_uvms_names_what_cannot_hold(capsys):
-    """With the paper's gains the doctor predicts the RK4 problem and the sliding-condition
-    violation, and that f = 1 N m exceeds the wrist's 0.6 N m."""
+    """With the paper's gains and the paper's absolute f = 1 (the uvms scenario sizes f to the
+    authority since issue 26: disturbance.scale=absolute gives f = 1 back) the doctor predicts
+    the RK4 problem and the sliding-condition violation, and that f = 1 N m exceeds the
+    wrist's 0.6 N m (1.67 of its authority)."""
     r = _doctor(capsys, "plant=uvms", "scenario=uvms", "controller=csma",
-                "controller.gain_set=paper")
+                "controller.gain_set=paper", "disturbance.scale=absolute")
     assert r.returncode == 0, r.stderr[-2000:]
     out = r.stdout
     assert "B(q) at the start: rank 10 of 10, condition number 8.364" in out
@@ -289,6 +291,7 @@ def test_doctor_on_the_uvms_names_what_cannot_hold(capsys):
     assert "task ee_pose: rate 2.46e+04 1/s > 2785 1/s" in out and "divergence" in out
     assert "task ee_pose: sliding condition violated" in out
     assert "the disturbance on motor_B (1 N m) exceeds its torque limit 0.6" in out
+    assert "the disturbance on B (1) is 1.67 of its authority 0.6 (> 0.5)" in out
 
 
 def test_doctor_refuses_a_bad_model(tmp_path, capsys):
