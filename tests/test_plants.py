@@ -280,10 +280,12 @@ def test_doctor_on_a_model_with_other_site_names(capsys):
 
 
 def test_doctor_on_the_uvms_names_what_cannot_hold(capsys):
-    """With the paper's gains the doctor predicts the RK4 problem and the sliding-condition
-    violation, and that f = 1 N m exceeds the wrist's 0.6 N m."""
+    """With the paper's gains and the paper's absolute f = 1 (the uvms scenario sizes f to the
+    authority since issue 26: disturbance.scale=absolute gives f = 1 back) the doctor predicts
+    the RK4 problem and the sliding-condition violation, and that f = 1 N m exceeds the
+    wrist's 0.6 N m (1.67 of its authority)."""
     r = _doctor(capsys, "plant=uvms", "scenario=uvms", "controller=csma",
-                "controller.gain_set=paper")
+                "controller.gain_set=paper", "disturbance.scale=absolute")
     assert r.returncode == 0, r.stderr[-2000:]
     out = r.stdout
     assert "B(q) at the start: rank 10 of 10, condition number 8.364" in out
@@ -291,6 +293,7 @@ def test_doctor_on_the_uvms_names_what_cannot_hold(capsys):
     assert "task ee_pose: rate 2.46e+04 1/s > 2785 1/s" in out and "divergence" in out
     assert "task ee_pose: sliding condition violated" in out
     assert "the disturbance on motor_B (1 N m) exceeds its torque limit 0.6" in out
+    assert "the disturbance on B (1) is 1.67 of its authority 0.6 (> 0.5)" in out
 
 
 def test_doctor_refuses_a_bad_model(tmp_path, capsys):
@@ -326,7 +329,8 @@ def test_aiauv_keeps_the_paper_gain_set():
 
 @pytest.mark.parametrize("plant", ["uvms", "space"])
 def test_plant_gain_sets_are_the_procedure_output(plant):
-    """conf/controller/*.yaml's `uvms` / `space` sets equal lambda_rate_gains at the start."""
+    """conf/controller/*.yaml's `uvms` / `space` sets are benchmarks.plant_gains' output:
+    lambda_rate_gains at the start, SMC's K'_s raised to (1 + MARGIN) |Jbar^+T f|."""
     from benchmarks.doctor import lambda_rate_gains
     from vmsctl.simulate import Experiment
 
@@ -337,6 +341,20 @@ def test_plant_gain_sets_are_the_procedure_output(plant):
         x, _, _ = e.controller.law_inputs(e.data, 0.0)
         g = lambda_rate_gains(e, x, law)
         assert c["controller"]["kp"] == g["kp"]
-        for key in ("kd", "ks"):
-            for a, b in zip(c["controller"][key], g[key], strict=True):
+        for a, b in zip(c["controller"]["kd"], g["kd"], strict=True):
+            np.testing.assert_allclose(a, b, rtol=1e-9)
+        if law != "smc":
+            for a, b in zip(c["controller"]["ks"], g["ks"], strict=True):
                 np.testing.assert_allclose(a, b, rtol=1e-9)
+            continue
+        # benchmarks.plant_gains step 2: K'_s at least the sliding floor at the start (a task
+        # inactive there may be raised further by the run correction), as the record says
+        import json
+
+        from benchmarks import plant_gains as pg
+
+        rec = json.loads((ROOT / "benchmarks" / "plant_gains" / f"{plant}.json").read_text())
+        assert rec["laws"]["smc"]["gains"]["ks"] == c["controller"]["ks"]
+        _, _, mg = pg.start_state(pg.with_set(c, g, False))
+        for a, b in zip(c["controller"]["ks"], pg.sliding_floor(mg, g["ks"]), strict=True):
+            assert np.all(np.asarray(a) >= np.asarray(b) * (1 - 1e-9))

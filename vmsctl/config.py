@@ -11,8 +11,9 @@ the paper's values (Section 6), the AIAUV's set. ``tuned`` is the plant's tuned 
 a ``benchmarks.tune`` study on that plant under the paper's fairness criterion (energy and
 saturation budgets relative to (12) with the plant's gains), with provenance in
 ``benchmarks/tuned/<plant>-<law>/best.yaml``. The UVMS and the space plant have their own sets
-(``uvms``, ``space``: the lambda_rate procedure of :mod:`benchmarks.doctor`); users add their own
-under ``controller.gain_sets``.
+(``uvms``, ``space``: ``python -m benchmarks.plant_gains plant=NAME``, the lambda_rate procedure
+of :mod:`benchmarks.doctor` with K'_s raised to the sliding condition;
+docs/disturbances-and-gains.md); users add their own under ``controller.gain_sets``.
 """
 
 from __future__ import annotations
@@ -94,6 +95,11 @@ class DisturbanceConf:
     gamma: float = 3.3  # waves (JONSWAP peak enhancement; 1: Pierson-Moskowitz)
     current_std: float = 0.05  # m/s, current_field
     current_period: float = 60.0  # s, current_field
+    # how the level is given (vmsctl.authority): absolute (`value`, N / N m) | authority
+    # (f_i = ratio x the authority of DoF i: its motor limit, the thrusters' LP maximum);
+    # conf/disturbance/*.yaml take it from scenario.disturbance_scale
+    scale: str = "absolute"
+    ratio: Any = 0.1  # scale=authority: f_i / authority_i (scalar or list of nv), >= 0
 
 
 @dataclass
@@ -117,6 +123,9 @@ class ScenarioConf:
     ee_period: float = 10.0  # s
     tasks: list[str] = field(default_factory=lambda: ["ee_pose", "base_pose", "joints"])
     allow_underdetermined: bool = False  # allow m < d (Assumption 4 off)
+    # the disturbance.scale this scenario sizes f with (absolute: the paper's f = 1; the
+    # UVMS and space scenarios: authority, vmsctl.authority)
+    disturbance_scale: str = "absolute"
 
 
 @dataclass
