@@ -7,44 +7,18 @@ Importing this package registers the structured-config schemas in Hydra's Config
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from hydra.core.config_store import ConfigStore
 
-from vmsctl.config import (
-    ControllerConf,
-    DisturbanceConf,
-    ExperimentConf,
-    ModelErrorConf,
-    PlantConf,
-    ScenarioConf,
-    SensingConf,
-    SimConf,
-)
+from vmsctl.compose import CONF_DIR, GROUP_SCHEMAS, register_schemas
 
 __all__ = ["CONF_DIR", "GROUP_SCHEMAS", "register_configs"]
 
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
-
-#: group -> schema dataclass; each group's yaml files start with ``defaults: [schema_<group>]``.
-GROUP_SCHEMAS = {
-    "controller": ControllerConf,
-    "model_error": ModelErrorConf,
-    "disturbance": DisturbanceConf,
-    "scenario": ScenarioConf,
-    "sim": SimConf,
-    "plant": PlantConf,
-    "sensing": SensingConf,
-}
-
 
 def register_configs() -> None:
-    """Store ``config_schema`` (:class:`vmsctl.config.ExperimentConf`, the schema of
-    ``config.yaml``) and ``<group>/schema_<group>`` (each group's schema). Idempotent."""
+    """Store the schemas (:func:`vmsctl.compose.register_schemas`: ``config_schema``, the schema
+    of ``config.yaml``, and ``<group>/schema_<group>``) and the launcher defaults. Idempotent."""
+    register_schemas()
     cs = ConfigStore.instance()
-    cs.store(name="config_schema", node=ExperimentConf, provider="vmsctl")
-    for group, node in GROUP_SCHEMAS.items():
-        cs.store(group=group, name=f"schema_{group}", node=node, provider="vmsctl")
     _joblib_two_jobs(cs)
     _submitit_slurm_squeue(cs)
 

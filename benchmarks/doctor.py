@@ -304,6 +304,7 @@ def main(argv: list[str] | None = None) -> int:
         describe_hydra_error,
         error_message,
     )
+    from vmsctl import user_laws
     from vmsctl.errors import VmsctlError
 
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -312,6 +313,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from hydra.errors import MissingConfigException
 
+    try:
+        user_laws.prepare(argv)  # +controller.module=..., entry points: controller=<law>
+    except VmsctlError as exc:
+        print(f"vmsctl: error: {error_message(exc)}", file=sys.stderr)
+        return 2
     try:
         with initialize_config_dir(str(benchmarks.CONF_DIR), version_base="1.3"):
             cfg = compose("config", overrides=[*argv, "quiet=true"])

@@ -51,307 +51,61 @@ sweep. Switch it off with the override ``+resume=false`` or the environment vari
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
 import json
 import math
 import os
 import sys
-import tempfile
 import time
 import traceback
-import typing
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
-from hydra.errors import (
-    ConfigCompositionException,
-    MissingConfigException,
-    OverrideParseException,
-    SearchPathException,
-)
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
 
 import benchmarks  # registers the config schemas
 from benchmarks._hydra_fast import compose_once, exit_now
-from vmsctl import provenance
-from vmsctl.config import ExperimentConf
+from vmsctl import provenance, user_laws
+from vmsctl.compose import COMPOSE_ERRORS as _COMPOSE_ERRORS
+from vmsctl.compose import BuildError as _BuildError
+from vmsctl.compose import (
+    build_experiment,
+    describe_hydra_error,
+    error_message,
+)
+from vmsctl.compose import one_line as _one_line  # noqa: F401 - benchmarks' modules use it
+from vmsctl.compose import resolve_config as _resolve
+from vmsctl.compose import schema_config as _schema  # noqa: F401 - tests use it
+from vmsctl.compose import validate_container as _validate  # noqa: F401 - benchmarks.tune
 from vmsctl.errors import ConfigError, VmsctlError
+from vmsctl.jobfiles import METRIC_KEYS, finish_metrics, write_atomic, write_json_atomic
+from vmsctl.jobfiles import RESULT_FILES as _RESULT_FILES  # noqa: F401
+from vmsctl.jobfiles import failed_metrics as _failed_metrics
+from vmsctl.jobfiles import remove_stale_temporaries as _remove_stale_temporaries
+from vmsctl.jobfiles import write_frames as _write_frames
+from vmsctl.jobfiles import write_timeseries as _write_timeseries
 
 __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRIC_KEYS",
            "RESUME_STATUSES", "NO_RESUME_ENV", "existing_result", "describe_hydra_error",
            "build_experiment", "error_message", "summary_line", "code_identity",
            "warning_lines"]
 
-#: The keys SPEC §6 guarantees in every metrics.json (``provenance`` is added on top).
-METRIC_KEYS = ("controller", "status", "pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean",
-               "ori_max", "ori_std", "energy_thrusters", "energy_joints")
 #: statuses of a result that resume re-uses (``failed`` jobs run again)
 RESUME_STATUSES = ("ok", "diverged")
 #: ``VMSCTL_NO_RESUME=1`` (or true/yes/on) re-runs every job, like ``+resume=false``
 NO_RESUME_ENV = "VMSCTL_NO_RESUME"
 #: set by :func:`cli` where it sets HYDRA_FULL_ERROR=1 itself (the user did not ask for it)
 _IMPLIED_FULL_ERROR = "_VMSCTL_IMPLIED_HYDRA_FULL_ERROR"
-_RESULT_FILES = ("metrics.json", "timeseries.csv.gz", "frames.npz")
-
-
-# ---------------------------------------------------------------------------- files
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-_FILE_MODE = 0o666 & ~_umask()  # what open() would give; mkstemp's own is 0o600
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same dir and ``os.replace``.
-
-    An existing ``path`` stays intact until the new content is complete and on disk; a write
-    that fails removes its temporary file (one killed by SIGKILL leaves a ``.NAME.*.tmp``,
-    removed by the next job in that dir)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.fchmod(fd, _FILE_MODE)
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def write_json_atomic(path: Path, obj: dict) -> None:
-    text = json.dumps(provenance._jsonable(obj), indent=2, allow_nan=False) + "\n"
-    write_atomic(path, text.encode("utf-8"))
-
-
-def _write_timeseries(path: Path, series) -> None:
-    """``timeseries.csv.gz``: ``series`` (a :class:`vmsctl.timeseries.TimeSeries`, or a
-    DataFrame) as ``DataFrame.to_csv(index=False)`` text, gzip-compressed at level 1 (a 20 s
-    paper job's 2.5 MB of text: 0.03 s and 1.09 MB, against 0.15 s and 1.01 MB at level 6;
-    issue 17)."""
-    import gzip
-
-    text = series.to_csv() if hasattr(series, "rows") else series.to_csv(index=False)
-    write_atomic(path, gzip.compress(text.encode("utf-8"), compresslevel=1, mtime=0))
-
-
-def _write_frames(path: Path, frames: dict | None) -> None:
-    """``frames.npz`` of a run with ``sim.video_fps > 0`` (:mod:`vmsctl.recording`); without
-    frames, a stale file of an earlier config is removed."""
-    if frames is None:
-        path.unlink(missing_ok=True)
-        return
-    from vmsctl.recording import to_npz_bytes
-
-    write_atomic(path, to_npz_bytes(frames))
-
-
-def _remove_stale_temporaries(out_dir: Path) -> None:
-    """Temporary files of an earlier write into ``out_dir`` that was killed."""
-    for name in _RESULT_FILES:
-        for tmp in out_dir.glob(f".{name}.*.tmp"):
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
 
 
 # ---------------------------------------------------------------------------- messages
-def _one_line(text: str) -> str:
-    """``text`` on one line (MuJoCo's and OmegaConf's messages span several)."""
-    return "; ".join(part.strip() for part in str(text).splitlines() if part.strip())
-
-
 def _user_full_error() -> bool:
     """True where the user asked for full tracebacks (``HYDRA_FULL_ERROR=1``)."""
     return os.environ.get("HYDRA_FULL_ERROR") == "1" and not os.environ.get(_IMPLIED_FULL_ERROR)
 
 
-def _schema_node(dotted: str) -> type | None:
-    """The dataclass of ExperimentConf at ``dotted`` ('' is the root), or None."""
-    cls: typing.Any = ExperimentConf
-    for part in [p for p in dotted.split(".") if p]:
-        if not dataclasses.is_dataclass(cls):
-            return None
-        hints = typing.get_type_hints(cls)
-        if part not in hints:
-            return None
-        cls = hints[part]
-    return cls if dataclasses.is_dataclass(cls) else None
-
-
-def _field_type(dotted: str) -> str | None:
-    parent, _, name = dotted.rpartition(".")
-    cls = _schema_node(parent)
-    if cls is None:
-        return None
-    t = typing.get_type_hints(cls).get(name)
-    if t is None or t is typing.Any:
-        return None
-    return getattr(t, "__name__", None) or str(t)
-
-
-def _unknown_key_message(key: str, value: object) -> str:
-    parent, _, name = key.rpartition(".")
-    cls = _schema_node(parent)
-    where = parent or "the top level"
-    if cls is None:
-        keys: list[str] = []
-    else:
-        keys = [f.name for f in dataclasses.fields(cls)]
-    msg = f"ConfigError: {key}={value} is not a config key"
-    if keys:
-        msg += f": expected a key of {where} (one of {', '.join(keys)})"
-        close = difflib.get_close_matches(name, keys, n=1)
-        if close:
-            msg += f"; did you mean {parent + '.' if parent else ''}{close[0]}?"
-    if key == "resume":
-        msg += "; the resume switch is added with +resume=false (or VMSCTL_NO_RESUME=1)"
-    return msg
-
-
-def _override_value(key: str, overrides: list[str]) -> str | None:
-    for tok in reversed(overrides):
-        k, sep, v = tok.partition("=")
-        if sep and k.lstrip("+~") == key:
-            return v
-    return None
-
-
-def describe_hydra_error(exc: BaseException, overrides: list[str]) -> str:
-    """One line for an error Hydra raised while composing the config of ``overrides``."""
-    cause = exc.__cause__
-    if isinstance(exc, MissingConfigException) and exc.missing_cfg_file:
-        missing = str(exc.missing_cfg_file)
-        group, _, option = missing.rpartition("/")
-        options = [o for o in (exc.options or []) if not str(o).startswith("schema_")]
-        if group and options:
-            return (f"ConfigError: {group}={option} is invalid: expected one of "
-                    f"{', '.join(options)} (the options of config group '{group}', "
-                    f"Hydra: could not find '{missing}')")
-        return f"ConfigError: {_one_line(exc)}"
-    if isinstance(exc, OverrideParseException):
-        bad = exc.override
-        try:  # find the override that does not parse
-            from hydra.core.override_parser.overrides_parser import OverridesParser
-
-            parser = OverridesParser.create()
-            for tok in overrides:
-                if tok.startswith("-"):
-                    continue
-                try:
-                    parser.parse_override(tok)
-                except Exception:
-                    bad = tok
-                    break
-        except ImportError:  # pragma: no cover
-            pass
-        reason = _one_line(exc.message).split("; See https://")[0]
-        return (f"ConfigError: cannot parse the override {bad!r} ({reason}): expected "
-                "key=value in Hydra's override grammar "
-                "(https://hydra.cc/docs/advanced/override_grammar/basic)")
-    if isinstance(cause, OmegaConfBaseException):
-        key = str(getattr(cause, "full_key", "") or "")
-        value = _override_value(key, overrides) if key else None
-        reason = _one_line(getattr(cause, "msg", None) or str(cause)).split("; full_key")[0]
-        if isinstance(cause, (ConfigKeyError, ConfigAttributeError)) and key:
-            return _unknown_key_message(key, value)
-        if key:
-            want = _field_type(key)
-            return (f"ConfigError: {key}={value} is invalid: expected "
-                    f"{'a value of type ' + want if want else 'a value of the schema type'} "
-                    f"({reason})")
-        return f"ConfigError: {_one_line(exc)} ({reason})"
-    return f"{type(exc).__name__}: {_one_line(exc)}"
-
-
 # ---------------------------------------------------------------------------- checks
-def _schema() -> DictConfig:
-    """``OmegaConf.structured(ExperimentConf)``: the copy Hydra's ConfigStore hands out of the
-    one :func:`benchmarks.register_configs` stored as ``config_schema`` (~2 ms; converting
-    the dataclass again takes ~17 ms), else (the entry is missing or of another type) the
-    conversion itself."""
-    try:
-        from hydra.core.config_store import ConfigStore
-
-        node = ConfigStore.instance().load("config_schema.yaml").node
-        if isinstance(node, DictConfig) and OmegaConf.get_type(node) is ExperimentConf:
-            return node
-    except Exception:  # noqa: BLE001 - another Hydra layout: convert
-        pass
-    return OmegaConf.structured(ExperimentConf)
-
-
-def _validate(container: dict) -> DictConfig:
-    """Raise ConfigError for what Hydra lets through: keys added with ``+`` that the schema does
-    not know, and a law name not registered in :data:`vmsctl.laws.LAWS`. Returns the container
-    merged onto the schema (a structured config of :class:`vmsctl.config.ExperimentConf`,
-    which :func:`vmsctl.simulate.to_conf` converts without merging again)."""
-    try:
-        merged = OmegaConf.merge(_schema(), container)
-    except OmegaConfBaseException as exc:
-        key = str(getattr(exc, "full_key", None) or "config")
-        value = OmegaConf.select(OmegaConf.create(container), key, default=None)
-        if isinstance(exc, (ConfigKeyError, ConfigAttributeError)):
-            raise ConfigError(key, value, "a key of vmsctl.config.ExperimentConf",
-                              _unknown_key_message(key, value).split(": ", 1)[1]) from None
-        reason = _one_line(exc.msg or str(exc)).split("; full_key")[0]
-        raise ConfigError(key, value, f"a value of the schema vmsctl.config.ExperimentConf "
-                          f"({reason})") from None
-    from vmsctl.laws import LAWS
-
-    name = container.get("controller", {}).get("name")
-    if name not in LAWS:
-        raise ConfigError("controller.name", name, f"one of {sorted(LAWS)} (vmsctl.laws.LAWS)")
-    return merged
-
-
-def _resolves_to_none(sets: DictConfig, name: str) -> bool:
-    """Whether ``controller.gain_sets.<name>`` is null once resolved (unresolvable counts as
-    not null: the resolution below reports it)."""
-    try:
-        return OmegaConf.select(sets, name, default=None) is None
-    except OmegaConfBaseException:
-        return False
-
-
-def _resolve(cfg: DictConfig) -> dict:
-    """The resolved config as plain containers; ConfigError where it does not resolve."""
-    gain_set = OmegaConf.select(cfg, "controller.gain_set", default=None)
-    sets = OmegaConf.select(cfg, "controller.gain_sets", default=None)
-    if isinstance(sets, DictConfig) and len(sets) and gain_set not in sets:
-        raise ConfigError("controller.gain_set", gain_set,
-                          f"one of the gain sets {sorted(sets)} (controller.gain_sets)")
-    if isinstance(sets, DictConfig) and gain_set in sets and _resolves_to_none(sets, gain_set):
-        # `tuned` points at the plant's tuned set (plant.tuned_gain_set); a law with none
-        # for this plant has `tuned: null`
-        have = [k for k in sorted(sets) if not _resolves_to_none(sets, k)]
-        plant = OmegaConf.select(cfg, "plant.name", default=None)
-        tuned = OmegaConf.select(cfg, "plant.tuned_gain_set", default=None)
-        why = (f"no {tuned!r} set in its conf/controller file" if tuned is not None else
-               "plant.tuned_gain_set is null: no tuned sets for this plant")
-        raise ConfigError("controller.gain_set", gain_set,
-                          f"a gain set this law has on plant {plant!r}: one of {have} ({why}; "
-                          "benchmarks.tune makes one)")
-    try:
-        return OmegaConf.to_container(cfg, resolve=True)
-    except OmegaConfBaseException as exc:
-        key = str(getattr(exc, "full_key", None) or "config")
-        value = OmegaConf.select(cfg, key, default=None, throw_on_resolution_failure=False)
-        reason = _one_line(getattr(exc, "msg", None) or exc)
-        raise ConfigError(key, value, f"a value that resolves ({reason})") from None
-
-
 def _resume_enabled(container: dict) -> bool:
     """Pop ``resume`` (``+resume=...``) from ``container``; False also under VMSCTL_NO_RESUME."""
     flag = container.pop("resume", True)
@@ -398,39 +152,6 @@ def existing_result(out_dir: Path, config_sha256: str,
     if m.get("status") not in RESUME_STATUSES:
         return None, f"status {m.get('status')!r}"
     return m, ""
-
-
-class _BuildError(Exception):
-    """A ValueError/TypeError while building the experiment (invalid input); ``__cause__``."""
-
-
-def build_experiment(container: dict):
-    """Validate ``container`` (a resolved config, ``resume`` popped) and build its
-    :class:`vmsctl.simulate.Experiment`: every check before the first step. Raises a
-    VmsctlError on invalid input, or ``_BuildError`` (cause: the ValueError/TypeError that
-    building raised)."""
-    from vmsctl.simulate import Experiment
-
-    merged = _validate(container)
-    try:
-        return Experiment(merged)
-    except VmsctlError:
-        raise
-    except (ValueError, TypeError) as exc:
-        raise _BuildError(exc) from exc
-
-
-def error_message(exc: BaseException) -> str:
-    """The one line reported for invalid input: ``<Type>: <message>``."""
-    return _one_line(f"{type(exc).__name__}: {exc}")
-
-
-def _failed_metrics(container: dict, message: str) -> dict:
-    nan = float("nan")
-    m = {k: nan for k in METRIC_KEYS}
-    m.update(controller=(container.get("controller") or {}).get("name"), status="failed",
-             message=message)
-    return m
 
 
 def _fmt(x, spec: str) -> str:
@@ -521,11 +242,8 @@ def run_job(cfg: DictConfig) -> dict:
     else:  # no series of this config: a stale one of an earlier config must not be plotted
         (out_dir / "timeseries.csv.gz").unlink(missing_ok=True)
         (out_dir / "frames.npz").unlink(missing_ok=True)
-    wall = time.perf_counter() - t0
-    metrics.setdefault("wall_time", wall)
-    metrics["overrides"] = list(hc.overrides.task)
-    metrics["output_dir"] = str(out_dir)
-    metrics["provenance"] = provenance.collect(container, container.get("seed"), wall)
+    finish_metrics(metrics, container, list(hc.overrides.task), out_dir,
+                   time.perf_counter() - t0)
     write_json_atomic(out_dir / "metrics.json", metrics)
     if exit_code != 2:
         print(summary_line(metrics, out_dir), flush=True)
@@ -566,9 +284,6 @@ def main(cfg: DictConfig) -> None:
     run_job(cfg)
 
 
-_COMPOSE_ERRORS = (ConfigCompositionException, OverrideParseException, SearchPathException)
-
-
 def cli(app=None) -> None:
     """``python -m benchmarks.run``: :func:`main` (or ``app``, another ``@hydra.main`` function
     calling :func:`run_job`) with Hydra's composition errors as one line and exit code 2.
@@ -576,8 +291,15 @@ def cli(app=None) -> None:
     Hydra prints those errors over several lines (or a traceback) and exits 1; here Hydra is
     asked to raise them (``HYDRA_FULL_ERROR=1`` for this process, marked as implied so the job
     still reports invalid input in one line), and they are printed as one line. Where the user
-    set ``HYDRA_FULL_ERROR=1``, everything is re-raised with its traceback."""
+    set ``HYDRA_FULL_ERROR=1``, everything is re-raised with its traceback. The user's law
+    modules (``+controller.module=...``, entry points) are loaded first
+    (:func:`vmsctl.user_laws.prepare`), so ``controller=<their law>`` composes."""
     app = main if app is None else app
+    try:
+        user_laws.prepare(sys.argv[1:])
+    except VmsctlError as exc:
+        print(f"vmsctl: error: {error_message(exc)}", file=sys.stderr, flush=True)
+        sys.exit(2)
     if _user_full_error():
         with compose_once(sys.argv[1:]):
             app()

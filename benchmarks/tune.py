@@ -192,6 +192,9 @@ def compose_experiment(overrides: list[str]) -> dict:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
+    from vmsctl import user_laws
+
+    user_laws.prepare(overrides)  # +controller.module=..., entry points: controller=<law>
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(benchmarks.CONF_DIR), version_base="1.3",
                                job_name="tune"):

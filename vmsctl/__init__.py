@@ -1,1 +1,100 @@
+"""vmsctl: robust hierarchical tracking control of vehicle-manipulator systems in MuJoCo
+(Dyrhaug et al. 2023), and the harness that benchmarks it.
 
+The public API, imported on first use (PEP 562 module ``__getattr__``), so ``import vmsctl``
+costs no more than reading this file; ``vmsctl.run`` loads Hydra, MuJoCo and the compiled
+kernels when it is first touched:
+
+- experiments from the command line's overrides: :func:`run`, :func:`sweep` (:mod:`vmsctl.api`),
+  every run of a results dataset: :func:`results` (:mod:`vmsctl.results`);
+- experiments from a config object: :class:`Experiment`, :func:`run_experiment`
+  (:mod:`vmsctl.simulate`), with the schema :class:`ExperimentConf` (:mod:`vmsctl.config`);
+- your own law: :class:`HierarchicalLaw`, :class:`LawInputs`, :func:`register_law`,
+  :data:`LAWS` (:mod:`vmsctl.laws`); tasks: :class:`Task`, :class:`TaskStack`
+  (:mod:`vmsctl.tasks`); plants: :func:`load_plant`, :class:`Plant`;
+- errors: :class:`VmsctlError`, :class:`ConfigError`, :class:`PlantError`,
+  :class:`TaskStackError` (:mod:`vmsctl.errors`).
+
+See docs/python-api.md.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
+
+#: public name -> the module that defines it
+_EXPORTS = {
+    "run": "vmsctl.api",
+    "sweep": "vmsctl.api",
+    "load_plant": "vmsctl.api",
+    "RunOutput": "vmsctl.api",
+    "results": "vmsctl.results",
+    "Experiment": "vmsctl.simulate",
+    "run_experiment": "vmsctl.simulate",
+    "RunResult": "vmsctl.loop",
+    "ExperimentConf": "vmsctl.config",
+    "HierarchicalLaw": "vmsctl.laws",
+    "LawInputs": "vmsctl.laws",
+    "register_law": "vmsctl.laws",
+    "LAWS": "vmsctl.laws",
+    "Task": "vmsctl.tasks",
+    "TaskStack": "vmsctl.tasks",
+    "Plant": "vmsctl.plant",
+    "VmsctlError": "vmsctl.errors",
+    "ConfigError": "vmsctl.errors",
+    "PlantError": "vmsctl.errors",
+    "TaskStackError": "vmsctl.errors",
+}
+
+__all__ = sorted(_EXPORTS)
+
+if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
+    from .api import RunOutput, load_plant, run, sweep  # noqa: F401
+    from .config import ExperimentConf  # noqa: F401
+    from .errors import ConfigError, PlantError, TaskStackError, VmsctlError  # noqa: F401
+    from .laws import LAWS, HierarchicalLaw, LawInputs, register_law  # noqa: F401
+    from .loop import RunResult  # noqa: F401
+    from .plant import Plant  # noqa: F401
+    from .results import results  # noqa: F401
+    from .simulate import Experiment, run_experiment  # noqa: F401
+    from .tasks import Task, TaskStack  # noqa: F401
+
+
+#: public names that are also submodules (``vmsctl.results`` the function, in
+#: ``vmsctl/results.py`` the module)
+_SHADOWED = frozenset(n for n, m in _EXPORTS.items() if m == f"vmsctl.{n}")
+
+
+class _Package(types.ModuleType):
+    """The package's module type: importing the submodule ``vmsctl.results`` (which binds the
+    submodule as the package's attribute ``results``) leaves ``vmsctl.results`` the function.
+    (Setting a module's ``__class__`` to a ModuleType subclass: Python reference, "Customizing
+    module attribute access".) Reach the module with ``from vmsctl.results import ...`` or
+    ``importlib.import_module("vmsctl.results")``."""
+
+    def __setattr__(self, name: str, value) -> None:
+        if name in _SHADOWED and isinstance(value, types.ModuleType):
+            self.__dict__.pop(name, None)  # resolved by __getattr__ to the function
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+def __getattr__(name: str):
+    """Import the module of a public name on first access and cache the name here."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'vmsctl' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -29,6 +29,7 @@ __all__ = [
     "PlantConf",
     "SensingConf",
     "WarningsConf",
+    "TrackingConf",
     "ExperimentConf",
 ]
 
@@ -164,6 +165,20 @@ class WarningsConf:
 
 
 @dataclass
+class TrackingConf:
+    """Where a job is logged besides its output dir (``+tracking=mlflow``:
+    :mod:`benchmarks.tracking`, docs/tracking.md). Not part of the experiment: left out of the
+    config hash (:data:`vmsctl.provenance.HASH_EXCLUDED_KEYS`)."""
+
+    backend: str | None = None  # null: no tracking; mlflow (set by +tracking=mlflow)
+    uri: str | None = None  # the tracking URI; null: sqlite:///<working dir>/mlflow.db
+    experiment: str | None = None  # null: the sweep dir (a multirun), "vmsctl" (a single run)
+    timeout_s: int = 10  # per HTTP request to a tracking server (MLFLOW_HTTP_REQUEST_TIMEOUT)
+    retries: int = 0  # HTTP retries (MLFLOW_HTTP_REQUEST_MAX_RETRIES): a down server fails fast
+    artifacts: bool = True  # log the job's files (metrics.json, time series, figures, video)
+
+
+@dataclass
 class ExperimentConf:
     controller: ControllerConf = field(default_factory=ControllerConf)
     model_error: ModelErrorConf = field(default_factory=ModelErrorConf)
@@ -173,5 +188,6 @@ class ExperimentConf:
     plant: PlantConf = field(default_factory=PlantConf)
     sensing: SensingConf = field(default_factory=SensingConf)
     warnings: WarningsConf = field(default_factory=WarningsConf)
+    tracking: TrackingConf = field(default_factory=TrackingConf)
     seed: int = 0
     quiet: bool = False

@@ -8,8 +8,9 @@ are the same experiment.
 
 The hash covers the experiment only: the top-level keys in :data:`HASH_EXCLUDED_KEYS`
 (``hydra``: Hydra's runtime settings, ``quiet``: console output, ``resume``: the harness's
-resume switch) are left out, so ``quiet=true`` or another output dir gives the same hash; the
-recorded ``config`` keeps them. ``benchmarks.run`` uses the hash to resume a sweep.
+resume switch, ``tracking``: where a job is logged, :mod:`benchmarks.tracking`) are left out,
+so ``quiet=true`` or another output dir gives the same hash; the recorded ``config`` keeps
+them. ``benchmarks.run`` uses the hash to resume a sweep.
 
 The code is identified by :func:`code_hash` (``code_sha256``: the sources a job runs, the
 files of :data:`CODE_FILES` under the project root, by relative path and content) and
@@ -31,11 +32,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["collect", "config_hash", "experiment_config", "canonical_json", "git_info", "versions",
+__all__ = ["collect", "config_hash", "experiment_config", "canonical_json", "jsonable",
+           "git_info", "versions",
            "HASH_EXCLUDED_KEYS", "CODE_FILES", "code_hash", "mjcf_hash"]
 
 #: top-level keys that do not change the experiment and are left out of :func:`config_hash`
-HASH_EXCLUDED_KEYS = ("hydra", "quiet", "resume")
+HASH_EXCLUDED_KEYS = ("hydra", "quiet", "resume", "tracking")
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
@@ -54,6 +56,10 @@ def _jsonable(x: Any) -> Any:
         return _jsonable(x.item())
     except AttributeError:
         return str(x)
+
+
+#: public name of :func:`_jsonable` (the job files' writer uses it)
+jsonable = _jsonable
 
 
 def canonical_json(obj: Any) -> str:

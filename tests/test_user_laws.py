@@ -1,0 +1,178 @@
+"""User laws at every entry point (issue 29.3): a small law package, built here with its own
+pyproject.toml and installed with pip into a folder of this test (``pip install --target``,
+put on PYTHONPATH; removed with tmp_path), declares the entry point group ``vmsctl.laws``; its
+second module registers a law on import (``+controller.module=...``). Both laws run through
+``benchmarks.run``, ``benchmarks.doctor``, ``benchmarks.tune`` and :func:`vmsctl.run`; an
+unknown law's error says how to register one."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ["scenario.duration=0.3", "scenario.transient=0.1"]
+
+PYPROJECT = """\
+[build-system]
+requires = ["setuptools>=61"]
+build-backend = "setuptools.build_meta"
+
+[project]
+name = "vmsctl-testlaws"
+version = "0.0.1"
+
+[project.entry-points."vmsctl.laws"]
+tanh_ep = "vmsctl_testlaws.laws:TanhEntryPointLaw"
+
+[tool.setuptools]
+packages = ["vmsctl_testlaws"]
+"""
+
+LAWS = '''\
+"""(13) minus K_s tanh(s / eps), declared as an entry point (registered by vmsctl)."""
+import numpy as np
+
+from vmsctl import HierarchicalLaw
+
+
+class TanhEntryPointLaw(HierarchicalLaw):
+    name = "tanh_ep"
+    equation = "(13) - K_s tanh(s/eps)"
+
+    def sliding_term(self, s):
+        return np.tanh(np.asarray(s) / self.eps)
+'''
+
+MORE = '''\
+"""A module that registers its law on import (+controller.module=vmsctl_testlaws.more)."""
+import numpy as np
+
+from vmsctl import HierarchicalLaw, register_law
+
+
+@register_law
+class CubicLaw(HierarchicalLaw):
+    name = "cubic_mod"
+    config_base = "smc"  # controller=cubic_mod takes smc's gain sets
+
+    def sliding_term(self, s):
+        return np.clip(np.asarray(s) / self.eps, -1, 1) ** 3
+'''
+
+
+@pytest.fixture(scope="module")
+def law_pkg(tmp_path_factory):
+    """The folder the package is installed into (for PYTHONPATH / sys.path)."""
+    src = tmp_path_factory.mktemp("lawpkg_src")
+    (src / "pyproject.toml").write_text(PYPROJECT)
+    pkg = src / "vmsctl_testlaws"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "laws.py").write_text(LAWS)
+    (pkg / "more.py").write_text(MORE)
+    target = tmp_path_factory.mktemp("lawpkg_site")
+    r = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                        "--no-build-isolation", "--no-index", "--target", str(target), str(src)],
+                       capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert list(target.glob("vmsctl_testlaws-*.dist-info/entry_points.txt"))
+    return target
+
+
+def _run(args, law_pkg, timeout=240):
+    env = dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg",
+               PYTHONPATH=os.pathsep.join([str(law_pkg), str(ROOT)]))
+    return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def _metrics(d: Path) -> dict:
+    return json.loads((d / "metrics.json").read_text())
+
+
+def test_entry_point_law_runs_through_benchmarks_run(law_pkg, tmp_path):
+    r = _run(["-m", "benchmarks.run", "controller=tanh_ep", *TINY, f"hydra.run.dir={tmp_path}"],
+             law_pkg)
+    assert r.returncode == 0, r.stderr[-2000:]
+    m = _metrics(tmp_path)
+    assert m["controller"] == "tanh_ep" and m["status"] == "ok"
+    assert m["provenance"]["config"]["controller"]["kp"] == 3.0  # csma's gain set (config_base)
+    assert 0 < m["pos_mean_cm"] < 50
+
+
+def test_module_law_runs_through_benchmarks_run_and_a_joblib_sweep(law_pkg, tmp_path):
+    r = _run(["-m", "benchmarks.run", "-m", "hydra/launcher=joblib", "controller=cubic_mod,csma",
+              "+controller.module=vmsctl_testlaws.more", *TINY, f"hydra.sweep.dir={tmp_path}"],
+             law_pkg)
+    assert r.returncode == 0, r.stderr[-2000:]
+    got = {(m := _metrics(tmp_path / str(i)))["controller"]: m for i in (0, 1)}
+    assert set(got) == {"cubic_mod", "csma"} and all(m["status"] == "ok" for m in got.values())
+    cfg = got["cubic_mod"]["provenance"]["config"]["controller"]
+    assert cfg["module"] == "vmsctl_testlaws.more"
+    assert cfg["gain_sets"]["tuned_aiauv"]["kd"] == 14.93  # smc's set (config_base), not csma's
+    assert got["cubic_mod"]["pos_mean_cm"] != got["csma"]["pos_mean_cm"]
+
+
+def test_user_laws_through_doctor_and_tune(law_pkg, tmp_path):
+    r = _run(["-m", "benchmarks.doctor", "controller=tanh_ep", *TINY], law_pkg)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "findings" in r.stdout
+    r = _run(["-m", "benchmarks.tune", "controller=cubic_mod",
+              "+controller.module=vmsctl_testlaws.more", *TINY, "tune.n_trials=2",
+              f"tune.dir={tmp_path / 'study'}"], law_pkg)
+    assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-2000:]
+    trials = (tmp_path / "study" / "trials.csv").read_text().splitlines()
+    assert len(trials) >= 3  # header + 2 trials
+    assert (tmp_path / "study" / "best.yaml").is_file()
+
+
+def test_unknown_law_says_how_to_register_one(law_pkg, tmp_path):
+    r = _run(["-m", "benchmarks.run", "controller=nosuch_law", *TINY,
+              f"hydra.run.dir={tmp_path}"], law_pkg)
+    assert r.returncode == 2
+    line = r.stderr.strip().splitlines()[-1]
+    assert line.startswith("vmsctl: error: ConfigError: controller=nosuch_law is invalid")
+    assert "+controller.module=MODULE" in line and "'vmsctl.laws'" in line
+    r = _run(["-m", "benchmarks.run", "+controller.module=vmsctl_testlaws.nosuch", *TINY,
+              f"hydra.run.dir={tmp_path}"], law_pkg)
+    assert r.returncode == 2
+    assert "ConfigError: controller.module='vmsctl_testlaws.nosuch' is invalid" in r.stderr
+
+
+def test_user_laws_through_vmsctl_run(law_pkg, monkeypatch):
+    import vmsctl
+
+    monkeypatch.syspath_prepend(str(law_pkg))
+    r = vmsctl.run("controller=tanh_ep", *TINY)
+    assert r.metrics["controller"] == "tanh_ep" and r.status == "ok"
+    r2 = vmsctl.run("controller=cubic_mod", "+controller.module=vmsctl_testlaws.more", *TINY)
+    assert r2.metrics["controller"] == "cubic_mod" and r2.status == "ok"
+    assert r2.config.controller.module == "vmsctl_testlaws.more"
+    with pytest.raises(vmsctl.ConfigError, match=r"\+controller\.module=MODULE") as e:
+        vmsctl.run("controller.name=nosuch_law", *TINY)
+    assert e.value.key == "controller.name"
+
+
+def test_a_broken_entry_point_warns_and_the_others_load(tmp_path, capsys, monkeypatch):
+    """A package whose entry point does not import is reported (stderr, entry_point_errors),
+    never silently dropped."""
+    from vmsctl import user_laws
+
+    dist = tmp_path / "broken_laws-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-laws\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text(textwrap.dedent("""\
+        [vmsctl.laws]
+        broken = broken_laws_nowhere:Law
+        """))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    user_laws.load_entry_points()
+    assert any("broken_laws_nowhere" in e for e in user_laws.entry_point_errors())
+    assert "could not load entry point broken" in capsys.readouterr().err
