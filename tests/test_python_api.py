@@ -72,10 +72,10 @@ def test_run_gives_what_the_command_line_gives(tmp_path):
                                  ["scenario.duration=-1"]])
 def test_run_errors_are_the_command_lines_lines(bad, tmp_path):
     with pytest.raises(vmsctl.ConfigError) as e:
-        vmsctl.run(*bad, *TINY)
+        vmsctl.run(*TINY, *bad)
     key = bad[0].split("=", 1)[0]
     assert e.value.key in (key, key.split(".")[0])
-    cli = _cli([*bad, *TINY, f"hydra.run.dir={tmp_path}"])
+    cli = _cli([*TINY, *bad, f"hydra.run.dir={tmp_path}"])
     assert cli.returncode == 2
     assert cli.stderr.strip().splitlines()[-1] == f"vmsctl: error: ConfigError: {e.value}"
 
@@ -130,5 +130,6 @@ def test_load_plant_by_name_and_path():
     assert p.model.nv == 10 and p.path.endswith("uvms.xml")
     q = vmsctl.load_plant(str(ROOT / "mjcf" / "aiauv.xml"))
     assert q.model.nv == 14
-    with pytest.raises(vmsctl.PlantError):
+    with pytest.raises(vmsctl.ConfigError) as e:  # what plant.mjcf=... gives on the CLI
         vmsctl.load_plant(str(ROOT / "nosuch.xml"))
+    assert e.value.key == "plant.mjcf"
