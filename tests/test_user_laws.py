@@ -1,17 +1,20 @@
-"""User laws at every entry point (issue 29.3): a small law package, built here with its own
-pyproject.toml and installed with pip into a folder of this test (``pip install --target``,
-put on PYTHONPATH; removed with tmp_path), declares the entry point group ``vmsctl.laws``; its
+"""User laws at every entry point (issue 29.3): a small law package, built here as a wheel and
+installed with pip into a folder of this test (``pip install --target``, put on PYTHONPATH;
+removed with tmp_path), declares the entry point group ``vmsctl.laws``; its
 second module registers a law on import (``+controller.module=...``). Both laws run through
 ``benchmarks.run``, ``benchmarks.doctor``, ``benchmarks.tune`` and :func:`vmsctl.run`; an
 unknown law's error says how to register one."""
 
 from __future__ import annotations
 
+import base64
+import hashlib
 import json
 import os
 import subprocess
 import sys
 import textwrap
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -19,20 +22,9 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["scenario.duration=0.3", "scenario.transient=0.1"]
 
-PYPROJECT = """\
-[build-system]
-requires = ["setuptools>=61"]
-build-backend = "setuptools.build_meta"
-
-[project]
-name = "vmsctl-testlaws"
-version = "0.0.1"
-
-[project.entry-points."vmsctl.laws"]
-tanh_ep = "vmsctl_testlaws.laws:TanhEntryPointLaw"
-
-[tool.setuptools]
-packages = ["vmsctl_testlaws"]
+ENTRY_POINTS = """\
+[vmsctl.laws]
+tanh_ep = vmsctl_testlaws.laws:TanhEntryPointLaw
 """
 
 LAWS = '''\
@@ -67,22 +59,40 @@ class CubicLaw(HierarchicalLaw):
 '''
 
 
+def _wheel(path: Path, files: dict[str, str]) -> Path:
+    """A pure-Python wheel (PEP 427) of ``files`` (archive name -> text), with its RECORD:
+    what a build backend would make, without needing one (CI's fresh venv has only pip)."""
+    dist = "vmsctl_testlaws-0.0.1.dist-info"
+    files = {**files,
+             f"{dist}/METADATA": "Metadata-Version: 2.1\nName: vmsctl-testlaws\n"
+                                 "Version: 0.0.1\n",
+             f"{dist}/WHEEL": "Wheel-Version: 1.0\nGenerator: vmsctl-tests\n"
+                              "Root-Is-Purelib: true\nTag: py3-none-any\n",
+             f"{dist}/entry_points.txt": ENTRY_POINTS}
+    record = []
+    whl = path / "vmsctl_testlaws-0.0.1-py3-none-any.whl"
+    with zipfile.ZipFile(whl, "w") as z:
+        for name, text in files.items():
+            data = text.encode()
+            digest = base64.urlsafe_b64encode(hashlib.sha256(data).digest()).rstrip(b"=")
+            record.append(f"{name},sha256={digest.decode()},{len(data)}")
+            z.writestr(name, data)
+        z.writestr(f"{dist}/RECORD", "\n".join([*record, f"{dist}/RECORD,,"]) + "\n")
+    return whl
+
+
 @pytest.fixture(scope="module")
 def law_pkg(tmp_path_factory):
-    """The folder the package is installed into (for PYTHONPATH / sys.path)."""
-    src = tmp_path_factory.mktemp("lawpkg_src")
-    (src / "pyproject.toml").write_text(PYPROJECT)
-    pkg = src / "vmsctl_testlaws"
-    pkg.mkdir()
-    (pkg / "__init__.py").write_text("")
-    (pkg / "laws.py").write_text(LAWS)
-    (pkg / "more.py").write_text(MORE)
+    """The folder the law package is installed into by pip (for PYTHONPATH / sys.path)."""
+    whl = _wheel(tmp_path_factory.mktemp("lawpkg_wheel"),
+                 {"vmsctl_testlaws/__init__.py": "", "vmsctl_testlaws/laws.py": LAWS,
+                  "vmsctl_testlaws/more.py": MORE})
     target = tmp_path_factory.mktemp("lawpkg_site")
     r = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
-                        "--no-build-isolation", "--no-index", "--target", str(target), str(src)],
+                        "--no-index", "--target", str(target), str(whl)],
                        capture_output=True, text=True, timeout=240)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert list(target.glob("vmsctl_testlaws-*.dist-info/entry_points.txt"))
+    assert (target / "vmsctl_testlaws-0.0.1.dist-info" / "entry_points.txt").is_file()
     return target
 
 
@@ -126,6 +136,7 @@ def test_user_laws_through_doctor_and_tune(law_pkg, tmp_path):
     assert "findings" in r.stdout
     r = _run(["-m", "benchmarks.tune", "controller=cubic_mod",
               "+controller.module=vmsctl_testlaws.more", *TINY, "tune.n_trials=2",
+              "tune.space.kp=[1,10]", "tune.space.ks=[1,10]",
               f"tune.dir={tmp_path / 'study'}"], law_pkg)
     assert r.returncode == 0, r.stdout[-1500:] + r.stderr[-2000:]
     trials = (tmp_path / "study" / "trials.csv").read_text().splitlines()
