@@ -1,6 +1,6 @@
 """``+tracking=mlflow`` (issue 29.5): each job of a sweep is one MLflow run in the sweep's
 experiment, read back with MLflow's client from a real ``mlflow server`` this test starts on
-127.0.0.1 (a free port; torn down after, its start waited for at most 120 s); a server that is
+127.0.0.1 (a free port; torn down after, its start waited for at most 300 s); a server that is
 down makes the job warn, not fail; ``vmsctl.run`` logs to a local SQLite store."""
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from mlflow.tracking import MlflowClient  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["scenario.duration=0.3", "scenario.transient=0.1"]
-START_WAIT_S = 120
+START_WAIT_S = 300  # a loaded 2-core machine took 98 s (22 s of it importing MLflow)
 
 
 def _free_port() -> int:
@@ -59,7 +59,7 @@ def server(tmp_path_factory):
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGTERM)
         try:
-            proc.wait(timeout=20)
+            proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=10)
