@@ -44,7 +44,7 @@ runs = {(law, plant): vmsctl.run(f"controller={law}", f"plant={plant}",
                                  f"scenario={scenario}", *SHORT)
         for plant, scenario in SCENARIO.items() for law in LAWS}
 table = vmsctl.sweep([f"controller={','.join(LAWS)}", "plant=aiauv", "scenario=short", *SHORT])
-table[["controller", "plant", "status", "pos_mean_cm", "ori_mean", "energy_thrusters"]]
+table[["controller", "status", "pos_mean_cm", "ori_mean", "energy_thrusters"]]  # swept: controller
 
 # %% [markdown]
 # `vmsctl.sweep` and `vmsctl.run` run the same experiment: the AIAUV rows agree.
@@ -75,7 +75,7 @@ plt.show()
 fig, axes = plt.subplots(1, 2, figsize=(10, 3.5), constrained_layout=True)
 labels = [f"{law}\n{plant}" for (law, plant) in runs]
 axes[0].bar(labels, [r.metrics["pos_mean_cm"] for r in runs.values()])
-axes[0].set(ylabel="mean |e_p| [cm]", yscale="log")
+axes[0].set(ylabel="steady-state mean |e_p| [cm]", yscale="log")
 axes[1].bar(labels, [r.metrics["energy_thrusters"] for r in runs.values()])
 axes[1].set(ylabel="thruster energy")
 plt.show()

@@ -18,7 +18,7 @@ NB = ROOT / "examples" / "compare_laws.ipynb"
 
 def test_compare_laws_notebook_runs(monkeypatch):
     monkeypatch.setenv("VMSCTL_EXAMPLE_SHORT", "1")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's inline backend
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
         [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
     nb = nbformat.read(NB, as_version=4)
