@@ -40,8 +40,9 @@ def test_import_vmsctl_is_cheap_and_exports_the_api():
                  "TaskStack", "load_plant", "run", "sweep", "results", "ConfigError"):
         assert repr(name) in names
     for name in vmsctl.__all__:
-        if name == "results" and importlib.util.find_spec("vmsctl.results") is None:
-            continue  # vmsctl/results.py (the results dataset) is not on this branch
+        if name == "results" and not any(importlib.util.find_spec(m) for m in (
+                "vmsctl.results", "vmsctl.results_db")):
+            continue  # the results dataset's module is not on this branch
         assert getattr(vmsctl, name) is not None
     assert vmsctl.Experiment is importlib.import_module("vmsctl.simulate").Experiment
     assert vmsctl.register_law is importlib.import_module("vmsctl.laws").register_law

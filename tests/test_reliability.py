@@ -328,10 +328,12 @@ def test_hydra_full_error_reraises(bad_runs):
 def test_multirun_composition_error_stops_before_any_job(bad_runs):
     r, out = bad_runs["multirun_compose"]
     assert r.returncode == 2 and "Traceback" not in r.stderr
+    from vmsctl.user_laws import HOW_TO_REGISTER
+
     assert r.stderr.strip().splitlines() == [
         "vmsctl: error: ConfigError: controller=pid is invalid: expected one of csma, gsta, "
         "hydrodynamic, osc, osc_successive, smc, sta, standard, tpik (the options of config "
-        "group 'controller', Hydra: could not find 'controller/pid')"]
+        f"group 'controller', Hydra: could not find 'controller/pid'); {HOW_TO_REGISTER}"]
     assert not list(out.glob("*/metrics.json"))  # Hydra composes every job before the first
 
 

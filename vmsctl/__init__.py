@@ -21,6 +21,7 @@ See docs/python-api.md.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import sys
 import types
 
@@ -32,7 +33,7 @@ _EXPORTS = {
     "sweep": "vmsctl.api",
     "load_plant": "vmsctl.api",
     "RunOutput": "vmsctl.api",
-    "results": "vmsctl.results",
+    "results": ("vmsctl.results", "vmsctl.results_db"),  # the first that exists
     "Experiment": "vmsctl.simulate",
     "run_experiment": "vmsctl.simulate",
     "RunResult": "vmsctl.loop",
@@ -66,7 +67,8 @@ if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
 
 #: public names that are also submodules (``vmsctl.results`` the function, in
 #: ``vmsctl/results.py`` the module)
-_SHADOWED = frozenset(n for n, m in _EXPORTS.items() if m == f"vmsctl.{n}")
+_SHADOWED = frozenset(n for n, m in _EXPORTS.items()
+                      if f"vmsctl.{n}" in (m if isinstance(m, tuple) else (m,)))
 
 
 class _Package(types.ModuleType):
@@ -91,6 +93,12 @@ def __getattr__(name: str):
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'vmsctl' has no attribute {name!r}")
+    if isinstance(module, tuple):
+        found = [m for m in module if importlib.util.find_spec(m) is not None]
+        if not found:
+            raise AttributeError(f"vmsctl.{name} needs one of the modules {', '.join(module)}, "
+                                 "none of which is installed")
+        module = found[0]
     value = getattr(importlib.import_module(module), name)
     globals()[name] = value
     return value
