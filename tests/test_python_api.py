@@ -134,3 +134,25 @@ def test_load_plant_by_name_and_path():
     with pytest.raises(vmsctl.ConfigError) as e:  # what plant.mjcf=... gives on the CLI
         vmsctl.load_plant(str(ROOT / "nosuch.xml"))
     assert e.value.key == "plant.mjcf"
+
+
+def test_a_law_registered_in_this_process_runs_by_its_group_name():
+    """``controller=<law>`` for a law registered here (a notebook's own law): the law's
+    ``config_base`` gains (default csma's), no yaml file needed."""
+    import numpy as np
+
+    class HalfSat(vmsctl.HierarchicalLaw):
+        name = "half_sat_inproc"
+
+        def sliding_term(self, s):
+            return 0.5 * np.clip(np.asarray(s) / self.eps, -1, 1)
+
+    vmsctl.register_law(HalfSat)
+    try:
+        r = vmsctl.run("controller=half_sat_inproc", *TINY)
+        assert r.metrics["controller"] == "half_sat_inproc" and r.status == "ok"
+        assert r.config.controller.ks == 5.0  # csma's paper K'_s
+        csma = vmsctl.run("controller=csma", *TINY)
+        assert r.metrics["pos_mean_cm"] != csma.metrics["pos_mean_cm"]
+    finally:
+        vmsctl.LAWS.pop("half_sat_inproc", None)

@@ -140,15 +140,21 @@ def _override_values(overrides: typing.Sequence[str], key: str) -> list[str]:
     return out
 
 
+def _yaml_options() -> set[str]:
+    """The options of the controller config group that are yaml files in ``conf/controller``."""
+    from .compose import CONF_DIR
+
+    return {p.stem for p in (CONF_DIR / "controller").glob("*.yaml")}
+
+
 def _store_law_configs() -> None:
     """``controller/<law>`` in Hydra's ConfigStore for each registered law without a yaml file
     in ``conf/controller``: its ``config_base`` option (default csma) with ``name: <law>``."""
     from hydra.core.config_store import ConfigStore
 
-    from .compose import CONF_DIR
     from .laws import LAWS
 
-    have = {p.stem for p in (CONF_DIR / "controller").glob("*.yaml")}
+    have = _yaml_options()
     cs = ConfigStore.instance()
     for name, cls in LAWS.items():
         if name in have:
@@ -164,9 +170,11 @@ def prepare(overrides: typing.Sequence[str]) -> None:
     ``controller.name=`` names a law not known yet, and store a ``controller/<law>`` config for
     each registered law without a yaml file (:func:`_store_law_configs`)."""
     modules = _override_values(overrides, MODULE_KEY)
-    for name in modules:
-        import_law_modules(name.strip("'\""))
     wanted = _override_values(overrides, "controller") + _override_values(
         overrides, "controller.name")
+    if not modules and all(w in _yaml_options() for w in wanted):
+        return  # only the shipped laws: nothing to import (the CLI's start-up stays as it was)
+    for name in modules:
+        import_law_modules(name.strip("'\""))
     _ensure_known(wanted)
     _store_law_configs()
