@@ -73,6 +73,7 @@ from vmsctl.compose import (
     build_experiment,
     describe_hydra_error,
     error_message,
+    unknown_key_message,
 )
 from vmsctl.compose import one_line as _one_line  # noqa: F401 - benchmarks' modules use it
 from vmsctl.compose import resolve_config as _resolve
@@ -89,6 +90,7 @@ from vmsctl.jobfiles import write_timeseries as _write_timeseries
 __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRIC_KEYS",
            "RESUME_STATUSES", "NO_RESUME_ENV", "existing_result", "describe_hydra_error",
            "build_experiment", "error_message", "summary_line", "code_identity",
+           "unknown_key_message",
            "warning_lines"]
 
 #: statuses of a result that resume re-uses (``failed`` jobs run again)
@@ -115,20 +117,23 @@ def _resume_enabled(container: dict) -> bool:
     return flag and env not in ("1", "true", "yes", "on")
 
 
-def code_identity(container: dict) -> dict[str, str | None]:
-    """The code a job of ``container`` runs: ``code_sha256`` and ``mjcf_sha256`` as in its
-    provenance (:func:`vmsctl.provenance.code_hash`, :func:`vmsctl.provenance.mjcf_hash`)."""
-    return {"code_sha256": provenance.code_hash(), "mjcf_sha256": provenance.mjcf_hash(container)}
+def code_identity(container: dict) -> dict:
+    """The code a job of ``container`` runs: ``code_sha256``, ``mjcf_sha256`` and the library
+    ``versions`` as in its provenance (:func:`vmsctl.provenance.code_hash`,
+    :func:`vmsctl.provenance.mjcf_hash`, :func:`vmsctl.provenance.versions`)."""
+    return {"code_sha256": provenance.code_hash(), "mjcf_sha256": provenance.mjcf_hash(container),
+            "versions": provenance.versions()}
 
 
-_CODE_WHAT = {"code_sha256": "code", "mjcf_sha256": "plant MJCF"}
+_CODE_WHAT = {"code_sha256": "code", "mjcf_sha256": "plant MJCF", "versions": "library versions"}
 
 
 def existing_result(out_dir: Path, config_sha256: str,
-                    code: dict[str, str | None] | None = None) -> tuple[dict | None, str]:
+                    code: dict | None = None) -> tuple[dict | None, str]:
     """``(metrics, "")`` if ``out_dir/metrics.json`` is a result resume may re-use (readable,
     status in :data:`RESUME_STATUSES`, the same config hash and, where ``code`` is given
-    (:func:`code_identity`), the same code and MJCF hashes), else ``(None, why not)``."""
+    (:func:`code_identity`), the same code and MJCF hashes and library versions), else
+    ``(None, why not)``."""
     f = Path(out_dir) / "metrics.json"
     if not f.is_file():
         return None, "no metrics.json"
@@ -145,6 +150,9 @@ def existing_result(out_dir: Path, config_sha256: str,
         was = (m.get("provenance") or {}).get(key)
         if was != new:
             what = _CODE_WHAT.get(key, key)
+            if key == "versions":
+                return None, (f"the result came from other {what} "
+                              f"({provenance.versions_difference(was, new)})")
             if was is None:
                 return None, f"the result records no {what} hash (written by older code)"
             return None, (f"the result came from other {what} ({what} hash {str(was)[:12]} != "
@@ -209,10 +217,11 @@ def run_job(cfg: DictConfig) -> dict:
             if old is not None:
                 print(f"[{old.get('controller')}] skip (result exists, config hash "
                       f"{chash[:12]}, status {old.get('status')}) -> {out_dir}", flush=True)
+                _record_results(old, container, out_dir, only_missing=True)
                 return old
             # a result of other code is dropped: say so even with quiet=true
             if why != "no metrics.json" and (not container.get("quiet") or "code" in why
-                                              or "MJCF" in why):
+                                              or "MJCF" in why or "versions" in why):
                 print(f"vmsctl: re-running {out_dir}: {why}", file=sys.stderr, flush=True)
         _remove_stale_temporaries(out_dir)
         result = build_experiment(container).run()
@@ -244,6 +253,7 @@ def run_job(cfg: DictConfig) -> dict:
         (out_dir / "frames.npz").unlink(missing_ok=True)
     finish_metrics(metrics, container, list(hc.overrides.task), out_dir,
                    time.perf_counter() - t0)
+    _record_results(metrics, container, out_dir)
     write_json_atomic(out_dir / "metrics.json", metrics)
     if exit_code != 2:
         print(summary_line(metrics, out_dir), flush=True)
@@ -275,8 +285,20 @@ def record_failed_job(out_dir: Path, container: dict, message: str,
     metrics["provenance"] = provenance.collect(container, container.get("seed"), None)
     _remove_stale_temporaries(out_dir)
     (out_dir / "timeseries.csv.gz").unlink(missing_ok=True)
+    from benchmarks.results import record_row
+
+    record_row(metrics, container, list(overrides), out_dir, container.get("results"),
+               os.getcwd(), sweep_dir=out_dir.parent)
     write_json_atomic(out_dir / "metrics.json", metrics)
     return metrics
+
+
+def _record_results(metrics: dict, container: dict, out_dir: Path,
+                    only_missing: bool = False) -> None:
+    """The job's row in the results dataset (``results.dir``, :mod:`benchmarks.results`)."""
+    from benchmarks.results import record_job
+
+    record_job(metrics, container, out_dir, only_missing)
 
 
 @hydra.main(config_path=str(benchmarks.CONF_DIR), config_name="config", version_base="1.3")

@@ -64,7 +64,7 @@ def test_frames_at_the_frame_rate_hold_the_run_state():
         assert len(row) == 1
         assert f["ctrl"][j][0] == row["u_thr_surge_port"].iloc[0]
     assert f["ref_ee_pose_pos"].shape == (n, 3) and f["ref_ee_pose_quat"].shape == (4,)
-    ref = f["ref_ee_pose_pos"]  # x_d(t) = p0 + 0.2 sin(2 pi t / 10) e_x (SPEC §3)
+    ref = f["ref_ee_pose_pos"]  # x_d(t) = p0 + 0.2 sin(2 pi t / 10) e_x (docs/implementation.md)
     np.testing.assert_allclose(ref - ref[0], np.outer(0.2 * np.sin(2 * np.pi * f["t"] / 10),
                                                       [1, 0, 0]), atol=1e-12)
     assert f["ee_pos_err"][0] == pytest.approx(np.sqrt(3) * 0.1, rel=1e-6)  # 10 cm per axis
@@ -169,6 +169,8 @@ def test_render_a_sweep_as_a_labelled_grid(run_dir, gl, tmp_path):
     v = _read_video(sweep / "video.mp4")
     assert v.shape == (3, 120, 160, 3)  # 3 jobs: 2 x 2 panels of 80 x 60
     assert np.abs(v[:, :60, :80].astype(float) - v[:, :60, 80:]).mean() > 0.5  # own labels
+    page = (sweep / "report.html").read_text()  # benchmarks.report: the video beside the jobs
+    assert '<video controls preload="metadata" src="video.mp4">' in page and 'href="1/"' in page
     r = _py(["-m", "benchmarks.render", str(sweep), "--only", "standard,0", "--format", "gif",
              "--width", "80", "--height", "60", "--fps", "10", "--end", "0.3"])
     assert r.returncode == 0, r.stderr

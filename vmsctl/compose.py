@@ -120,9 +120,10 @@ def one_line(text: str) -> str:
     return "; ".join(part.strip() for part in str(text).splitlines() if part.strip())
 
 
-def _schema_node(dotted: str) -> type | None:
-    """The dataclass of ExperimentConf at ``dotted`` ('' is the root), or None."""
-    cls: typing.Any = ExperimentConf
+def _schema_node(dotted: str, root: type | None = None) -> type | None:
+    """The dataclass of ``root`` (default ExperimentConf) at ``dotted`` ('' is the root), or
+    None."""
+    cls: typing.Any = root or ExperimentConf
     for part in [p for p in dotted.split(".") if p]:
         if not dataclasses.is_dataclass(cls):
             return None
@@ -144,10 +145,15 @@ def _field_type(dotted: str) -> str | None:
     return getattr(t, "__name__", None) or str(t)
 
 
-def unknown_key_message(key: str, value: object) -> str:
-    """``ConfigError: KEY=VALUE is not a config key: expected ...; did you mean ...?``"""
-    parent, _, name = key.rpartition(".")
-    cls = _schema_node(parent)
+def unknown_key_message(key: str, value: object, root: type | None = None,
+                        prefix: str = "") -> str:
+    """``ConfigError: KEY=VALUE is not a config key: expected a key of PARENT (one of ...);
+    did you mean ...?`` for ``key`` of the schema dataclass ``root`` (default ExperimentConf;
+    ``prefix``: the dotted place of ``root`` in the command line, e.g. ``tune``)."""
+    rel = key.removeprefix(prefix + ".") if prefix else key
+    parent, _, name = rel.rpartition(".")
+    cls = _schema_node(parent, root)
+    parent = ".".join(p for p in (prefix, parent) if p)
     where = parent or "the top level"
     if cls is None:
         keys: list[str] = []

@@ -29,6 +29,7 @@ __all__ = [
     "PlantConf",
     "SensingConf",
     "WarningsConf",
+    "ResultsConf",
     "TrackingConf",
     "ExperimentConf",
 ]
@@ -54,7 +55,7 @@ class ControllerConf:
     # (activation rising across [sv_tol (1 - rank_band), sv_tol (1 + rank_band)])
     rank_rule: str = "hard"
     rank_band: float = 0.5
-    # baselines (vmsctl.baselines; BASELINES.md): super-twisting gains of gsta/sta (scalars or
+    # baselines (vmsctl.baselines; docs/baselines.md): super-twisting gains of gsta/sta (scalars or
     # one entry per task), TPIK's velocity-loop integral gain and damped least squares, and
     # the integral states' anti-windup (vmsctl.baselines.state)
     k1: Any = 0.0  # gsta/sta: -k1 phi1(s)
@@ -165,6 +166,15 @@ class WarningsConf:
 
 
 @dataclass
+class ResultsConf:
+    """The results dataset (:mod:`vmsctl.results_db`): each job writes one Parquet row into
+    ``dir`` (relative: to the command's working dir); not part of the config hash."""
+
+    enabled: bool = True
+    dir: str = "results"  # conf/config.yaml: ${oc.env:VMSCTL_RESULTS_DIR,results}
+
+
+@dataclass
 class TrackingConf:
     """Where a job is logged besides its output dir (``+tracking=mlflow``:
     :mod:`benchmarks.tracking`, docs/tracking.md). Not part of the experiment: left out of the
@@ -188,6 +198,7 @@ class ExperimentConf:
     plant: PlantConf = field(default_factory=PlantConf)
     sensing: SensingConf = field(default_factory=SensingConf)
     warnings: WarningsConf = field(default_factory=WarningsConf)
+    results: ResultsConf = field(default_factory=ResultsConf)
     tracking: TrackingConf = field(default_factory=TrackingConf)
     seed: int = 0
     quiet: bool = False

@@ -20,7 +20,7 @@ __all__ = ["METRIC_KEYS", "RESULT_FILES", "write_atomic", "write_json_atomic",
            "write_timeseries", "write_frames", "remove_stale_temporaries", "failed_metrics",
            "finish_metrics"]
 
-#: The keys SPEC §6 guarantees in every metrics.json (``provenance`` is added on top).
+#: The keys docs/outputs.md promises in every metrics.json (``provenance`` is added on top).
 METRIC_KEYS = ("controller", "status", "pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean",
                "ori_max", "ori_std", "energy_thrusters", "energy_joints")
 #: the files a job writes (their temporaries are ``.NAME.*.tmp``)
