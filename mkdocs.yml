@@ -57,7 +57,7 @@ nav:
   # - Tuning: tuning.md            (folds in tuning-notes.md)
   # - Reports: reports.md
   # - Results in SQL: results-sql.md
-  # - Python API: python-api.md
-  # - Tracking: tracking.md
+  - Python API: python-api.md
+  - Tracking: tracking.md
   # - Status and warnings: status-and-warnings.md
   # - Gate: gate.md
