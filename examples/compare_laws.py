@@ -53,7 +53,7 @@ table[["controller", "status", "pos_mean_cm", "ori_mean", "energy_thrusters"]]  
 for row in table.itertuples():
     assert row.pos_mean_cm == runs[(row.controller, "aiauv")].metrics["pos_mean_cm"]
 summary = {key: r.metrics["pos_mean_cm"] for key, r in runs.items()}
-summary
+summary  # noqa: B018 - the cell's displayed value
 
 # %% [markdown]
 # ## End-effector position error over time
