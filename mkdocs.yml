@@ -50,6 +50,8 @@ nav:
   - Robustness: robustness.md
   - Reports: reports.md
   - Results in SQL: results-sql.md
+  - Python API: python-api.md
+  - Tracking: tracking.md
   - Video: video.md
   - Outputs: outputs.md
   - Launchers: launchers.md
