@@ -38,6 +38,7 @@ nav:
   - Implementation choices: implementation.md
   - Plants: plants.md
   - Known model: known-model.md
+  - Disturbances and plant gains: disturbances-and-gains.md
   - Baselines:
       - baselines.md
       - Full comparison table: baselines/baselines.md
