@@ -25,6 +25,8 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -147,15 +149,22 @@ def slurm_study(tmp_path_factory):
     (study dir, the tasks' exit codes, their Slurm job ids, the tasks' stdout, submitit's log
     messages while waiting)."""
     submitit = pytest.importorskip("submitit")
-    from benchmarks import tune
+    import cloudpickle
+    import slurm_barrier
+
     from hydra_plugins.vmsctl_launcher.slurm_launcher import squeue_watcher
 
+    cloudpickle.register_pickle_by_value(slurm_barrier)  # the job needs no path to tests/
     out = tmp_path_factory.mktemp("slurm_study") / "study"
     ex = submitit.AutoExecutor(folder=out / "slurm")
     ex.update_parameters(slurm_partition="cpu", timeout_min=10, cpus_per_task=1,
                          slurm_array_parallelism=2)
     args = [*_TUNE_TINY, f"tune.dir={out}"]
-    jobs = ex.map_array(tune.main, [args + [f"tune.worker_offset={i}"] for i in range(2)])
+    # benchmarks.tune.main, each task's first trial held until both tasks are in one: both
+    # contribute whatever the load (tests/slurm_barrier.py)
+    jobs = ex.map_array(slurm_barrier.tune_main,
+                        [args + [f"tune.worker_offset={i}"] for i in range(2)],
+                        [str(out / "barrier")] * 2, [0, 1], [2, 2])
     watcher = squeue_watcher()  # README: no accounting here, poll squeue (no sacct warnings)
     for j in jobs:
         j.watcher = watcher
@@ -262,18 +271,38 @@ def test_submitit_slurm_selects_vmsctls_launcher():
     assert "poll: auto" in r.stdout and "partition: null" in r.stdout
 
 
-def test_cluster_script_needs_root():
+@pytest.fixture
+def world_readable_script():
+    """The cluster script copied into a fresh 0755 dir under /tmp (0644), so the test depends
+    neither on where the checkout lies nor on who can read it (a clone under a 0700 dir,
+    pytest's own 0700 tmp dirs); removed afterwards."""
+    d = Path(tempfile.mkdtemp(prefix="vmsctl-script-", dir="/tmp"))
+    try:
+        d.chmod(0o755)
+        copy = d / SCRIPT.name
+        shutil.copyfile(SCRIPT, copy)
+        copy.chmod(0o644)
+        yield copy
+    finally:
+        shutil.rmtree(d)
+
+
+def test_cluster_script_needs_root(world_readable_script):
+    """The root check, run as ``nobody`` (as root) or as this user, from a world-readable copy
+    of the script and in its dir; the usage line for an unknown verb."""
+    script = world_readable_script
     if os.geteuid() == 0:
         if shutil.which("runuser") is None:
             pytest.skip("runuser not available to run the script as a non-root user")
-        cmd = ["runuser", "-u", "nobody", "--", "bash", str(SCRIPT), "up"]
+        cmd = ["runuser", "-u", "nobody", "--", "bash", str(script), "up"]
     else:
-        cmd = ["bash", str(SCRIPT), "up"]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=30)
-    assert r.returncode == 1
-    assert r.stderr.startswith("local_cluster.sh: error: must run as root")
+        cmd = ["bash", str(script), "up"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=30, cwd=script.parent)
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.startswith("local_cluster.sh: error: must run as root"), r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
-    r = subprocess.run(["bash", str(SCRIPT), "sideways"], capture_output=True, text=True)
+    r = subprocess.run(["bash", str(script), "sideways"], capture_output=True, text=True,
+                       cwd=script.parent, timeout=30)
     assert r.returncode == 2 and "usage:" in r.stderr
 
 
@@ -307,3 +336,27 @@ def test_time_limit_stop_is_named_in_metrics(tmp_path):
     assert "timed-out too many times" in m["message"]
     assert json.loads((tmp_path / "o" / "metrics.json").read_text())["message"].startswith(
         "ConfigError")
+
+
+def test_study_barrier_travels_by_value_and_names_a_missing_task(tmp_path):
+    """The two-task study's barrier (tests/slurm_barrier.py): pickled by value it loads in a
+    Python without tests/ on its path, and a task that never arrives is named after the
+    timeout (not a silent one-worker study)."""
+    import cloudpickle
+    import slurm_barrier
+
+    cloudpickle.register_pickle_by_value(slurm_barrier)
+    blob = tmp_path / "f.pkl"
+    blob.write_bytes(cloudpickle.dumps(slurm_barrier.arrive_and_wait))
+    code = ("import pickle, sys, pathlib\n"
+            "assert not any(p.endswith('tests') for p in sys.path)\n"
+            f"f = pickle.loads(pathlib.Path({str(blob)!r}).read_bytes())\n"
+            f"f(pathlib.Path({str(tmp_path / 'b')!r}), 0, 2, 0.3)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=60, cwd=tmp_path)
+    assert r.returncode == 1
+    assert "TimeoutError: only ['task0'] of 2 tune tasks reached their first trial" in r.stderr
+    (tmp_path / "b" / "task1").touch()  # the other task arrived: no wait
+    t0 = time.monotonic()
+    slurm_barrier.arrive_and_wait(tmp_path / "b", 0, 2, 5.0)
+    assert time.monotonic() - t0 < 1.0
