@@ -418,11 +418,14 @@ class AggregateCallback(Callback):
     as the job ends (basic launcher: ``on_job_end`` runs in this process), then writes the
     tables and figures at the end, the figures in two processes. Its files are the ones
     :func:`aggregate` writes; where it cannot start or fails, :func:`aggregate` runs here.
-    ``VMSCTL_AGGREGATE_WORKER=0`` switches it off."""
+    ``VMSCTL_AGGREGATE_WORKER=0`` switches it off. At the end the sweep's failed jobs (and,
+    with ``fail_on_diverged=true``, its diverged and lost runs) are named on stderr and make
+    the process exit 1 (:mod:`benchmarks.sweep_exit`)."""
 
     def __init__(self, figures: bool = True, kind: str = "table2",
-                 threshold_cm: float | None = None) -> None:
+                 threshold_cm: float | None = None, fail_on_diverged: bool = False) -> None:
         self.figures = figures
+        self.fail_on_diverged = bool(fail_on_diverged)  # benchmarks.sweep_exit
         self.kind = kind  # table2 | robustness | montecarlo (benchmarks.robustness)
         self.threshold_cm = threshold_cm
         self._worker = None
@@ -455,6 +458,14 @@ class AggregateCallback(Callback):
             self._worker.job_done(OmegaConf.select(config, "hydra.runtime.output_dir"))
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        """The tables and figures, then the sweep's summary lines and exit status
+        (:mod:`benchmarks.sweep_exit`)."""
+        from benchmarks import sweep_exit
+
+        self._aggregate_sweep(config)
+        sweep_exit.settle(Path(config.hydra.sweep.dir), self.fail_on_diverged)
+
+    def _aggregate_sweep(self, config: DictConfig) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         if self.kind != "table2":
             self._study(sweep_dir)

@@ -27,16 +27,19 @@ is invalid: expected <what is accepted>``, before any simulation, and no traceba
   PlantError or TaskStackError from building the experiment), or a ValueError/TypeError raised
   while building it (before the first step).
 
-Exit codes of a single run: 0 for status ``ok`` or ``diverged`` (a diverged run is a result,
-its time series is kept), 1 for ``failed`` (the controller raised), 2 for invalid input (a
-``metrics.json`` with status ``failed`` and the message is still written where the job dir
-exists). In a multirun a job never stops the sweep: a job with invalid input, or any other
-exception, records a ``metrics.json`` with status ``failed`` and the message, the other jobs
-run, the aggregated table lists every job with its status, and the sweep exits 0.
+Exit codes of a single run: 0 for status ``ok``, ``lost`` or ``diverged`` (a lost or diverged
+run is a result, its time series is kept; docs/status-and-warnings.md), 1 for ``failed`` (the
+controller raised), 2 for invalid input (a ``metrics.json`` with status ``failed`` and the
+message is still written where the job dir exists). In a multirun a job never stops the sweep:
+a job with invalid input, or any other exception, records a ``metrics.json`` with status
+``failed`` and the message, the other jobs run, the aggregated table lists every job with its
+status; then one line names the failed jobs and the sweep exits 1 (0 when none failed;
+diverged and lost runs fail it only with ``hydra.callbacks.aggregate.fail_on_diverged=true``:
+:mod:`benchmarks.sweep_exit`).
 
-Resume (multirun only): a job whose dir already holds a ``metrics.json`` with status ``ok`` or
-``diverged`` and the same config hash (:func:`vmsctl.provenance.config_hash`: the resolved
-experiment config, without ``hydra``, ``quiet`` and ``resume``) is not run again: it prints
+Resume (multirun only): a job whose dir already holds a ``metrics.json`` with status ``ok``,
+``lost`` or ``diverged`` and the same config hash (:func:`vmsctl.provenance.config_hash`: the
+resolved experiment config, without ``hydra``, ``quiet`` and ``resume``) is not run again: it prints
 ``[law] skip (result exists, config hash <12 hex>, status ok) -> DIR`` and re-uses the file. A
 job without a result, with another hash, with status ``failed`` or with an unreadable file runs.
 So does a job whose result came from other code: its provenance's ``code_sha256`` (the sources
@@ -90,7 +93,7 @@ __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRI
 METRIC_KEYS = ("controller", "status", "pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean",
                "ori_max", "ori_std", "energy_thrusters", "energy_joints")
 #: statuses of a result that resume re-uses (``failed`` jobs run again)
-RESUME_STATUSES = ("ok", "diverged")
+RESUME_STATUSES = ("ok", "lost", "diverged")
 #: ``VMSCTL_NO_RESUME=1`` (or true/yes/on) re-runs every job, like ``+resume=false``
 NO_RESUME_ENV = "VMSCTL_NO_RESUME"
 #: set by :func:`cli` where it sets HYDRA_FULL_ERROR=1 itself (the user did not ask for it)
@@ -581,12 +584,14 @@ def cli(app=None) -> None:
     if _user_full_error():
         with compose_once(sys.argv[1:]):
             app()
+        _exit_after_sweep()
         return
     os.environ["HYDRA_FULL_ERROR"] = "1"
     os.environ[_IMPLIED_FULL_ERROR] = "1"
     try:
         with compose_once(sys.argv[1:]):
             app()
+        _exit_after_sweep()
     except _COMPOSE_ERRORS as exc:
         print(f"vmsctl: error: {describe_hydra_error(exc, sys.argv[1:])}", file=sys.stderr,
               flush=True)
@@ -597,6 +602,17 @@ def cli(app=None) -> None:
         print(f"vmsctl: error: {mode_conflict_message(sys.argv[1:])}", file=sys.stderr,
               flush=True)
         sys.exit(2)
+
+
+def _exit_after_sweep() -> None:
+    """Exit 1 after a multirun with failed jobs (or, with
+    ``hydra.callbacks.aggregate.fail_on_diverged=true``, diverged or lost runs): the status
+    :mod:`benchmarks.sweep_exit` settled at the sweep's end; nothing after a single run."""
+    from benchmarks import sweep_exit
+
+    code = sweep_exit.exit_code()
+    if code:
+        sys.exit(code)
 
 
 def _import_mujoco_without_gl() -> None:

@@ -31,3 +31,4 @@ hydra:
     aggregate:
       # At the end of a multirun: table2.{csv,md,tex}, fig1/fig2/energy figures in the sweep dir.
       _target_: benchmarks.aggregate.AggregateCallback
+      fail_on_diverged: false  # true: diverged/lost runs fail the sweep (exit 1) like failed jobs

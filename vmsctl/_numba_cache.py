@@ -43,8 +43,11 @@ then runs and raises as it does without this module).
 from __future__ import annotations
 
 import contextlib
+import pickle
 import sys
 from pathlib import Path
+
+from . import fallbacks
 
 __all__ = ["cached_cfunc", "init_runtime", "lazy_numba_environments", "lazy_shared_modules",
            "load_cached_overload", "preload_cython_linalg"]
@@ -54,6 +57,9 @@ CYTHON_LINALG = ("scipy.linalg.cython_blas", "scipy.linalg.cython_lapack")
 #: where :func:`init_runtime` caches numba's compiled runtime (``numba_nrt.<key>.nbo``) and
 #: :func:`lazy_shared_modules` the names cached libraries define (``numba_symbols.<sha1>.json``)
 CACHE_DIR = Path(__file__).resolve().parent / "__pycache__"
+#: what a drift of numba's internals raises here (a name or attribute gone, a signature or
+#: layout changed); each such fallback is recorded (vmsctl.fallbacks), anything else raises
+NUMBA_DRIFT = (ImportError, AttributeError, TypeError, KeyError, ValueError, IndexError)
 
 
 def cached_cfunc(pyfunc, sig):
@@ -79,8 +85,9 @@ def cached_cfunc(pyfunc, sig):
                 cf._cache_hits += 1
                 if cf.address:
                     return cf
-    except Exception:  # noqa: BLE001 - any drift of numba's internals: the public way
-        pass
+    except NUMBA_DRIFT as exc:  # numba's internals laid out otherwise: the public way
+        fallbacks.record("numba cache", f"{getattr(pyfunc, '__name__', pyfunc)} loaded by "
+                         "numba.cfunc itself (slower start)", exc)
     return numba.cfunc(sig, cache=True)(pyfunc)
 
 
@@ -105,7 +112,9 @@ def load_cached_overload(dispatcher, args) -> bool:
             ctx.insert_user_function(cres.entry_point, cres.fndesc, [cres.library])
             dispatcher.add_overload(cres)
             return dispatcher.overloads.get(argtypes) is not None
-    except Exception:  # noqa: BLE001 - any drift of numba's internals: the public way
+    except NUMBA_DRIFT as exc:  # numba's internals laid out otherwise: the public way
+        fallbacks.record("numba cache", f"{getattr(dispatcher, '__name__', dispatcher)} "
+                         "loaded or compiled by numba at its first call (slower start)", exc)
         return False
 
 
@@ -209,7 +218,9 @@ def preload_cython_linalg() -> bool:
             except BaseException:
                 sys.modules.pop(name, None)
                 raise
-    except Exception:  # noqa: BLE001 - scipy missing or laid out otherwise: the usual way
+    except (ImportError, OSError, AttributeError) as exc:  # scipy laid out otherwise
+        fallbacks.record("numba cache", "scipy.linalg's Cython BLAS/LAPACK imported the usual "
+                         "way (slower start)", exc)
         return False
     if not any(isinstance(f, _AttachToScipyLinalg) for f in sys.meta_path):
         sys.meta_path.insert(0, _AttachToScipyLinalg())
@@ -264,21 +275,20 @@ def init_runtime(ctx) -> bool:
     ``compile_nrt_functions`` does, with object caching on, and written for the next process;
     where numba's internals differ, or with ``NUMBA_NRT_STATS``, numba's own initialize runs.
     True if the runtime came from the cache."""
+    from numba.core import config
     from numba.core.runtime import nrt
 
     rt = nrt.rtsys
-    if getattr(rt, "_init", None) is not False:  # initialised, or a layout not known here
+    if getattr(rt, "_init", None) is not False or config.NRT_STATS:  # numba's own way
         rt.initialize(ctx)
         return False
     try:
-        import pickle
-
-        from numba.core import config
         from numba.core.compiler_lock import global_compiler_lock
 
         with global_compiler_lock:
-            if rt._init or config.NRT_STATS:
-                raise LookupError("numba's own initialize")
+            if rt._init:  # another thread initialised it meanwhile
+                rt.initialize(ctx)
+                return False
             path, ir_mod, library = _nrt_module(ctx)
             _add_nrt_symbols(nrt)  # before the module is linked, as numba does
             if path.is_file():
@@ -295,7 +305,9 @@ def init_runtime(ctx) -> bool:
             rt._library, rt._init = library, True
         _write_atomic(path, pickle.dumps(library.serialize_using_object_code(), protocol=4))
         return False
-    except Exception:  # noqa: BLE001 - numba's own way
+    except (*NUMBA_DRIFT, OSError, EOFError, pickle.UnpicklingError) as exc:
+        fallbacks.record("numba cache", "numba's runtime initialised by numba itself "
+                         "(compiled anew)", exc)
         rt.initialize(ctx)
         return False
 
@@ -434,6 +446,8 @@ def _write_defined_names(bitcode: bytes, library) -> None:
         mod = library._shared_module
         names = sorted({gv.name for gvs in (mod.functions, mod.global_variables) for gv in gvs
                         if not gv.is_declaration})
-    except Exception:  # noqa: BLE001 - nothing cached: the next load parses as numba does
+    except AttributeError as exc:  # numba's library laid out otherwise: nothing cached
+        fallbacks.record("numba cache", "the names of a cached library not cached (the next "
+                         "load parses its bitcode as numba does)", exc)
         return
     _write_atomic(_names_path(bitcode), json.dumps(names).encode())

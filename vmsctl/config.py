@@ -125,7 +125,10 @@ class SimConf:
     control: str = "callback"  # callback (every RK4 stage) | sampled (zero-order hold)
     control_rate: float = 1000.0  # Hz, sampled mode
     record_every: int = 10  # steps between recorded samples
-    max_error: float = 10.0  # m or rad: a task error beyond this counts as divergence
+    max_error: float = 10.0  # m (position rows) or rad (joint rows): beyond it, diverged
+    # the ee orientation error's own divergence bound: |v| of the error quaternion
+    # (sin(theta/2) <= 1, which max_error never reaches); 0.99: theta > 163 deg
+    max_ori_error: float = 0.99
     progress_every: float = 2.0  # simulated seconds between progress lines (0: never)
     compiled: bool = True  # the compiled control callback where it covers the configuration
     video_fps: float = 0.0  # frames/s of qpos for playback (frames.npz, benchmarks.render); 0: off
@@ -161,6 +164,10 @@ class WarningsConf:
     bandwidth_dt: float = 1.0  # (K'_d + K'_s/eps)/lambda_min(Lambda_i) x control period
     switch_rate: float = 5.0  # active-set switches per simulated second
     error_growth: float = 1.0  # steady-state mean ee position error / initial error
+    joint_pinned: float = 0.2  # fraction of the steady state a joint sits at a limit
+    joint_limit_margin: float = 0.01  # 'at a limit': within this x the range's width
+    ee_pos_reach: float = 0.05  # steady-state mean ee position error / the arm's reach
+    ee_ori_rad: float = 0.5  # steady-state mean ee orientation error, rad
 
 
 @dataclass

@@ -24,10 +24,18 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from . import fallbacks
 from . import kernels as K
 from ._callback import CompiledCallback
 from .controller import ControlOutput
 from .diagnostics import run_warnings
+from .health import (
+    JointLimitWatch,
+    arm_reach,
+    joint_limit_warnings,
+    lost_message,
+    tracking_warnings,
+)
 from .kernels import callback as KC
 from .recorder import _Diagnostics, _recorded_site_tasks, _RowColumns, compute_metrics
 from .recording import FrameRecorder
@@ -66,7 +74,7 @@ class RunResult:
     """What a run gives: status, message, metrics, the recorded rows (``series``; as a
     DataFrame: :attr:`timeseries`) and, with ``sim.video_fps > 0``, the frames."""
 
-    status: str  # ok | diverged | failed
+    status: str  # ok | lost | diverged | failed (docs/status-and-warnings.md)
     message: str
     metrics: dict
     series: TimeSeries = field(repr=False)  # the recorded rows (vmsctl.timeseries)
@@ -155,6 +163,8 @@ class _ClosedLoop:
         ee0 = int(offs[ee_i]) if ee_i is not None else 0
         eep0 = int(offs[eep_i]) if eep_i is not None else 0
         max_error = c.sim.max_error
+        max_ori = c.sim.max_ori_error  # the ee orientation's own bound (|v| of the quaternion)
+        limits = JointLimitWatch(m, c.scenario.transient, c.warnings.joint_limit_margin)
         # the compiled callback evaluates the controller on the plant's own MjData: not with a
         # perturbed model or sensing (exp.sensed), which run the Python callback
         cb = (CompiledCallback.build(exp.controller, exp.disturbance, d,
@@ -188,6 +198,7 @@ class _ClosedLoop:
         def sample(k, err, out, ranks):  # the time-series row and the diagnostics at step k
             rows.append(self._row(k * dt, err, out, ranks, offs, rec_tasks, joint_idx, thr,
                                   mot, u_arr[k]))
+            limits.sample(k, k * dt, qpos_v)
             if diag is not None:
                 diag.sample(k * dt, d, out)
 
@@ -216,12 +227,14 @@ class _ClosedLoop:
 
             def sample_chunk(k, err, out):  # sample() with the row as arrays (_RowColumns)
                 colrec.add(k, err, last_buf, out.ranks)
+                limits.sample(k, k * dt, qpos_v)
                 if diag is not None:
                     diag.sample(k * dt, d, out)
 
         with installed:
             if chunked:
-                k_start = k_done = self._run_chunked(cb, n_steps, rec_every, max_error, t_arr,
+                k_start = k_done = self._run_chunked(cb, n_steps, rec_every,
+                                                     (max_error, max_ori, ee_ori), t_arr,
                                                      sample_chunk, progress, keep, back)
                 if colrec.n:
                     cols = colrec.columns(dt, u_arr, offs, rec_tasks, joint_idx, thr, mot)
@@ -300,6 +313,9 @@ class _ClosedLoop:
                 elif not emax <= max_error:  # also NaN
                     status, message = ("diverged", f"task error {emax:.6g} > "
                                        f"sim.max_error={max_error} at t={t:.4f} s")
+                elif ee_ori[k] > max_ori:  # NaN (no orientation task): no bound
+                    status, message = ("diverged", f"ee orientation error {ee_ori[k]:.6g} > "
+                                       f"sim.max_ori_error={max_ori} at t={t:.4f} s")
                 if status != "ok":
                     break
                 progress()
@@ -337,11 +353,32 @@ class _ClosedLoop:
         ctrl_period = dt * exp.hold
         metrics["warnings"] = (run_warnings(metrics, c.warnings, ctrl_period)
                                if c.warnings.enabled else [])
+        # fallbacks are warnings even with warnings.enabled=false (vmsctl.fallbacks)
+        metrics["warnings"] += fallbacks.since(getattr(exp, "fallback_mark", 0))
+        status, message = self._health(metrics, limits, k_done, status, message)
         fr = (frames.arrays(k_done, ee_pos, ee_ori, u_arr, status) if frames is not None
               else None)
         return RunResult(status, message, metrics, ts, fr)
 
-    def _run_chunked(self, cb, n_steps, rec_every, max_error, t_arr, sample, progress,
+    def _health(self, metrics: dict, limits: JointLimitWatch, k_done: int, status: str,
+                message: str) -> tuple[str, str]:
+        """The run's status ``lost`` and its joint-limit and tracking warnings
+        (:mod:`vmsctl.health`), written into ``metrics``; returns the status and message."""
+        c = self.cfg
+        fractions = limits.fractions(k_done)
+        metrics["joint_limit_fraction"] = max(fractions.values(), default=float("nan"))
+        reach = arm_reach(self.m, self.exp.plant.ee_site)
+        metrics["arm_reach_m"] = reach
+        if c.warnings.enabled and status == "ok":
+            metrics["warnings"] += joint_limit_warnings(fractions, c.warnings)
+            metrics["warnings"] += tracking_warnings(metrics, reach, c.warnings)
+        lost = lost_message(metrics) if status == "ok" else None
+        if lost is not None:
+            status, message = "lost", lost
+            metrics.update(status=status, message=message)
+        return status, message
+
+    def _run_chunked(self, cb, n_steps, rec_every, bounds, t_arr, sample, progress,
                      keep, back) -> int:
         """Step with ``mj_step(m, d, nstep)`` from one recorded step to the next (chunks end at
         k = 0, rec_every, 2 rec_every, ... and n_steps - 1), the compiled stage writing each
@@ -360,6 +397,7 @@ class _ClosedLoop:
         warn, qpos, qvel = d.warning.number, d.qpos, d.qvel
         n_warn0 = int(warn.sum())
         emax, st = cb.arrays["run_emax"], cb.state
+        max_error, max_ori, ee_ori = bounds  # ee_ori: the stage's per-step records
         err_due, err_between = cb.last_task_error, cb.last_error
         nper = int(st[KC.CB_NPER])
         k0 = 0
@@ -375,7 +413,8 @@ class _ClosedLoop:
                 break
             if (st[KC.CB_STOP] or st[KC.CB_STATUS]
                     or not math.isfinite(float(qpos.sum()) + float(qvel.sum()))
-                    or int(warn.sum()) > n_warn0 or not emax[k1] <= max_error):
+                    or int(warn.sum()) > n_warn0 or not emax[k1] <= max_error
+                    or np.any(ee_ori[k0:k1 + 1] > max_ori)):  # the stage checks no orientation
                 break
             if st[KC.CB_K] != k1 + 1 or st[KC.CB_STAGE] != nper:
                 raise RuntimeError(f"chunked loop: {st[KC.CB_K]} steps, "

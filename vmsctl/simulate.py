@@ -32,6 +32,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from . import fallbacks
 from .allocation import Allocator
 from .config import ExperimentConf
 from .controller import Gains, ModelError
@@ -104,6 +105,7 @@ class Experiment:
     def __init__(self, cfg):
         self.cfg = c = to_conf(cfg)
         validate(c)
+        self.fallback_mark = fallbacks.mark()  # the run reports the fallbacks from here on
         self.plant = Plant.load(resolve_mjcf(c.plant.mjcf), c.plant.ee_site, c.plant.base_site,
                                 c.plant.keyframe)
         m = self.model = self.plant.model

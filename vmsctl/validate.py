@@ -119,6 +119,9 @@ def validate(c: ExperimentConf) -> None:
     if not (isinstance(s.record_every, int) and s.record_every >= 1):
         raise ConfigError("sim.record_every", s.record_every, "a whole number >= 1 (steps)")
     _finite_positive("sim.max_error", s.max_error)
+    if not (isinstance(s.max_ori_error, int | float) and 0 < s.max_ori_error <= 1):
+        raise ConfigError("sim.max_ori_error", s.max_ori_error,
+                          "a bound in (0, 1] of the error quaternion's |v| = sin(theta/2)")
     _finite_positive("sim.progress_every", s.progress_every, allow_zero=True)
     _finite_positive("sim.video_fps", s.video_fps, allow_zero=True)
     if s.video_fps * s.timestep > 1.0:

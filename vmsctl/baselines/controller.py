@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from .. import fallbacks
 from .. import kernels as K
 from ..controller import ControlOutput, HierarchicalController
 from .model_law import ModelInputs, TaskSpaceLaw
@@ -56,7 +57,10 @@ def shadow_fast_path(ctl: HierarchicalController):
     sh.Kp, sh.Kd, sh.Ks = ctl.Kp, ctl.Kd, ctl.Ks
     try:
         return sh._fast_path()
-    except Exception:  # an interface change of the fused path: the reference path runs
+    except Exception as exc:  # noqa: BLE001 - whatever stops the fused path: named, below
+        # e.g. an interface change of the fused path: the reference path runs, and says so
+        fallbacks.record("fused path", f"controller={ctl.law.name} evaluates in Python (the "
+                         "reference path) instead of the fused compiled kernel", exc)
         return None
 
 
