@@ -286,8 +286,8 @@ def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover 
     try:
         job = agg.load_job(job_dir, 0, cache)
         figs._timeseries([job], cache)
-    except Exception:
-        pass
+    except (OSError, ValueError, KeyError, TypeError):  # unreadable now: read (and reported)
+        return  # again at the end
 
 
 class _Planner:  # pragma: no cover - in the worker

@@ -290,8 +290,8 @@ def _schema() -> DictConfig:
         node = ConfigStore.instance().load("config_schema.yaml").node
         if isinstance(node, DictConfig) and OmegaConf.get_type(node) is ExperimentConf:
             return node
-    except Exception:  # noqa: BLE001 - another Hydra layout: convert
-        pass
+    except (ImportError, OSError, LookupError, AttributeError):  # another Hydra layout (its
+        pass  # ConfigLoadError is an OSError): the conversion below gives the same schema
     return OmegaConf.structured(ExperimentConf)
 
 

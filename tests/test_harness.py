@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from cli_env import warnings_env
 from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
@@ -278,7 +279,7 @@ def test_provenance_record():
 
 # ---------------------------------------------------------------------------- a real multirun
 def _run(args, cwd=ROOT, timeout=120):
-    env = dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    env = warnings_env(dict(os.environ))
     return subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True,
                           text=True, timeout=timeout)
 

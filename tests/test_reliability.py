@@ -23,6 +23,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from cli_env import warnings_env
 
 from benchmarks import run as run_mod
 from vmsctl import provenance
@@ -40,8 +41,7 @@ NO_FIGS = "+hydra.callbacks.aggregate.figures=false"
 def _env(**extra: str) -> dict:
     env = {k: v for k, v in os.environ.items()
            if k not in ("HYDRA_FULL_ERROR", run_mod.NO_RESUME_ENV, run_mod._IMPLIED_FULL_ERROR)}
-    env.update(PYTHONWARNINGS="ignore", MPLBACKEND="Agg", **extra)
-    return env
+    return warnings_env(dict(env, **extra))
 
 
 def _cli(args, env=None, timeout=120) -> subprocess.CompletedProcess:

@@ -16,6 +16,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from cli_env import warnings_env
+
 from benchmarks import run as run_mod
 from vmsctl import provenance
 
@@ -27,7 +29,7 @@ SWEEP = ["-m", "controller=csma", "controller.kp=3", "scenario.duration=0.2",
 def _cli(args) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items()
            if k not in ("HYDRA_FULL_ERROR", run_mod.NO_RESUME_ENV, run_mod._IMPLIED_FULL_ERROR)}
-    env.update(PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    env = warnings_env(env)
     return subprocess.run([sys.executable, "-m", "benchmarks.run", *args], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=120)
 

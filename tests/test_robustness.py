@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 import pandas as pd
 import pytest
+from cli_env import warnings_env
 
 from vmsctl.config import ExperimentConf
 from vmsctl.errors import ConfigError
@@ -34,8 +35,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def _env() -> dict:
     env = {k: v for k, v in os.environ.items()
            if k not in ("HYDRA_FULL_ERROR", "VMSCTL_NO_RESUME")}
-    env.update(PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
-    return env
+    return warnings_env(env)
 
 
 def _cli(args, timeout=300) -> subprocess.CompletedProcess:

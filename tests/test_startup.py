@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_env import warnings_env
 
 ROOT = Path(__file__).resolve().parent.parent
 ARGS = ["scenario.duration=0.3", "scenario.transient=0.1", "quiet=true"]
@@ -31,7 +32,7 @@ _PLACE = ("wall_time", "rtf", "provenance", "output_dir", "overrides")
 def _cli(args):
     env = {k: v for k, v in os.environ.items()
            if k not in ("HYDRA_FULL_ERROR", "VMSCTL_NO_RESUME", "MUJOCO_GL")}
-    env.update(PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    env = warnings_env(env)
     r = subprocess.run([sys.executable, "-m", "benchmarks.run", *args], cwd=ROOT, env=env,
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]

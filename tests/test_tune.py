@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
+from cli_env import warnings_env
 
 from benchmarks import tune
 from benchmarks.regress import DEFAULT_TOLERANCES
@@ -142,7 +143,7 @@ def test_bad_experiment_override_is_one_line_and_exit_2(tmp_path, capsys):
 
 # ---------------------------------------------------------------------------- real studies
 def _env():
-    return dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    return warnings_env(dict(os.environ))
 
 
 def _tune(args, timeout=600):

@@ -169,8 +169,8 @@ class Recording:
                 spec = mujoco.MjSpec.from_string(xml)
                 spec.compile()
                 return spec
-            except Exception:  # e.g. assets beside the original file: try the file
-                pass
+            except ValueError:  # MuJoCo's parse/compile error (e.g. assets beside the
+                pass  # original file): the file it names is tried next, its error raised
         try:
             spec = mujoco.MjSpec.from_file(path)
             spec.compile()
