@@ -54,8 +54,11 @@ def _describe(job: str, message: str, overrides: list[str]) -> str:
 
 
 def verdict(statuses, fail_on_diverged: bool = False) -> tuple[int, list[str]]:
-    """The sweep's exit code and its summary lines (module docstring)."""
+    """The sweep's exit code and its summary lines (module docstring); each job is named by
+    its number and the overrides that set it apart (those not shared by every job)."""
     n = len(statuses)
+    shared = set.intersection(*(set(o) for *_, o in statuses)) if statuses else set()
+    statuses = [(j, st, msg, [x for x in o if x not in shared]) for j, st, msg, o in statuses]
     lines, code = [], 0
     bad = [s for s in statuses if s[1] in NOT_RESULTS]
     if bad:

@@ -105,3 +105,7 @@ def test_uvms_standard_carries_tracking_and_joint_limit_warnings():
     assert "tracking error" in kinds, r.metrics["warnings"]
     assert any(w.startswith("tracking error: ee orientation") for w in r.metrics["warnings"])
     assert r.metrics["arm_reach_m"] == pytest.approx(0.567, abs=1e-3)
+    # the wrist (joint B) sits at its bound through the steady state
+    assert any(w.startswith("joint limit: B at a bound of its range") for w in
+               r.metrics["warnings"]), r.metrics["warnings"]
+    assert r.metrics["joint_limit_fraction"] > 0.9
