@@ -80,6 +80,7 @@ from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBase
 
 import benchmarks  # registers the config schemas
 from benchmarks._hydra_fast import compose_once, exit_now
+from benchmarks.config_checks import config_warnings
 from vmsctl import provenance
 from vmsctl.config import ExperimentConf
 from vmsctl.errors import ConfigError, VmsctlError
@@ -517,6 +518,7 @@ def run_job(cfg: DictConfig) -> dict:
     if result is not None:
         metrics = dict(result.metrics)
         metrics.setdefault("message", result.message)
+        metrics["warnings"] = [*(metrics.get("warnings") or ()), *config_warnings(container)]
         _write_timeseries(out_dir / "timeseries.csv.gz", result.series)
         _write_frames(out_dir / "frames.npz", result.frames)
         if result.status == "failed":

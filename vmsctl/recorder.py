@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from .loop import _ClosedLoop
     from .simulate import Experiment
 
-__all__ = ["compute_metrics"]
+__all__ = ["compute_metrics", "boundary_layer_eps"]
 
 
 class _RowColumns:
@@ -120,6 +120,9 @@ class _Diagnostics:
         self.qfrc = np.zeros(exp.model.nv)
         self.nv, self.m = exp.model.nv, exp.stack.m
         self._jb = self._jb_buf = None  # Jbar^+ of the last sample and the buffer it views
+        # the boundary layer's width: CSMA's eps, or that of any law whose sliding term is a
+        # boundary layer (a user law copied from csma, tanh(s/eps), ...)
+        self.layer_eps = boundary_layer_eps(ctl.law) if self.active else None
         if self.active and isinstance(ctl.law, CSMALaw) and K.HAVE_NUMBA \
                 and ctl._fast_path() is not None:
             self._preload_decomposition(len(exp.stack.dims))
@@ -148,9 +151,9 @@ class _Diagnostics:
         if not self.active or out is None:
             return
         exp, ctl = self.exp, self.exp.controller
-        if self.bandwidth is None and isinstance(exp.controller.law, CSMALaw):
+        if self.bandwidth is None and self.layer_eps is not None:
             self.bandwidth = boundary_layer_bandwidth(out.decomposition, ctl.Kd, ctl.Ks,
-                                                      ctl.law.eps)
+                                                      self.layer_eps)
         f = exp.disturbance.paper_force(t)
         if f is None:
             self.qfrc[:] = 0.0
@@ -185,6 +188,32 @@ class _Diagnostics:
             for n, b in zip(self.names, self.bandwidth, strict=True):
                 out[f"bandwidth_{n}"] = float(b)
         return out
+
+
+def boundary_layer_eps(law) -> float | None:
+    """The width eps of the law's boundary layer, or None where its sliding term has none.
+
+    CSMA (16): its ``eps`` (sat_eps of (15)). Any other law with a ``sliding_term``: the
+    term is a boundary layer of width eps when it is odd, zero at s = 0 and linear near it
+    with slope 1/eps (sat(s/eps), tanh(s/eps), ...): the slope is measured from the term
+    at s = +-h and +-h/2 (h = 1e-6 eps, eps the law's own) and must agree to 1e-3; sgn(s)
+    (SMC (14)) has no finite slope and no boundary layer."""
+    if isinstance(law, CSMALaw):
+        return float(law.eps)
+    term, eps = getattr(law, "sliding_term", None), getattr(law, "eps", None)
+    if term is None or not isinstance(eps, int | float) or not eps > 0:
+        return None
+    h = 1e-6 * float(eps)
+    try:
+        vals = np.asarray(term(np.array([0.0, h, h / 2, -h])), dtype=float)
+    except (TypeError, ValueError):  # a term that needs more than s: no slope measured
+        return None
+    if vals.shape != (4,) or not np.all(np.isfinite(vals)) or vals[0] != 0.0:
+        return None
+    slope, half = vals[1] / h, vals[2] / (h / 2)
+    if not (slope > 0 and abs(slope - half) <= 1e-3 * slope and vals[3] == -vals[1]):
+        return None
+    return 1.0 / slope
 
 
 def _recorded_site_tasks(names: list[str]) -> list[tuple[str, int, bool]]:
