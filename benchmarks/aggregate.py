@@ -256,8 +256,9 @@ def _equation(name: str) -> str:
 # ---------------------------------------------------------------------------- the table
 def build_table(jobs: list[Job], with_paper: bool = True,
                 root: str | Path | None = None) -> pd.DataFrame:
-    """Table 2: our rows (one per job) with the paper's row after each law's rows; ``job`` is
-    the job dir, relative to ``root`` if given."""
+    """Table 2: our rows (one per job) with the paper's row after each law's rows where the
+    law ran the paper's experiment (the AIAUV, ``scenario=paper``); ``job`` is the job dir,
+    relative to ``root`` if given."""
     extra = [k for k in experiment_keys(jobs) if k not in _COVERED]
     columns = [*TABLE_COLUMNS[:5], *extra, *TABLE_COLUMNS[5:], "warnings", "job", "message"]
     ours = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
@@ -284,7 +285,7 @@ def build_table(jobs: list[Job], with_paper: bool = True,
                 row[k] = float(v) if isinstance(v, int | float) else math.nan
             rows.append(row)
         if with_paper and law in PAPER_TABLE2 and any(
-                _paper_plant(j) for j in ours if j.controller == law):
+                _paper_plant(j) and _paper_scenario(j) for j in ours if j.controller == law):
             row = {"source": "paper", "controller": law, "equation": _equation(law),
                    "model_error": "paper", "disturbance": "paper", "status": "reported",
                    "job": "", "message": "Dyrhaug et al. (2023), Table 2", "warnings": ""}
@@ -295,6 +296,13 @@ def build_table(jobs: list[Job], with_paper: bool = True,
     import pandas as pd
 
     return pd.DataFrame(rows, columns=columns)
+
+
+def _paper_scenario(job: Job) -> bool:
+    """True for a job of the paper's scenario (``scenario=paper``, 20 s): the paper's rows are
+    shown only beside runs of its experiment, never beside ``scenario=short`` (7 s)."""
+    name = _get(job.config, "scenario.name", None) or job.overrides.get("scenario") or "paper"
+    return str(name) == "paper"
 
 
 def _paper_plant(job: Job) -> bool:

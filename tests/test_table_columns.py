@@ -40,7 +40,7 @@ def test_a_shared_task_stack_is_a_column_and_a_subtitle(tmp_path):
     ours = df[df.source == "vmsctl"]
     assert list(ours["scenario.tasks"]) == ["ee_position, base_position, joints"] * 2
     assert list(ours["scenario"]) == ["short"] * 2
-    assert list(df[df.source == "paper"]["scenario.tasks"]) == [""] * 2  # the paper's stack
+    assert "paper" not in set(df.source)  # scenario=short: the paper's rows are not beside it
     assert figs._common_overrides(jobs) == ("scenario.tasks=ee_position, base_position, joints, "
                                            "scenario=short")
     md = agg._markdown(df)

@@ -138,7 +138,7 @@ def test_a_bad_task_stack_warns_end_to_end(tmp_path):
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     m = json.loads((tmp_path / "0" / "metrics.json").read_text())
-    assert m["status"] == "ok"
+    assert m["status"] == "lost"  # further from the target than at the start
     tags = warning_tags(m["warnings"])
     for kind in ("saturation", "sliding condition", "steady-state error"):
         assert kind in tags, m["warnings"]
@@ -148,7 +148,8 @@ def test_a_bad_task_stack_warns_end_to_end(tmp_path):
     df = pd.read_csv(tmp_path / "table2.csv", keep_default_na=False)
     ours = df[df.source == "vmsctl"]
     assert list(ours.warnings) == [tags]
-    assert list(df[df.source == "paper"].warnings) == [""]
+    assert list(ours.status) == ["lost"]
+    assert "paper" not in set(df.source)  # scenario=short: no paper rows beside it
     md = (tmp_path / "table2.md").read_text()
     assert "| warnings" in md and f"warning: {m['warnings'][0]}" in md
 
