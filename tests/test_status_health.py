@@ -109,3 +109,27 @@ def test_uvms_standard_carries_tracking_and_joint_limit_warnings():
     assert any(w.startswith("joint limit: B at a bound of its range") for w in
                r.metrics["warnings"]), r.metrics["warnings"]
     assert r.metrics["joint_limit_fraction"] > 0.9
+
+
+def test_rtf_leaves_the_first_step_out():
+    """A slow first evaluation (as a compile or cache load is) counts in wall_time and
+    first_step_s, not in rtf (issue 27 item 12)."""
+    import time
+
+    exp = brun.build_experiment(compose_experiment(
+        ["quiet=true", "controller=standard", "scenario=short", "scenario.duration=0.3",
+         "scenario.transient=0.1", "sim.compiled=false"]))
+    evaluate, calls = exp.control.evaluate, []
+
+    def slow_first(d):
+        if not calls:
+            time.sleep(1.0)
+        calls.append(1)
+        return evaluate(d)
+
+    exp.control.evaluate = slow_first
+    m = exp.run().metrics
+    assert m["first_step_s"] >= 1.0 and m["wall_time"] >= 1.0
+    after = m["wall_time"] - m["first_step_s"]
+    assert m["rtf"] == pytest.approx((m["sim_time"] - 0.001) / after, rel=0.05)
+    assert m["rtf"] > 1.5 * m["sim_time"] / m["wall_time"]  # the old ratio counted the sleep

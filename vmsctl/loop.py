@@ -202,11 +202,17 @@ class _ClosedLoop:
             if diag is not None:
                 diag.sample(k * dt, d, out)
 
+        first_step = [None]  # perf_counter at the end of step 0 (after any compile / load)
+
         def progress():
             nonlocal next_progress
+            if first_step[0] is None:
+                first_step[0] = (time.perf_counter(), d.time)
             if d.time >= next_progress and not c.quiet:
                 wall = time.perf_counter() - wall0
-                eta = wall / d.time * (c.scenario.duration - d.time)
+                t1, s1 = first_step[0]  # the ETA from the steps after the first (compile out)
+                rate = (time.perf_counter() - t1) / (d.time - s1) if d.time > s1 else 0.0
+                eta = rate * (c.scenario.duration - d.time)
                 print(f"[{c.controller.name}] t={d.time:5.1f}/{c.scenario.duration:g} s  "
                       f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
                 next_progress += c.sim.progress_every
@@ -337,7 +343,9 @@ class _ClosedLoop:
             message=message,
             sim_time=float(k_done * dt),
             wall_time=float(wall),
-            rtf=float(k_done * dt / wall) if wall > 0 else float("nan"),
+            rtf=_rtf(k_done * dt, wall, first_step[0], wall0 + wall),
+            first_step_s=(float(first_step[0][0] - wall0) if first_step[0] is not None
+                          else float("nan")),
             n_steps=int(k_done),
             callback_calls=int(self.stage_calls),
             callback="compiled" if self.compiled else "python",
@@ -489,3 +497,12 @@ class _ClosedLoop:
         for i, r in enumerate(rl):
             row[f"rank_{i}"] = int(r)
         return row
+
+
+def _rtf(sim_time: float, wall: float, first, end: float) -> float:
+    """Simulated s per wall s after the first step (``first``: its end, (perf_counter, sim
+    time)), so that a compile or cache load at the first evaluation is not counted; the whole
+    run's ratio where there is no later step."""
+    if first is not None and sim_time > first[1] and end > first[0]:
+        return float((sim_time - first[1]) / (end - first[0]))
+    return float(sim_time / wall) if wall > 0 else float("nan")
