@@ -139,8 +139,9 @@ def _subplots(args: tuple, kwargs: dict):
     return plt.subplots(*args, **kwargs)
 
 
-#: tight_layout's rect of Figs. 1-2: the top 5 % for the legend and the title
-_PANELS_RECT = (0, 0, 1, 0.95)
+#: tight_layout's rect of Figs. 1-2: the whole figure; the legend and the title sit above it
+#: (:func:`_legend_and_title`), so no band is left between them and the panels
+_PANELS_RECT = (0, 0, 1, 1)
 
 
 def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.8,
@@ -171,14 +172,23 @@ def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.
         ax.set_visible(False)
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
-    handles, labs = axes.flat[0].get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, labs, loc="upper center", ncol=min(4, len(handles)),
-                   bbox_to_anchor=(0.5, 1.0), frameon=False)
-    fig.suptitle(title, y=1.04)
+    _legend_and_title(fig, axes, title)
     if layout:
         fig.tight_layout(rect=_PANELS_RECT)
     return fig
+
+
+def _legend_and_title(fig, axes, title: str) -> None:
+    """The legend just above the panels' top edge (its rows of four entries) and the title
+    just above the legend, both placed in inches from the figure's top, so their distance to
+    the panels is the same for every figure height (the saved file is cropped to them)."""
+    height = fig.get_size_inches()[1]
+    handles, labs = axes.flat[0].get_legend_handles_labels()
+    rows = math.ceil(len(handles) / 4) if handles else 0
+    if handles:
+        fig.legend(handles, labs, loc="lower center", ncol=min(4, len(handles)),
+                   bbox_to_anchor=(0.5, 1.0 + 0.05 / height), frameon=False)
+    fig.suptitle(title, y=1.0 + (0.1 + 0.24 * rows) / height, va="bottom")
 
 
 def _transient(jobs: list[Job]) -> float | None:

@@ -233,19 +233,26 @@ def _sliding_columns(jobs: list[Job], mg: pd.DataFrame) -> pd.DataFrame:
     return mg
 
 
-def _fmt_frame(df: pd.DataFrame) -> pd.DataFrame:
+def _fmt_frame(df: pd.DataFrame, missing=lambda col: "nan") -> pd.DataFrame:
+    """Floats as text (4 significant digits); a NaN as ``missing(column)``."""
     out = df.copy()
     for c in out.columns:
         if out[c].dtype.kind == "f":
-            out[c] = [("nan" if not math.isfinite(v) else f"{v:.4g}") for v in out[c]]
+            out[c] = [(missing(c) if not math.isfinite(v) else f"{v:.4g}") for v in out[c]]
     return out.astype(str)
 
 
-def _md(df: pd.DataFrame) -> str:
+def _margin_text(col: str) -> str:
+    """What a NaN of margins.csv means in margins.md: ``-`` where a law has no sliding term
+    (``sliding_f_*``), ``none`` for a margin (even the grid's smallest value fails)."""
+    return "-" if col.startswith("sliding_f_") else "none"
+
+
+def _md(df: pd.DataFrame, missing=lambda col: "nan") -> str:
     from tabulate import tabulate
 
-    return tabulate(_fmt_frame(df), headers="keys", tablefmt="github", showindex=False,
-                    disable_numparse=True)
+    return tabulate(_fmt_frame(df, missing), headers="keys", tablefmt="github",
+                    showindex=False, disable_numparse=True)
 
 
 def _tex(df: pd.DataFrame) -> str:
@@ -272,7 +279,9 @@ def write_heatmap(cells: pd.DataFrame, extra: list[str], out: Path, threshold: f
     norm = LogNorm(vmin=lo, vmax=hi)
     ncol = min(4, len(panels))
     nrow = math.ceil(len(panels) / ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(3.6 * ncol, 3.1 * nrow), squeeze=False)
+    # constrained layout: the title, the panels' titles and the colour bar never overlap
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.6 * ncol, 3.1 * nrow), squeeze=False,
+                             layout="constrained")
     im = None
     for ax, (key, grp) in zip(axes.flat, panels, strict=False):
         key = key if isinstance(key, tuple) else (key,)
@@ -407,11 +416,11 @@ def aggregate_study(directory: str | Path, kind: str = "robustness",
                     f"{root}\n" + _tex(cells) + "\n")
         _write_text(root / "margins.csv", mg.to_csv(index=False))
         mhead = (f"Robustness margins: the largest grid value up to which every cell is ok "
-                 f"with mean ee position error < {threshold_cm:g} cm (nan: the smallest "
+                 f"with mean ee position error < {threshold_cm:g} cm (none: the smallest "
                  f"fails). sliding_f_<task>: |f| at which K'_s >= |Jbar^+T f| first fails on "
                  f"that task's rows (initial state; ee_pos / ee_ori: the ee pose task's "
-                 f"position / orientation rows).\n\n")
-        _write_text(root / "margins.md", mhead + _md(mg) + "\n")
+                 f"position / orientation rows; -: a law without a sliding term).\n\n")
+        _write_text(root / "margins.md", mhead + _md(mg, _margin_text) + "\n")
         if figures:
             write_heatmap(cells, extra, root, threshold_cm)
         out.update(cells=cells, margins=mg)

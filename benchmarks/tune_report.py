@@ -194,6 +194,7 @@ def _plots(df: pd.DataFrame, out: Path, t, ref: dict, paper: dict, best) -> None
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     from benchmarks.tune import score
 
@@ -214,6 +215,7 @@ def _plots(df: pd.DataFrame, out: Path, t, ref: dict, paper: dict, best) -> None
         ax.axhline(ps["objective"], c="C2", ls="--", lw=1, label="paper's gains")
     ax.axhline(1.0, c="0.5", ls=":", lw=1, label="reference (error 1)")
     ax.set_yscale("log")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # trials are whole numbers
     ax.set_xlabel("trial")
     ax.set_ylabel("objective")
     ax.set_title(f"{law}: objective vs trial", fontsize=9)
@@ -233,8 +235,9 @@ def _plots(df: pd.DataFrame, out: Path, t, ref: dict, paper: dict, best) -> None
         "saturation_limit_joints"].astype(float)
     idx = pareto_front(list(x[sat_ok]), list(y[sat_ok]))
     if idx:
-        ax.plot(x[sat_ok].iloc[idx], y[sat_ok].iloc[idx], c="k", lw=1, drawstyle="steps-post",
-                label="Pareto front (within the saturation budget)")
+        ax.plot(x[sat_ok].iloc[idx], y[sat_ok].iloc[idx], c="k", lw=1.6, drawstyle="steps-post",
+                marker="s", ms=6, mfc="none", mew=1.2, zorder=4,  # seen over the points,
+                label="Pareto front (within the saturation budget)")  # even one of them
     ax.axvline(t.energy_budget, c="0.5", ls="--", lw=1, label="energy budget")
     ax.scatter([1.0], [1.0], marker="*", s=120, c="C3", label=f"reference ({t.reference})",
                zorder=5)
@@ -248,11 +251,27 @@ def _plots(df: pd.DataFrame, out: Path, t, ref: dict, paper: dict, best) -> None
                    edgecolors="k", label="best.yaml", zorder=6)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        _plain_log_ticks(axis)
     ax.set_xlabel("input energy / reference's (max of thrusters, joints)")
     ax.set_ylabel("error (reference = 1)")
     ax.set_title(f"{law}: error vs energy", fontsize=9)
     ax.legend(fontsize=7)
     brun_fig(fig, out / "pareto.png")
+
+
+def _plain_log_ticks(axis) -> None:
+    """A log axis labelled in plain numbers at 1, 2, 5 x 10^k (at least two labels where the
+    data span less than two such steps: then evenly spaced ones), none at minor ticks."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
+
+    lo, hi = sorted(axis.get_view_interval())
+    if lo > 0 and hi / lo < 2.5:
+        axis.set_major_locator(MaxNLocator(nbins=5))
+    else:
+        axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(NullFormatter())
 
 
 def brun_fig(fig, path: Path) -> None:
