@@ -69,8 +69,11 @@ def _fixed_labels(axis) -> tuple | None:
     return tuple(str(s) for s in fmt.seq) if isinstance(fmt, FixedFormatter) else None
 
 
-def tight_layout(fig, rect: tuple | None) -> None:
-    """``fig.tight_layout`` as the figure's builder asks (``rect`` None: the default)."""
+def tight_layout(fig, rect) -> None:
+    """``fig.tight_layout`` as the figure's builder asks (``rect`` None: the default; a
+    function: the rect it gives for ``fig``)."""
+    if callable(rect):
+        rect = rect(fig)
     if rect is None:
         fig.tight_layout()
     else:

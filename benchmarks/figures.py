@@ -139,15 +139,12 @@ def _subplots(args: tuple, kwargs: dict):
     return plt.subplots(*args, **kwargs)
 
 
-#: tight_layout's rect of Figs. 1-2: the whole figure; the legend and the title sit above it
-#: (:func:`_legend_and_title`), so no band is left between them and the panels
-_PANELS_RECT = (0, 0, 1, 1)
 
 
 def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.8,
                  layout=True):
     """One panel per ``(column, y label, log)`` of ``panels``, a line per job in each;
-    ``layout=False``: the figure before its ``tight_layout(rect=_PANELS_RECT)``."""
+    ``layout=False``: the figure before its ``tight_layout(rect=panels_rect(fig))``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -174,21 +171,39 @@ def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.
         ax.set_xlabel("t (s)")
     _legend_and_title(fig, axes, title)
     if layout:
-        fig.tight_layout(rect=_PANELS_RECT)
+        fig.tight_layout(rect=panels_rect(fig))
     return fig
 
 
 def _legend_and_title(fig, axes, title: str) -> None:
-    """The legend just above the panels' top edge (its rows of four entries) and the title
-    just above the legend, both placed in inches from the figure's top, so their distance to
-    the panels is the same for every figure height (the saved file is cropped to them)."""
+    """The title at the figure's top and the legend (rows of four entries) just below it, both
+    inside the figure; ``tight_layout(rect=panels_rect(fig))`` lays the panels out below them,
+    at the same distance for every figure height (no empty band)."""
     height = fig.get_size_inches()[1]
     handles, labs = axes.flat[0].get_legend_handles_labels()
-    rows = math.ceil(len(handles) / 4) if handles else 0
+    fig.suptitle(title, y=1.0, va="top")
     if handles:
-        fig.legend(handles, labs, loc="lower center", ncol=min(4, len(handles)),
-                   bbox_to_anchor=(0.5, 1.0 + 0.05 / height), frameon=False)
-    fig.suptitle(title, y=1.0 + (0.1 + 0.24 * rows) / height, va="bottom")
+        fig.legend(handles, labs, loc="upper center", ncol=min(4, len(handles)),
+                   bbox_to_anchor=(0.5, 1.0 - _title_in(title) / height), frameon=False)
+
+
+def _title_in(title: str) -> float:
+    """The height (inches) of the suptitle's lines (12 pt at 1.2 line spacing) and a pad."""
+    return 0.05 + 0.2 * (title.count("\n") + 1)
+
+
+def panels_rect(fig) -> tuple:
+    """tight_layout's rect of a panels figure (Figs. 1-2): the height of its legend's rows
+    (0.27 in each) off the top; tight_layout itself keeps the panels below the suptitle
+    (matplotlib >= 3.6), whose height is therefore not reserved twice."""
+    height = fig.get_size_inches()[1]
+    n = len(fig.legends[0].get_texts()) if fig.legends else 0
+    rows = math.ceil(n / 4) if n else 0
+    return (0, 0, 1, 1.0 - 0.27 * rows / height)
+
+
+#: tight_layout's rect of Figs. 1-2, a function of the figure (figure_layout.tight_layout)
+_PANELS_RECT = panels_rect
 
 
 def _transient(jobs: list[Job]) -> float | None:
@@ -279,7 +294,7 @@ def _energy_fig(jobs: list[Job], labels, sub: str, layout=True):
 #: the figure files, in the order they are written
 FIGURE_FILES = ("fig1.png", "fig1.pdf", "fig2.png", "fig2.pdf", "energy.png")
 #: each figure's name, files and ``tight_layout`` rect (None: the default)
-_FIGURES = {"fig1": (FIGURE_FILES[:2], _PANELS_RECT), "fig2": (FIGURE_FILES[2:4], _PANELS_RECT),
+_FIGURES = {"fig1": (FIGURE_FILES[:2], panels_rect), "fig2": (FIGURE_FILES[2:4], panels_rect),
             "energy": (FIGURE_FILES[4:], None)}
 
 
