@@ -437,7 +437,7 @@ def aggregate_study(directory: str | Path, kind: str = "robustness",
         out.update(runs=df, summary=summ)
         shown = summ
     if not quiet:
-        print(_md(shown))
+        print(_md(shown, _margin_text) if kind == "robustness" else _md(shown))
         print(f"wrote {root}/" + ("robustness.{csv,md,tex}, margins.{csv,md}, heatmap.{png,pdf}"
                                   if kind == "robustness" else
                                   "montecarlo.{csv,md}, montecarlo_runs.csv, "
