@@ -75,7 +75,8 @@ from tabulate import tabulate
 
 __all__ = [
     "METRICS", "ERROR_METRICS", "ENERGY_METRICS", "RATE_METRICS", "OPTIONAL_METRICS",
-    "NON_KEY_COLUMNS", "RTOL_ERROR", "RTOL_ENERGY",
+    "NON_KEY_COLUMNS", "RTOL_ERROR", "RTOL_ENERGY", "MEASURED_SPREAD", "SPREAD_FACTOR",
+    "RTOL_FLOOR", "measured_tolerance",
     "ATOL_POS_CM", "ATOL_POS_STD_MM", "ATOL_ORI", "ATOL_ENERGY", "RTOL_RATE_SMC", "ATOL_RATE",
     "DEFAULT_TOLERANCES",
     "CONTROLLER_TOLERANCES",
@@ -99,43 +100,64 @@ NON_KEY_COLUMNS = ("source", "equation", "status", "job", "message", "warnings")
 #: the value of ``source`` that marks our rows
 OURS = "vmsctl"
 
-# Tolerances, from measurement. The closed loop is deterministic on one machine (bit-identical
-# reruns), so the tolerances absorb platform variation: floating-point differences of BLAS /
-# LAPACK / MuJoCo builds. Measured proxy: the short Table 2 sweep with the two decomposition
-# backends, whose SVD / Cholesky come from different LAPACKs (numpy's OpenBLAS vs scipy's, via
-# numba), differing at 1e-13 per evaluation. Standard (12), hydrodynamic (13) and CSMA (16):
-# every metric equal to <= 1e-10 relative. SMC (14): the discontinuous sgn(s) amplifies the
-# 1e-13 differences into a different chattering trajectory: pos_mean -41 %, pos_max -32 %,
-# pos_std -38 %, ori_* 7-10 %, energy 1.5 %. Hence 2 % for the continuous laws (margin for
-# other CPUs / MuJoCo releases) and the SMC-specific tolerances in CONTROLLER_TOLERANCES.
-#: relative tolerance of the pose error metrics (pos_*, ori_*)
-RTOL_ERROR = 0.02
-#: relative tolerance of the energy proxies (energy_thrusters, energy_joints)
-RTOL_ENERGY = 0.02
-#: absolute floor of pos_mean_cm and pos_max_cm, in cm
-ATOL_POS_CM = 0.005
-#: absolute floor of pos_std_mm, in mm
-ATOL_POS_STD_MM = 0.005
-#: absolute floor of ori_mean, ori_max, ori_std (norm of the error quaternion's vector part)
-ATOL_ORI = 5e-5
-#: absolute floor of the energy proxies (sum_k u[k]^2 dt, in N^2 s resp. (N m)^2 s)
-ATOL_ENERGY = 1.0
-# SMC's gate statistic (issue 18): every statistic of the *level* of SMC's steady-state error
-# is round-off sensitive on this plant, because the short run's window (5-7 s) starts inside
-# the decay of an excursion (t = 2-3 s, the active-set switch) whose size the chattering sets.
-# Measured over 8 runs (compiled path, numpy backend, six starts with qpos perturbed by 1e-9):
-# relative std of pos_mean 17 % (range 52 %), of the window's median 19 %, of the RMS 16 %,
-# ori_mean 10 %, energy 0.5 % / 2 %. The decay itself is not: on the sliding surface s = 0 the
-# error obeys x~_dot = -K_p x~, and pos_rate (minus the slope of ln |e_pos| over the window,
-# vmsctl.simulate.compute_metrics) is 2.84-2.99 1/s over the same runs (K'_p = 3), see
-# benchmarks/baselines/README.md. SMC is gated on it at RTOL_RATE_SMC, which catches a 50 %
-# longer time constant (rate -33 %) and a 20 % one (-17 %).
-#: relative tolerance of pos_rate for SMC (14) rows (measured range 5 %)
+# Tolerances, from a measured spread (issue 27 item 2; docs/gate.md has the commands). The
+# closed loop is deterministic on one machine (bit-identical reruns); what varies across
+# platforms is floating-point round-off in BLAS/LAPACK (OpenBLAS picks its kernels by CPU). The
+# short gates (table2_short, table2_uvms_short, table2_space_short, baselines_short) and the
+# 20 s table2 were rerun on one machine (AMD EPYC, OpenBLAS 0.3.30/0.3.31) under
+# OPENBLAS_CORETYPE = (default: Haswell), Sandybridge, Prescott (threadpoolctl reports Katmai)
+# and OPENBLAS_NUM_THREADS = 1, 2, and compared with the committed baselines (made on another
+# machine). MEASURED_SPREAD is the largest relative difference |new - base| / |base| per law and
+# metric over those reruns; a law's rtol is SPREAD_FACTOR times it, at least RTOL_FLOOR.
+#: the measured largest relative spread per law and metric (see above; 0: bit-identical)
+MEASURED_SPREAD: dict[str, dict[str, float]] = {
+    # continuous laws on the AIAUV and the space plant: <= 2e-11; on the UVMS, whose wrist
+    # sits at its joint limit (a constraint), up to 6.3e-3 (energy_thrusters, Prescott)
+    "standard": {"pos_mean_cm": 1.5e-5, "pos_max_cm": 1.4e-5, "pos_std_mm": 4.9e-4,
+                 "ori_mean": 5.3e-6, "ori_max": 4.6e-6, "ori_std": 7.0e-5,
+                 "energy_thrusters": 3.9e-3, "energy_joints": 3.4e-4, "pos_rate": 2.6e-3},
+    "hydrodynamic": {"pos_mean_cm": 1.1e-5, "pos_max_cm": 9.8e-6, "pos_std_mm": 5.6e-4,
+                     "ori_mean": 1.1e-6, "ori_max": 8.3e-7, "ori_std": 4.7e-5,
+                     "energy_thrusters": 6.3e-3, "energy_joints": 6.1e-4, "pos_rate": 1.4e-3},
+    # SMC (14): sgn(s) turns round-off into another chattering path; space plant's ori_std 34 %
+    "smc": {"pos_mean_cm": 5.0e-4, "pos_max_cm": 1.6e-2, "pos_std_mm": 3.3e-2,
+            "ori_mean": 1.9e-1, "ori_max": 1.1e-1, "ori_std": 3.4e-1,
+            "energy_thrusters": 2.9e-3, "energy_joints": 1.2e-2, "pos_rate": 3.7e-2},
+    "csma": dict.fromkeys(("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max",
+                           "ori_std", "energy_thrusters", "energy_joints", "pos_rate"), 1.4e-12),
+    # the baselines beyond Table 1 (baselines_short): <= 1.8e-11 (tpik's energy_joints)
+    **{law: dict.fromkeys(("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max",
+                           "ori_std", "energy_thrusters", "energy_joints", "pos_rate"), 1.8e-11)
+       for law in ("sta", "gsta", "osc", "osc_successive", "tpik")},
+}
+#: rtol = SPREAD_FACTOR x the measured spread (a margin for CPUs not measured) ...
+SPREAD_FACTOR = 2.0
+#: ... and at least this (the metrics' own round-off across BLAS builds: pos_rate's dot
+#: product differs in its last bit between the committed baselines' machine and this one)
+RTOL_FLOOR = 1e-9
+#: relative tolerance of the pose error metrics of a law not measured (the largest of the
+#: continuous laws' rtols; a user's law gated against its own baseline)
+RTOL_ERROR = SPREAD_FACTOR * max(MEASURED_SPREAD[law][m] for law in ("standard", "hydrodynamic")
+                                 for m in ("pos_mean_cm", "pos_max_cm", "pos_std_mm",
+                                           "ori_mean", "ori_max", "ori_std"))
+#: relative tolerance of the energy proxies of a law not measured (likewise)
+RTOL_ENERGY = SPREAD_FACTOR * max(MEASURED_SPREAD[law][m] for law in ("standard", "hydrodynamic")
+                                  for m in ("energy_thrusters", "energy_joints"))
+#: absolute floors (a metric whose baseline is 0 or nearly so), in each metric's unit: far
+#: below any measured difference of a number that is not 0
+ATOL_POS_CM = 1e-9
+ATOL_POS_STD_MM = 1e-9
+ATOL_ORI = 1e-12
+ATOL_ENERGY = 1e-9
+ATOL_RATE = 1e-9
+#: SMC's pos_rate: the larger of 2 x the kernels' spread (3.7 %) and 2 x the range over the
+#: qpos-perturbed starts of issue 18 (4.8 %, benchmarks/baselines/README.md)
 RTOL_RATE_SMC = 0.1
-#: absolute floor of pos_rate, 1/s
-ATOL_RATE = 0.005
 
 _NA_TEXT = frozenset({"", "nan", "-nan", "na", "n/a", "<na>", "null", "none"})
+_ATOL = {"pos_mean_cm": ATOL_POS_CM, "pos_max_cm": ATOL_POS_CM, "pos_std_mm": ATOL_POS_STD_MM,
+         "ori_mean": ATOL_ORI, "ori_max": ATOL_ORI, "ori_std": ATOL_ORI,
+         "energy_thrusters": ATOL_ENERGY, "energy_joints": ATOL_ENERGY, "pos_rate": ATOL_RATE}
 
 
 @dataclass(frozen=True)
@@ -152,34 +174,28 @@ class Tolerance:
         return f"{_pct(self.rtol)} % + {self.atol:g}"
 
 
-#: metric -> default :class:`Tolerance`
+def measured_tolerance(law: str, metric: str) -> Tolerance:
+    """``law``'s tolerance of ``metric``: SPREAD_FACTOR x MEASURED_SPREAD, at least
+    RTOL_FLOOR, with the metric's absolute floor (SMC's pos_rate: RTOL_RATE_SMC)."""
+    if law == "smc" and metric == "pos_rate":
+        return Tolerance(RTOL_RATE_SMC, ATOL_RATE)
+    rtol = max(RTOL_FLOOR, SPREAD_FACTOR * MEASURED_SPREAD[law][metric])
+    return Tolerance(float(f"{rtol:.2g}"), _ATOL[metric])
+
+
+#: metric -> default :class:`Tolerance` (a law not in MEASURED_SPREAD)
 DEFAULT_TOLERANCES: dict[str, Tolerance] = {
-    "pos_mean_cm": Tolerance(RTOL_ERROR, ATOL_POS_CM),
-    "pos_max_cm": Tolerance(RTOL_ERROR, ATOL_POS_CM),
-    "pos_std_mm": Tolerance(RTOL_ERROR, ATOL_POS_STD_MM),
-    "ori_mean": Tolerance(RTOL_ERROR, ATOL_ORI),
-    "ori_max": Tolerance(RTOL_ERROR, ATOL_ORI),
-    "ori_std": Tolerance(RTOL_ERROR, ATOL_ORI),
-    "energy_thrusters": Tolerance(RTOL_ENERGY, ATOL_ENERGY),
-    "energy_joints": Tolerance(RTOL_ENERGY, ATOL_ENERGY),
-    "pos_rate": Tolerance(RTOL_ERROR, ATOL_RATE),
+    **{m: Tolerance(float(f"{RTOL_ERROR:.2g}"), _ATOL[m]) for m in ERROR_METRICS},
+    **{m: Tolerance(float(f"{RTOL_ENERGY:.2g}"), _ATOL[m]) for m in ENERGY_METRICS},
+    "pos_rate": Tolerance(float(f"{SPREAD_FACTOR * max(MEASURED_SPREAD[law]['pos_rate'] for law in ('standard', 'hydrodynamic')):.2g}"),  # noqa: E501
+                          ATOL_RATE),
 }
 
 
-#: controller -> metric -> Tolerance, replacing the defaults for that controller's rows
-#: (SMC's chattering makes its error metrics sensitive to round-off; measured above)
+#: controller -> metric -> Tolerance, replacing the defaults for that controller's rows (each
+#: measured law's own spread)
 CONTROLLER_TOLERANCES: dict[str, dict[str, Tolerance]] = {
-    "smc": {
-        "pos_mean_cm": Tolerance(1.0, ATOL_POS_CM),
-        "pos_max_cm": Tolerance(1.0, ATOL_POS_CM),
-        "pos_std_mm": Tolerance(1.0, ATOL_POS_STD_MM),
-        "ori_mean": Tolerance(0.3, ATOL_ORI),
-        "ori_max": Tolerance(0.3, ATOL_ORI),
-        "ori_std": Tolerance(0.3, ATOL_ORI),
-        "energy_thrusters": Tolerance(0.1, ATOL_ENERGY),
-        "energy_joints": Tolerance(0.1, ATOL_ENERGY),
-        "pos_rate": Tolerance(RTOL_RATE_SMC, ATOL_RATE),
-    },
+    law: {m: measured_tolerance(law, m) for m in spread} for law, spread in MEASURED_SPREAD.items()
 }
 
 
@@ -521,6 +537,10 @@ def compare(baseline_df: pd.DataFrame, table_df: pd.DataFrame, *,
             ctrl_tols[c] = {m: d.get(m, tols[m]) for m in metrics}
             for m in plain:  # a plain --metric-tol overrides the controller default too
                 ctrl_tols[c][m] = tols[m]
+            if atol_pos_cm is not None:  # so does --atol-pos-cm
+                for m in ("pos_mean_cm", "pos_max_cm"):
+                    if m in ctrl_tols[c] and m not in plain:
+                        ctrl_tols[c][m] = Tolerance(ctrl_tols[c][m].rtol, float(atol_pos_cm))
     for c, d in per_ctrl_cli.items():
         start = ctrl_tols.get(c, tols)
         ctrl_tols[c] = resolve_tolerances(metrics, None, None, None) | dict(start)

@@ -129,7 +129,7 @@ def test_perturbed_metric_beyond_tolerance_fails(files):
     assert r.returncode == 1, r.stdout + r.stderr
     fails = [ln for ln in r.stdout.splitlines() if ln.startswith("FAIL")]
     assert fails == ["FAIL csma/paper/paper pos_mean_cm: 0.0712 -> 0.09 "
-                     "(+26.4 %, tol 2 % + 0.005 = 0.006424)"]
+                     "(+26.4 %, tol 1e-07 % + 1e-09 = 1.071e-09)"]
     assert r.stdout.strip().splitlines()[-1].startswith("regress: FAIL")
     assert r.stderr == ""
 
@@ -137,19 +137,19 @@ def test_perturbed_metric_beyond_tolerance_fails(files):
 def test_perturbed_metric_within_tolerance_passes(files):
     base, new = files
     df = make_table()
-    set_value(df, "csma", "pos_mean_cm", 0.0712 * 1.015 + 0.004)  # < 2 % + 0.005 cm
-    set_value(df, "standard", "energy_thrusters", 950.0 * 0.985)  # -1.5 %
-    set_value(df, "hydrodynamic", "ori_std", 3.7e-4 + 5.5e-5)  # within 2 % + 5e-5
+    set_value(df, "csma", "pos_mean_cm", 0.0712 * (1 + 5e-10))  # < CSMA's 1e-9
+    set_value(df, "standard", "energy_thrusters", 950.0 * 0.995)  # -0.5 % < 0.78 %
+    set_value(df, "hydrodynamic", "ori_std", 3.7e-4 * (1 + 5e-5))  # < 9.4e-5
     r = run_cli("--baseline", base, "--table", new(df))
     assert r.returncode == 0, r.stdout
 
 
 def test_absolute_floor_covers_tiny_values(files, cli):
     """A metric near zero: rel diff huge, abs diff under the floor -> pass."""
-    base_df = set_value(make_table(), "csma", "ori_std", 1e-6)
+    base_df = set_value(make_table(), "csma", "ori_std", 0.0)
     tmp = files[0].parent
     base = write(base_df, tmp / "b.csv")
-    new = write(set_value(make_table(), "csma", "ori_std", 4e-5), tmp / "n.csv")
+    new = write(set_value(make_table(), "csma", "ori_std", 5e-13), tmp / "n.csv")
     r = cli("--baseline", base, "--table", new)
     assert r.returncode == 0, r.stdout
 
@@ -291,7 +291,7 @@ def test_help_documents_defaults():
     for m in METRICS:
         assert m in r.stdout
     assert "atol + rtol * |base|" in r.stdout
-    assert "5e-05" in r.stdout
+    assert "1e-12" in r.stdout  # ATOL_ORI
 
 
 # ---------------------------------------------------------------------------- tolerances
@@ -312,10 +312,10 @@ def test_metric_tol_override(files, cli):
 
 def test_metric_tol_tightens(files, cli):
     base, new = files
-    df = set_value(make_table(), "standard", "energy_joints", 120.0 * 1.02)  # +2 %
+    df = set_value(make_table(), "standard", "energy_joints", 120.0 * 1.0005)  # +0.05 %
     path = new(df)
-    assert cli("--baseline", base, "--table", path).returncode == 0
-    r = cli("--baseline", base, "--table", path, "--metric-tol", "energy_joints=0.01:0")
+    assert cli("--baseline", base, "--table", path).returncode == 0  # standard's 0.068 %
+    r = cli("--baseline", base, "--table", path, "--metric-tol", "energy_joints=0.0001:0")
     assert r.returncode == 1 and "FAIL standard/paper/paper energy_joints" in r.stdout
 
 
@@ -340,16 +340,17 @@ def test_metrics_subset(files, cli):
 def test_resolve_tolerances_defaults():
     tols = regress.resolve_tolerances((*METRICS, *regress.OPTIONAL_METRICS))
     assert tols == DEFAULT_TOLERANCES
-    assert tols["pos_rate"] == Tolerance(0.02, 0.005)
-    assert tols["pos_mean_cm"] == Tolerance(0.02, 0.005)
-    assert tols["pos_std_mm"] == Tolerance(0.02, 0.005)
-    assert tols["ori_max"] == Tolerance(0.02, 5e-5)
-    assert tols["energy_thrusters"] == Tolerance(0.02, 1.0)
+    # a law not measured: twice the largest spread of the continuous laws (regress.py)
+    assert tols["pos_rate"] == Tolerance(0.0052, 1e-9)
+    assert tols["pos_mean_cm"] == Tolerance(0.0011, 1e-9)
+    assert tols["pos_std_mm"] == Tolerance(0.0011, 1e-9)
+    assert tols["ori_max"] == Tolerance(0.0011, 1e-12)
+    assert tols["energy_thrusters"] == Tolerance(0.013, 1e-9)
     t = regress.resolve_tolerances(METRICS, rtol=0.1, atol_pos_cm=0.01,
                                    metric_tols={"ori_std": 0.2, "energy_joints": (0.0, 3.0)})
     assert t["pos_mean_cm"] == Tolerance(0.1, 0.01) and t["pos_max_cm"] == Tolerance(0.1, 0.01)
-    assert t["pos_std_mm"] == Tolerance(0.1, 0.005)
-    assert t["ori_std"] == Tolerance(0.2, 5e-5)
+    assert t["pos_std_mm"] == Tolerance(0.1, 1e-9)
+    assert t["ori_std"] == Tolerance(0.2, 1e-12)
     assert t["energy_joints"] == Tolerance(0.0, 3.0)
     with pytest.raises(RegressInputError, match="not a compared metric"):
         regress.resolve_tolerances(METRICS, metric_tols={"bogus": 0.1})
@@ -396,8 +397,8 @@ def test_default_keys_include_extra_swept_column(tmp_path, cli):
     assert r.returncode == 1, r.stdout + r.stderr
     assert "keys: controller, model_error, disturbance, controller.kp" in r.stdout
     assert [ln for ln in r.stdout.splitlines() if ln.startswith("FAIL")] == [
-        "FAIL csma/paper/paper/2.0 pos_mean_cm: 0.0712 -> 0.2 (+180.9 %, tol 2 % + 0.005 = "
-        "0.006424)"]
+        "FAIL csma/paper/paper/2.0 pos_mean_cm: 0.0712 -> 0.2 (+180.9 %, tol 1e-07 % + 1e-09 = "
+        "1.071e-09)"]
     # with only the controller as key the rows are ambiguous
     assert cli("--baseline", base, "--table", new, "--keys", "controller").returncode == 2
 
@@ -415,7 +416,7 @@ def test_report_table_regression(dataframe_regression):
     NaN vs number, a status change, a missing and an extra row)."""
     base = make_table()
     new = make_table()
-    set_value(new, "standard", "pos_mean_cm", 1.23)  # +1.7 %: pass
+    set_value(new, "standard", "pos_mean_cm", 1.21 * (1 + 1e-5))  # +1e-3 %: pass
     set_value(new, "standard", "energy_joints", 140.0)  # +16.7 %: fail
     set_value(new, "csma", "pos_mean_cm", 0.0900)  # fail
     set_value(new, "csma", "ori_std", math.nan)  # NaN vs number: fail
@@ -430,36 +431,41 @@ def test_report_table_regression(dataframe_regression):
     df["new"] = df["new"].map(str)
     dataframe_regression.check(df, default_tolerance={"rtol": 1e-12, "atol": 1e-15})
     assert [f.message() for f in rep.failures] == [
-        "FAIL standard/paper/paper energy_joints: 120 -> 140 (+16.7 %, tol 2 % + 1 = 3.4)",
+        "FAIL standard/paper/paper energy_joints: 120 -> 140 (+16.7 %, tol 0.068 % + 1e-09 = "
+        "0.0816)",
         "FAIL hydrodynamic/paper/paper: baseline row missing from the table",
         "FAIL smc/paper/paper status: diverged -> failed",
-        "FAIL csma/paper/paper pos_mean_cm: 0.0712 -> 0.09 (+26.4 %, tol 2 % + 0.005 = 0.006424)",
-        "FAIL csma/paper/paper ori_std: 0.000125 -> nan (tol 2 % + 5e-05 = 5.25e-05)",
+        "FAIL csma/paper/paper pos_mean_cm: 0.0712 -> 0.09 (+26.4 %, tol 1e-07 % + 1e-09 = "
+        "1.071e-09)",
+        "FAIL csma/paper/paper ori_std: 0.000125 -> nan (tol 1e-07 % + 1e-12 = 1.125e-12)",
     ]
     # ``none`` is a config value (disturbance=none), not a missing value
     assert [e.message() for e in rep.extras] == [
         "EXTRA csma/paper/none: row in the table, not in the baseline (not a failure)"]
 
 
-def test_smc_rows_use_their_measured_tolerances():
-    """SMC's chattering makes its error metrics round-off sensitive (measured: -41 % pos_mean
-    between two LAPACK builds): its rows get CONTROLLER_TOLERANCES, the others the 2 %."""
-    from benchmarks.regress import CONTROLLER_TOLERANCES, compare
+def test_each_law_has_its_measured_tolerance():
+    """Every law's rows get twice its measured spread (regress.MEASURED_SPREAD): SMC's level
+    moved 0.05 % across BLAS kernels, so +50 % on its pos_mean fails, and so does +50 % on
+    CSMA's (1e-9); a change inside SMC's spread passes."""
+    from benchmarks.regress import CONTROLLER_TOLERANCES, MEASURED_SPREAD, compare
 
     base = make_table()
     base.loc[base.controller == "smc", "status"] = "ok"
     base.loc[(base.source == "vmsctl") & (base.controller == "smc"), "pos_mean_cm"] = 0.9
-    new = base.copy()
-    new.loc[(new.source == "vmsctl") & (new.controller == "smc"), "pos_mean_cm"] = 0.53  # -41 %
-    assert compare(base, new).exit_code == 0
-    assert CONTROLLER_TOLERANCES["smc"]["pos_mean_cm"].rtol == 1.0
-    # the same relative change on a continuous law fails
-    new2 = base.copy()
-    new2.loc[(new2.source == "vmsctl") & (new2.controller == "csma"), "pos_mean_cm"] = 0.042
-    rep = compare(base, new2)
-    assert rep.exit_code == 1 and any("csma" in f.message() for f in rep.failures)
+    assert CONTROLLER_TOLERANCES["smc"]["pos_mean_cm"].rtol == pytest.approx(
+        2 * MEASURED_SPREAD["smc"]["pos_mean_cm"]) == pytest.approx(1e-3)
+    for law, start in (("smc", 0.9), ("csma", 0.0712)):
+        new = base.copy()
+        new.loc[(new.source == "vmsctl") & (new.controller == law), "pos_mean_cm"] = 1.5 * start
+        rep = compare(base, new)
+        assert rep.exit_code == 1 and [f.key[0] for f in rep.failures] == [law]
+    inside = base.copy()
+    inside.loc[(inside.source == "vmsctl") & (inside.controller == "smc"), "pos_mean_cm"] = \
+        0.9 * (1 + 5e-4)  # the measured spread itself
+    assert compare(base, inside).exit_code == 0
     # an SMC-only override through --metric-tol CONTROLLER/NAME
-    rep = compare(base, new, metric_tols={"smc/pos_mean_cm": 0.1})
-    assert rep.exit_code == 1
+    assert compare(base, inside, metric_tols={"smc/pos_mean_cm": 1e-5}).exit_code == 1
     # an explicit --rtol applies to every controller, SMC included
-    assert compare(base, new, rtol=0.05).exit_code == 1
+    assert compare(base, inside, rtol=1e-5).exit_code == 1
+    assert compare(base, inside, rtol=1e-3).exit_code == 0

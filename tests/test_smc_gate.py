@@ -56,11 +56,13 @@ def test_gate_sees_a_slower_smc(tmp_path, capsys, slower, fails):
     assert ("FAIL smc/" in out and "pos_rate" in out) == fails
 
 
-def test_the_level_alone_still_cannot_fail_smc(tmp_path, capsys):
-    """What the issue found, kept visible: SMC's pos_mean_cm +90 % passes (its rtol 1.0 is
-    the round-off spread of the level); the teeth are pos_rate and the energies."""
+@pytest.mark.parametrize("law", ["smc", "csma"])
+def test_half_again_the_position_mean_fails(tmp_path, capsys, law):
+    """+50 % on a law's pos_mean_cm fails the gate, SMC's too (issue 27: its tolerance is
+    twice its spread across BLAS kernels, 0.05 %, no longer rtol 1.0)."""
     base = pd.read_csv(BASELINES / "table2_short.csv", keep_default_na=False,
                        na_values=[""])
     table = base.copy()
-    table.loc[(base.source == "vmsctl") & (base.controller == "smc"), "pos_mean_cm"] *= 1.9
-    assert _gate(table, tmp_path) == 0, capsys.readouterr().out
+    table.loc[(base.source == "vmsctl") & (base.controller == law), "pos_mean_cm"] *= 1.5
+    assert _gate(table, tmp_path) == 1
+    assert f"FAIL {law}/" in capsys.readouterr().out
