@@ -20,25 +20,20 @@ Checks, per matched row:
 - a baseline row missing from the table fails; a table row not in the baseline is reported
   (``EXTRA``) and does not fail.
 
-Default tolerances (:data:`DEFAULT_TOLERANCES`, built from the constants below):
-
-=================================  =====  ============
-metric                             rtol   atol
-=================================  =====  ============
-pos_mean_cm, pos_max_cm            0.02   0.005 (cm)
-pos_std_mm                         0.02   0.005 (mm)
-ori_mean, ori_max, ori_std         0.02   5e-5
-energy_thrusters, energy_joints    0.02   1.0
-pos_rate                           0.02   0.005 (1/s)
-=================================  =====  ============
+Tolerances, from a measured spread (the comment above :data:`MEASURED_SPREAD`; docs/gate.md):
+each law's rows get :data:`CONTROLLER_TOLERANCES`, twice the largest relative difference its
+metrics showed when the committed gates were rerun under other OpenBLAS kernels
+(``OPENBLAS_CORETYPE``) and thread counts, at least :data:`RTOL_FLOOR` (1e-9), with absolute
+floors of 1e-9 in each metric's unit (1e-12 for ``ori_*``). CSMA (16) and the baselines
+(sta, gsta, osc, osc_successive, tpik): 1e-9 (measured <= 1.8e-11). Standard (12) and
+hydrodynamic (13): 1e-5 to 1.3e-2 (the UVMS, whose wrist sits at a joint limit, moves by up to
+0.63 % in thruster energy). SMC (14): pos_mean 0.1 %, pos_max 3.2 %, pos_std 6.6 %, ori_*
+22-68 %, energy 0.6 % / 2.4 %, pos_rate 10 % (:data:`RTOL_RATE_SMC`). A law not measured (a
+user's, against its own baseline) gets :data:`DEFAULT_TOLERANCES`: the largest of the
+continuous laws' (0.11 % error metrics, 1.3 % energies, 0.52 % pos_rate). +50 % on any
+measured law's ``pos_mean_cm`` fails the gate.
 
 ``pos_rate`` is compared only where the baseline has the column (:data:`OPTIONAL_METRICS`).
-
-SMC (14) rows use :data:`CONTROLLER_TOLERANCES` instead (its chattering makes the error
-metrics round-off sensitive; see the measurement in the comment above the constants):
-rtol 1.0 for pos_*, 0.3 for ori_*, 0.1 for energy_* (same atol floors): those cannot see a
-regression of SMC. What can is ``pos_rate``, the decay rate of its steady-state error, stable
-under round-off to a few per cent: rtol :data:`RTOL_RATE_SMC` (0.1).
 
 ``--rtol X`` sets rtol of every metric (every controller), ``--atol-pos-cm X`` the atol of
 ``pos_mean_cm`` and ``pos_max_cm``, ``--metric-tol [CONTROLLER/]NAME=RTOL[:ATOL]``

@@ -4,8 +4,8 @@ The test runs the real Table 2 sweep through the Hydra CLI in its documented sho
 (``scenario=short``: 7 s instead of 20 s, the same 5 s transient, so a 2 s steady state),
 with the joblib launcher, and gates its table against the committed baseline
 ``benchmarks/baselines/table2_short.csv`` with the default tolerances. The full-length sweep
-has its own baseline (``table2.csv``); its gate runs when ``VMSCTL_FULL_GATE=1`` (about 3 min
-on 2 cores). Regenerate either on purpose with ``python -m benchmarks.baseline`` (see
+has its own baseline (``table2.csv``) and its gate runs too (about 40 s on a quiet 2-core
+machine). Regenerate either on purpose with ``python -m benchmarks.baseline`` (see
 ``benchmarks/baselines/README.md``).
 
 Independently of any baseline, the paper's qualitative claims (SPEC §4) that hold on this
@@ -15,7 +15,6 @@ plant are asserted on the fresh sweep; the ones that do not are listed in the cl
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -161,9 +160,10 @@ def test_plant_short_sweep_within_committed_baseline(plant, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(os.environ.get("VMSCTL_FULL_GATE") != "1",
-                    reason="the full 20 s sweep gate is opt-in: VMSCTL_FULL_GATE=1")
 def test_full_sweep_within_committed_baseline(tmp_path):
+    """The paper's 20 s Table 2 sweep gated against table2.csv on every run (issue 27: about
+    40 s on a quiet 2-core machine through joblib; 367 s measured with the machine at load
+    10-20)."""
     sweep = _sweep(tmp_path / "table2")
     r = _regress(BASELINES / "table2.csv", sweep / "table2.csv")
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr
