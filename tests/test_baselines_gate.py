@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from figcheck import png_colours
 
 ROOT = Path(__file__).resolve().parent.parent
 BASELINE = ROOT / "benchmarks" / "baselines" / "baselines_short.csv"
@@ -53,5 +54,16 @@ def test_baselines_comparison_files_and_rows(sweep):
     assert (df.status == "ok").all()
     for col in ("rms_ee_pos_cm", "tv_thrusters", "time_saturated", "energy_thrusters",
                 "eval_us"):
-        assert df[col].notna().all() and (df[col] >= 0).all(), col
-    assert (sweep / "error_energy.png").is_file() and (sweep / "baselines.md").is_file()
+        assert df[col].notna().all(), col
+    # the RMS of the recorded ee errors lies between their mean and their max (1 % slack:
+    # every 10th step against every step)
+    assert (df.rms_ee_pos_cm >= 0.99 * df.pos_mean_cm).all()
+    assert (df.rms_ee_pos_cm <= 1.01 * df.pos_max_cm).all()
+    assert (df.tv_thrusters > 0).all() and df.time_saturated.between(0, 1).all()
+    assert (df.eval_us > 0).all()
+    t2 = pd.read_csv(sweep / "table2.csv").set_index("controller")
+    for law, e in zip(df.controller, df.energy_thrusters, strict=True):
+        assert e == t2.loc[law, "energy_thrusters"], law  # the same run's number
+    md = (sweep / "baselines.md").read_text()
+    assert all(f"| {law}" in md for law in df.controller)
+    png_colours(sweep / "error_energy.png", [f"C{i}" for i in range(len(df))], min_pixels=20)

@@ -17,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from cli_env import warnings_env
+from figcheck import pdf_pages, png_colours
 from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
@@ -333,10 +334,11 @@ def _check_outputs(out: Path):
     md = (out / "table2.md").read_text()
     assert "| vmsctl" in md and "| paper" in md
     assert "\\toprule" in (out / "table2.tex").read_text()
-    for name in ("fig1.png", "fig2.png", "energy.png"):
+    for name in ("fig1.png", "fig2.png", "energy.png"):  # standard (C0) and csma (C3) drawn
         assert (out / name).stat().st_size > MIN_FIG_BYTES, name
+        png_colours(out / name, ["C0", "C3"])
     for name in ("fig1.pdf", "fig2.pdf"):
-        assert (out / name).stat().st_size > 0, name
+        assert pdf_pages(out / name) == 1, name
     return df
 
 

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from cli_env import warnings_env
+from figcheck import pdf_pages, png_colours
 
 from vmsctl.config import ExperimentConf
 from vmsctl.errors import ConfigError
@@ -295,8 +296,15 @@ def test_robustness_sweep_shape_physics_and_resume_after_kill(tmp_path):
     assert math.isnan(mg.set_index("controller").loc["standard", "sliding_f_ee_ori"])
     # the paper's f = 1 already violates K'_s >= |Jbar^+T f| on the ee orientation rows
     assert 0.5 < mg.set_index("controller").loc["csma", "sliding_f_ee_ori"] < 1
-    for f in ("robustness.md", "robustness.tex", "margins.md", "heatmap.png", "heatmap.pdf"):
-        assert (tmp_path / f).stat().st_size > 100, f
+    md = (tmp_path / "robustness.md").read_text().splitlines()
+    assert sum(ln.startswith("| standard") or ln.startswith("| csma") for ln in md) == 12
+    assert "\\toprule" in (tmp_path / "robustness.tex").read_text()
+    margins = (tmp_path / "margins.md").read_text()
+    assert "| standard" in margins and "| csma" in margins and "nan" not in margins
+    assert "| -" in margins  # standard has no sliding term: its sliding_f_* are "-"
+    # one panel per law on the viridis scale: both ends of the colour bar are drawn
+    png_colours(tmp_path / "heatmap.png", ["#440154", "#fde725"], min_pixels=50)
+    assert pdf_pages(tmp_path / "heatmap.pdf") == 1
 
 
 def test_montecarlo_is_bit_reproducible_and_launcher_independent(tmp_path):
@@ -308,7 +316,8 @@ def test_montecarlo_is_bit_reproducible_and_launcher_independent(tmp_path):
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     summ = pd.read_csv(tmp_path / "montecarlo.csv")
     assert list(summ.controller) == ["csma"] and int(summ.runs[0]) == 2
-    assert (tmp_path / "montecarlo.png").stat().st_size > 100
+    pdf_pages(tmp_path / "montecarlo.pdf")
+    png_colours(tmp_path / "montecarlo.png", ["k"], min_pixels=20)
     runs = {json.loads((d / "metrics.json").read_text())["provenance"]["config"]["seed"]: d
             for d in tmp_path.iterdir() if (d / "metrics.json").is_file()}
     assert sorted(runs) == [3, 4]

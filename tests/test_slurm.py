@@ -85,6 +85,16 @@ def slurm_sweep(tmp_path_factory):
     return d, first, second, mtimes
 
 
+def _local_metrics(kp: float) -> dict:
+    """The metrics of the sweep's job with ``controller.kp=kp``, run in this process."""
+    from benchmarks import run as brun
+    from benchmarks.tune import compose_experiment
+
+    c = compose_experiment(["controller=standard", f"controller.kp={kp}", "scenario=short",
+                            "scenario.duration=1.0", "scenario.transient=0.5", "quiet=true"])
+    return brun.build_experiment(c).run().metrics
+
+
 def _metrics(d: Path, job: int) -> dict:
     return json.loads((d / str(job) / "metrics.json").read_text())
 
@@ -96,7 +106,10 @@ def test_jobs_ran_under_slurm_and_wrote_their_metrics(slurm_sweep):
         m = _metrics(d, job)
         assert m["status"] == "ok", m.get("message")
         assert m["provenance"]["config"]["controller"]["kp"] == kp
-        assert 0 < m["pos_mean_cm"] < 50 and m["energy_thrusters"] > 0
+        # the same job run here, in this process: Slurm changes nothing of the result
+        assert m["pos_mean_cm"] == pytest.approx(_local_metrics(kp)["pos_mean_cm"], rel=1e-9)
+        assert m["energy_thrusters"] == pytest.approx(_local_metrics(kp)["energy_thrusters"],
+                                                      rel=1e-9)
     # one array job, its tasks' logs in .submitit (a job really went through sbatch/srun)
     logs = sorted((d / ".submitit").glob("*_0/*_0_0_log.out"))
     assert logs and "Starting with JobEnvironment" in logs[0].read_text()

@@ -18,6 +18,7 @@ import pandas as pd
 import pytest
 import yaml
 from cli_env import warnings_env
+from figcheck import png_colours
 
 from benchmarks import tune
 from benchmarks.regress import DEFAULT_TOLERANCES
@@ -167,9 +168,14 @@ def _complete_gains(out: Path) -> list[tuple]:
 
 def test_tiny_study_writes_its_files(tiny_study):
     out, stdout = tiny_study
-    for name in ("trials.csv", "best.yaml", "objective.png", "pareto.png", "reference.json",
-                 "paper.json", "study.journal"):
+    for name in ("trials.csv", "best.yaml", "reference.json", "paper.json", "study.journal"):
         assert (out / name).stat().st_size > 0, name
+    for name in ("reference.json", "paper.json"):  # the cached runs: metrics of an ok run
+        cached = json.loads((out / name).read_text())
+        assert cached["metrics"]["status"] == "ok" and cached["metrics"]["pos_mean_cm"] > 0
+    # the objective's running best (black), the reference's line (grey); the points
+    png_colours(out / "objective.png", ["k", "0.5"], min_pixels=50)
+    png_colours(out / "pareto.png", ["C3", "0.5"], min_pixels=50)  # reference star, budget
     assert sum(line.startswith("[tune csma] trial ") for line in stdout.splitlines()) == 4
     df = pd.read_csv(out / "trials.csv")
     assert list(df["state"]) == ["COMPLETE"] * 4
