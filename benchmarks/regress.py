@@ -27,8 +27,8 @@ metrics showed when the committed gates were rerun under other OpenBLAS kernels
 floors of 1e-9 in each metric's unit (1e-12 for ``ori_*``). CSMA (16) and the baselines
 (sta, gsta, osc, osc_successive, tpik): 1e-9 (measured <= 1.8e-11). Standard (12) and
 hydrodynamic (13): 1e-5 to 1.3e-2 (the UVMS, whose wrist sits at a joint limit, moves by up to
-0.63 % in thruster energy). SMC (14): pos_mean 0.1 %, pos_max 3.2 %, pos_std 6.6 %, ori_*
-22-68 %, energy 0.6 % / 2.4 %, pos_rate 10 % (:data:`RTOL_RATE_SMC`). A law not measured (a
+0.63 % in thruster energy). SMC (14): pos_mean 0.17 %, pos_max 3.2 %, pos_std 6.6 %, ori_*
+22-68 %, energy 2 % / 2.4 %, pos_rate 10 % (:data:`RTOL_RATE_SMC`). A law not measured (a
 user's, against its own baseline) gets :data:`DEFAULT_TOLERANCES`: the largest of the
 continuous laws' (0.11 % error metrics, 1.3 % energies, 0.52 % pos_rate). +50 % on any
 measured law's ``pos_mean_cm`` fails the gate.
@@ -114,10 +114,11 @@ MEASURED_SPREAD: dict[str, dict[str, float]] = {
     "hydrodynamic": {"pos_mean_cm": 1.1e-5, "pos_max_cm": 9.8e-6, "pos_std_mm": 5.6e-4,
                      "ori_mean": 1.1e-6, "ori_max": 8.3e-7, "ori_std": 4.7e-5,
                      "energy_thrusters": 6.3e-3, "energy_joints": 6.1e-4, "pos_rate": 1.4e-3},
-    # SMC (14): sgn(s) turns round-off into another chattering path; space plant's ori_std 34 %
-    "smc": {"pos_mean_cm": 5.0e-4, "pos_max_cm": 1.6e-2, "pos_std_mm": 3.3e-2,
+    # SMC (14): sgn(s) turns round-off into another chattering path; space plant's ori_std 34 %,
+    # the 20 s table2's pos_mean 8.3e-4 and energy_thrusters 1.0 % (Prescott)
+    "smc": {"pos_mean_cm": 8.3e-4, "pos_max_cm": 1.6e-2, "pos_std_mm": 3.3e-2,
             "ori_mean": 1.9e-1, "ori_max": 1.1e-1, "ori_std": 3.4e-1,
-            "energy_thrusters": 2.9e-3, "energy_joints": 1.2e-2, "pos_rate": 3.7e-2},
+            "energy_thrusters": 1.0e-2, "energy_joints": 1.2e-2, "pos_rate": 3.7e-2},
     "csma": dict.fromkeys(("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max",
                            "ori_std", "energy_thrusters", "energy_joints", "pos_rate"), 1.4e-12),
     # the baselines beyond Table 1 (baselines_short): <= 1.8e-11 (tpik's energy_joints)

@@ -446,7 +446,7 @@ def test_report_table_regression(dataframe_regression):
 
 def test_each_law_has_its_measured_tolerance():
     """Every law's rows get twice its measured spread (regress.MEASURED_SPREAD): SMC's level
-    moved 0.05 % across BLAS kernels, so +50 % on its pos_mean fails, and so does +50 % on
+    moved 0.083 % across BLAS kernels, so +50 % on its pos_mean fails, and so does +50 % on
     CSMA's (1e-9); a change inside SMC's spread passes."""
     from benchmarks.regress import CONTROLLER_TOLERANCES, MEASURED_SPREAD, compare
 
@@ -454,7 +454,7 @@ def test_each_law_has_its_measured_tolerance():
     base.loc[base.controller == "smc", "status"] = "ok"
     base.loc[(base.source == "vmsctl") & (base.controller == "smc"), "pos_mean_cm"] = 0.9
     assert CONTROLLER_TOLERANCES["smc"]["pos_mean_cm"].rtol == pytest.approx(
-        2 * MEASURED_SPREAD["smc"]["pos_mean_cm"]) == pytest.approx(1e-3)
+        2 * MEASURED_SPREAD["smc"]["pos_mean_cm"]) == pytest.approx(1.7e-3)
     for law, start in (("smc", 0.9), ("csma", 0.0712)):
         new = base.copy()
         new.loc[(new.source == "vmsctl") & (new.controller == law), "pos_mean_cm"] = 1.5 * start
@@ -468,4 +468,4 @@ def test_each_law_has_its_measured_tolerance():
     assert compare(base, inside, metric_tols={"smc/pos_mean_cm": 1e-5}).exit_code == 1
     # an explicit --rtol applies to every controller, SMC included
     assert compare(base, inside, rtol=1e-5).exit_code == 1
-    assert compare(base, inside, rtol=1e-3).exit_code == 0
+    assert compare(base, inside, rtol=1e-3).exit_code == 0  # 5e-4 < 1e-3

@@ -59,7 +59,7 @@ def test_gate_sees_a_slower_smc(tmp_path, capsys, slower, fails):
 @pytest.mark.parametrize("law", ["smc", "csma"])
 def test_half_again_the_position_mean_fails(tmp_path, capsys, law):
     """+50 % on a law's pos_mean_cm fails the gate, SMC's too (issue 27: its tolerance is
-    twice its spread across BLAS kernels, 0.05 %, no longer rtol 1.0)."""
+    twice its spread across BLAS kernels, 0.083 %, no longer rtol 1.0)."""
     base = pd.read_csv(BASELINES / "table2_short.csv", keep_default_na=False,
                        na_values=[""])
     table = base.copy()
