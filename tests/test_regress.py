@@ -453,8 +453,9 @@ def test_each_law_has_its_measured_tolerance():
     base = make_table()
     base.loc[base.controller == "smc", "status"] = "ok"
     base.loc[(base.source == "vmsctl") & (base.controller == "smc"), "pos_mean_cm"] = 0.9
-    assert CONTROLLER_TOLERANCES["smc"]["pos_mean_cm"].rtol == pytest.approx(
-        2 * MEASURED_SPREAD["smc"]["pos_mean_cm"]) == pytest.approx(1.7e-3)
+    rtol = CONTROLLER_TOLERANCES["smc"]["pos_mean_cm"].rtol  # 2 x spread, 2 digits
+    assert rtol == pytest.approx(2 * MEASURED_SPREAD["smc"]["pos_mean_cm"], rel=0.05)
+    assert rtol == 1.7e-3
     for law, start in (("smc", 0.9), ("csma", 0.0712)):
         new = base.copy()
         new.loc[(new.source == "vmsctl") & (new.controller == law), "pos_mean_cm"] = 1.5 * start
