@@ -122,6 +122,7 @@ def _replay(rec, speed: float) -> None:
     player = Player(rec.n, float(rec.meta["fps"]))
     player.speed = speed
     style = pb.Style()
+    before = set(threading.enumerate())
     try:
         import mujoco.viewer
 
@@ -153,6 +154,10 @@ def _replay(rec, speed: float) -> None:
                 print(f"t = {rec.t[i]:7.3f} s  frame {i + 1}/{rec.n}  speed x{player.speed:g}"
                       f"{'' if player.playing else '  (paused)'}", flush=True)
             time.sleep(1.0 / 60)
+    # the viewer's window thread still tears its window down after close: wait for it, or
+    # GLFW's terminate at the interpreter's exit races it (a segfault under Xvfb, 2 in 6)
+    for thread in set(threading.enumerate()) - before:
+        thread.join(timeout=10)
 
 
 if __name__ == "__main__":
