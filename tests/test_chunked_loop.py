@@ -19,7 +19,7 @@ from vmsctl.simulate import Experiment
 
 pytestmark = pytest.mark.usefixtures("no_callback_left")
 
-VOLATILE = ("wall_time", "rtf")
+VOLATILE = ("wall_time", "rtf", "first_step_s")
 
 
 def conf(**over) -> ExperimentConf:

@@ -28,7 +28,7 @@ PAPER_GAINS = {
     "smc": (3.0, 3.0, 5.0),
     "csma": (3.0, 3.0, 5.0),
 }
-VOLATILE = ("wall_time", "rtf")
+VOLATILE = ("wall_time", "rtf", "first_step_s")
 
 
 def make_conf(law: str = "csma", duration: float = 0.1, transient: float = 0.05,

@@ -17,7 +17,7 @@ from vmsctl.config import ExperimentConf
 from vmsctl.disturbances import ConstantDisturbance
 from vmsctl.simulate import Experiment
 
-VOLATILE = {"wall_time", "rtf", "callback"}
+VOLATILE = {"wall_time", "rtf", "first_step_s", "callback"}
 
 
 # every test starts and ends without a process-global control callback (conftest)

@@ -128,7 +128,7 @@ def test_same_config_twice_is_bit_identical():
         c.scenario.duration, c.scenario.transient = 1.0, 0.5
         runs.append(run_experiment(c))
     a, b = runs
-    skip = {"wall_time", "rtf"}
+    skip = {"wall_time", "rtf", "first_step_s"}
     for k in a.metrics:
         if k in skip:
             continue

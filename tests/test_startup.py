@@ -26,7 +26,7 @@ from cli_env import warnings_env
 ROOT = Path(__file__).resolve().parent.parent
 ARGS = ["scenario.duration=0.3", "scenario.transient=0.1", "quiet=true"]
 #: keys of metrics.json that name the run's timing or place, not its result
-_PLACE = ("wall_time", "rtf", "provenance", "output_dir", "overrides")
+_PLACE = ("wall_time", "rtf", "first_step_s", "provenance", "output_dir", "overrides")
 
 
 def _cli(args):
@@ -257,7 +257,7 @@ attached = all(getattr(scipy.linalg, n.rpartition(".")[2], None) is sys.modules[
 bounded = lsq_linear(np.eye(2), np.ones(2), bounds=(0, 0.5)).x.tolist()
 c.sim.compiled = False
 slow = Experiment(c).run()
-vol = ("wall_time", "rtf", "callback")
+vol = ("wall_time", "rtf", "first_step_s", "callback")
 def key(m):  # NaN == NaN, as in metrics.json
     return json.dumps({k: v for k, v in m.items() if k not in vol}, sort_keys=True, default=str)
 same = key(fast.metrics) == key(slow.metrics) and fast.series.to_csv() == slow.series.to_csv()
