@@ -78,10 +78,13 @@ def slurm_sweep(tmp_path_factory):
     first submit)."""
     d = tmp_path_factory.mktemp("slurm_sweep")
     first = _submit(d)
-    assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
+    # jobs 2 (bad input) and 3 (cancelled) failed: the sweep names them and exits 1
+    # (benchmarks/sweep_exit.py); the others' results and the table are kept
+    assert first.returncode == 1, first.stdout[-3000:] + first.stderr[-3000:]
+    assert "vmsctl: 2 of 4 jobs failed: job 2 (controller.kp=-1)" in first.stderr
     mtimes = {p.parent.name: p.stat().st_mtime_ns for p in d.glob("*/metrics.json")}
     second = _submit(d)
-    assert second.returncode == 0, second.stdout[-3000:] + second.stderr[-3000:]
+    assert second.returncode == 1, second.stdout[-3000:] + second.stderr[-3000:]
     return d, first, second, mtimes
 
 
