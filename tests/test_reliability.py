@@ -362,7 +362,10 @@ def test_sweep_isolation(tmp_path, launcher):
     job, on every local launcher; the table lists all three with their status."""
     r = _cli(["-m", f"hydra/launcher={launcher}", *MIXED, f"hydra.sweep.dir={tmp_path}"],
              timeout=180)
-    assert r.returncode == 0, r.stdout + r.stderr
+    # the invalid job failed: the sweep names it and exits 1, the diverged one is a result
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "vmsctl: 1 of 3 jobs failed: job 1 (controller.kp=-1)" in r.stderr
+    assert "vmsctl: 1 of 3 jobs diverged, results, exit 0" in r.stderr
     status = {}
     for num, kp in enumerate((3, -1, 1000)):
         m = json.loads((tmp_path / str(num) / "metrics.json").read_text())
