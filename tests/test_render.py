@@ -125,10 +125,17 @@ def _one_error_line(r) -> str:
 
 
 def _read_video(path: Path) -> np.ndarray:
-    import imageio.v2 as iio
-
-    with iio.get_reader(path) as rd:
-        return np.array([f for f in rd])
+    """The frames of a video, read in a child process: imageio-ffmpeg leaves ffmpeg's pipes to
+    the garbage collector, whose ResourceWarning (an error here: pyproject's filterwarnings)
+    would fall on whichever test collects them."""
+    out = path.with_suffix(".frames.npy")
+    code = ("import sys, numpy as np, imageio.v2 as iio\n"
+            "with iio.get_reader(sys.argv[1]) as rd:\n"
+            "    np.save(sys.argv[2], np.array([f for f in rd]))\n")
+    r = subprocess.run([sys.executable, "-c", code, str(path), str(out)], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return np.load(out)
 
 
 def test_run_dir_holds_its_frames(run_dir):
