@@ -216,17 +216,17 @@ def test_best_is_reproduced_by_a_single_run(tiny_study, tmp_path):
 def test_kill_then_the_same_command_completes_the_same_study(tiny_study, tmp_path):
     out = tmp_path / "study"
     args = [*TINY, f"tune.dir={out}"]
-    proc = subprocess.Popen([sys.executable, "-m", "benchmarks.tune", *args], cwd=ROOT,
-                            env=_env(), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                            text=True)
     seen = []
     deadline = time.monotonic() + 600
-    for line in proc.stdout:  # kill -9 while trial 2 runs (its predecessor just reported)
-        seen.append(line)
-        if line.startswith("[tune csma] trial 1 ") or time.monotonic() > deadline:
-            proc.send_signal(signal.SIGKILL)
-            break
-    proc.wait(timeout=30)
+    with subprocess.Popen([sys.executable, "-m", "benchmarks.tune", *args], cwd=ROOT,
+                          env=_env(), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                          text=True) as proc:  # its pipe closed at the end (no ResourceWarning)
+        for line in proc.stdout:  # kill -9 while trial 2 runs (its predecessor just reported)
+            seen.append(line)
+            if line.startswith("[tune csma] trial 1 ") or time.monotonic() > deadline:
+                proc.send_signal(signal.SIGKILL)
+                break
+        proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL, seen
     p = _tune(args)
     assert p.returncode == 0, p.stderr[-3000:]
