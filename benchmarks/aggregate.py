@@ -257,8 +257,9 @@ def _equation(name: str) -> str:
 # ---------------------------------------------------------------------------- the table
 def build_table(jobs: list[Job], with_paper: bool = True,
                 root: str | Path | None = None) -> pd.DataFrame:
-    """Table 2: our rows (one per job) with the paper's row after each law's rows; ``job`` is
-    the job dir, relative to ``root`` if given."""
+    """Table 2: our rows (one per job) with the paper's row after each law's rows where the
+    law ran the paper's experiment (the AIAUV, ``scenario=paper``); ``job`` is the job dir,
+    relative to ``root`` if given."""
     extra = [k for k in experiment_keys(jobs) if k not in _COVERED]
     columns = [*TABLE_COLUMNS[:5], *extra, *TABLE_COLUMNS[5:], "warnings", "job", "message"]
     ours = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
@@ -285,7 +286,7 @@ def build_table(jobs: list[Job], with_paper: bool = True,
                 row[k] = float(v) if isinstance(v, int | float) else math.nan
             rows.append(row)
         if with_paper and law in PAPER_TABLE2 and any(
-                _paper_plant(j) for j in ours if j.controller == law):
+                _paper_plant(j) and _paper_scenario(j) for j in ours if j.controller == law):
             row = {"source": "paper", "controller": law, "equation": _equation(law),
                    "model_error": "paper", "disturbance": "paper", "status": "reported",
                    "job": "", "message": "Dyrhaug et al. (2023), Table 2", "warnings": ""}
@@ -296,6 +297,13 @@ def build_table(jobs: list[Job], with_paper: bool = True,
     import pandas as pd
 
     return pd.DataFrame(rows, columns=columns)
+
+
+def _paper_scenario(job: Job) -> bool:
+    """True for a job of the paper's scenario (``scenario=paper``, 20 s): the paper's rows are
+    shown only beside runs of its experiment, never beside ``scenario=short`` (7 s)."""
+    name = _get(job.config, "scenario.name", None) or job.overrides.get("scenario") or "paper"
+    return str(name) == "paper"
 
 
 def _paper_plant(job: Job) -> bool:
@@ -422,11 +430,14 @@ class AggregateCallback(Callback):
     as the job ends (basic launcher: ``on_job_end`` runs in this process), then writes the
     tables and figures at the end, the figures in two processes. Its files are the ones
     :func:`aggregate` writes; where it cannot start or fails, :func:`aggregate` runs here.
-    ``VMSCTL_AGGREGATE_WORKER=0`` switches it off."""
+    ``VMSCTL_AGGREGATE_WORKER=0`` switches it off. At the end the sweep's failed jobs (and,
+    with ``fail_on_diverged=true``, its diverged and lost runs) are named on stderr and make
+    the process exit 1 (:mod:`benchmarks.sweep_exit`)."""
 
     def __init__(self, figures: bool = True, kind: str = "table2",
-                 threshold_cm: float | None = None) -> None:
+                 threshold_cm: float | None = None, fail_on_diverged: bool = False) -> None:
         self.figures = figures
+        self.fail_on_diverged = bool(fail_on_diverged)  # benchmarks.sweep_exit
         self.kind = kind  # table2 | robustness | montecarlo (benchmarks.robustness)
         self.threshold_cm = threshold_cm
         self._worker = None
@@ -459,6 +470,14 @@ class AggregateCallback(Callback):
             self._worker.job_done(OmegaConf.select(config, "hydra.runtime.output_dir"))
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        """The tables and figures, then the sweep's summary lines and exit status
+        (:mod:`benchmarks.sweep_exit`)."""
+        from benchmarks import sweep_exit
+
+        self._aggregate_sweep(config)
+        sweep_exit.settle(Path(config.hydra.sweep.dir), self.fail_on_diverged)
+
+    def _aggregate_sweep(self, config: DictConfig) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         if self.kind != "table2":
             self._study(sweep_dir)

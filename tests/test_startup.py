@@ -21,17 +21,18 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_env import warnings_env
 
 ROOT = Path(__file__).resolve().parent.parent
 ARGS = ["scenario.duration=0.3", "scenario.transient=0.1", "quiet=true"]
 #: keys of metrics.json that name the run's timing or place, not its result
-_PLACE = ("wall_time", "rtf", "provenance", "output_dir", "overrides")
+_PLACE = ("wall_time", "rtf", "first_step_s", "provenance", "output_dir", "overrides")
 
 
 def _cli(args):
     env = {k: v for k, v in os.environ.items()
            if k not in ("HYDRA_FULL_ERROR", "VMSCTL_NO_RESUME", "MUJOCO_GL")}
-    env.update(PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    env = warnings_env(env)
     r = subprocess.run([sys.executable, "-m", "benchmarks.run", *args], cwd=ROOT, env=env,
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
@@ -256,7 +257,7 @@ attached = all(getattr(scipy.linalg, n.rpartition(".")[2], None) is sys.modules[
 bounded = lsq_linear(np.eye(2), np.ones(2), bounds=(0, 0.5)).x.tolist()
 c.sim.compiled = False
 slow = Experiment(c).run()
-vol = ("wall_time", "rtf", "callback")
+vol = ("wall_time", "rtf", "first_step_s", "callback")
 def key(m):  # NaN == NaN, as in metrics.json
     return json.dumps({k: v for k, v in m.items() if k not in vol}, sort_keys=True, default=str)
 same = key(fast.metrics) == key(slow.metrics) and fast.series.to_csv() == slow.series.to_csv()

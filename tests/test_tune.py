@@ -17,6 +17,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
+from cli_env import warnings_env
+from figcheck import png_colours
 
 from benchmarks import run as run_mod
 from benchmarks import tune
@@ -254,7 +256,7 @@ def test_bad_experiment_override_is_one_line_and_exit_2(tmp_path, capsys):
 
 # ---------------------------------------------------------------------------- real studies
 def _env():
-    return dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    return warnings_env(dict(os.environ))
 
 
 def _tune(args, timeout=600):
@@ -278,9 +280,14 @@ def _complete_gains(out: Path) -> list[tuple]:
 
 def test_tiny_study_writes_its_files(tiny_study):
     out, stdout = tiny_study
-    for name in ("trials.csv", "best.yaml", "objective.png", "pareto.png", "reference.json",
-                 "paper.json", "study.journal"):
+    for name in ("trials.csv", "best.yaml", "reference.json", "paper.json", "study.journal"):
         assert (out / name).stat().st_size > 0, name
+    for name in ("reference.json", "paper.json"):  # the cached runs: metrics of an ok run
+        cached = json.loads((out / name).read_text())
+        assert cached["metrics"]["status"] == "ok" and cached["metrics"]["pos_mean_cm"] > 0
+    # the objective's running best (black), the reference's line (grey); the points
+    png_colours(out / "objective.png", ["k", "0.5"], min_pixels=50)
+    png_colours(out / "pareto.png", ["C3", "0.5"], min_pixels=50)  # reference star, budget
     assert sum(line.startswith("[tune csma] trial ") for line in stdout.splitlines()) == 4
     df = pd.read_csv(out / "trials.csv")
     assert list(df["state"]) == ["COMPLETE"] * 4
@@ -321,17 +328,17 @@ def test_best_is_reproduced_by_a_single_run(tiny_study, tmp_path):
 def test_kill_then_the_same_command_completes_the_same_study(tiny_study, tmp_path):
     out = tmp_path / "study"
     args = [*TINY, f"tune.dir={out}"]
-    proc = subprocess.Popen([sys.executable, "-m", "benchmarks.tune", *args], cwd=ROOT,
-                            env=_env(), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                            text=True)
     seen = []
     deadline = time.monotonic() + 600
-    for line in proc.stdout:  # kill -9 while trial 2 runs (its predecessor just reported)
-        seen.append(line)
-        if line.startswith("[tune csma] trial 1 ") or time.monotonic() > deadline:
-            proc.send_signal(signal.SIGKILL)
-            break
-    proc.wait(timeout=30)
+    with subprocess.Popen([sys.executable, "-m", "benchmarks.tune", *args], cwd=ROOT,
+                          env=_env(), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                          text=True) as proc:  # its pipe closed at the end (no ResourceWarning)
+        for line in proc.stdout:  # kill -9 while trial 2 runs (its predecessor just reported)
+            seen.append(line)
+            if line.startswith("[tune csma] trial 1 ") or time.monotonic() > deadline:
+                proc.send_signal(signal.SIGKILL)
+                break
+        proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL, seen
     p = _tune(args)
     assert p.returncode == 0, p.stderr[-3000:]
