@@ -20,6 +20,15 @@ authority of DoF i, :mod:`vmsctl.authority`):
    (D_i + deficit_i) / D_i, D_i its largest |Jbar_i^+T f| at the start; a task inactive at
    the start, D_i = 0, gets (1 + MARGIN) deficit_i added) and the run repeated, at most
    ``--iterations`` times (default 1) (:func:`raise_for_run_margins`).
+2b. **Authority cap.** The command the law gives at the start (tau(0) of the controller's own
+   terms, its model and model error included, :func:`start_utilization`) may take at most
+   :data:`AUTHORITY_FRACTION` of each DoF's authority a_i (:mod:`vmsctl.authority`):
+   max_i |tau_i(0)| / a_i <= rho. Where the step-1/2 set exceeds it, K'_p and K'_d (and K'_s
+   above its sliding floor) are scaled by the largest sigma in (0, 1] that meets it
+   (:func:`authority_cap`, bisection on sigma); K'_s never drops below its step-2 floor. A set
+   that cannot meet the cap even at sigma = :data:`SIGMA_MIN` (the floor or gravity alone
+   demand more) is infeasible, and so is one whose K'_s the run correction of step 2 raised
+   past the cap: the sliding condition and the cap are separate requirements.
 3. **Budget.** The reference is (12) with its step-1 gains at the scenario's f. A set is
    *inside the budget* when, for thrusters and joints each, its energy proxy is at most the
    reference's and its saturated fraction at most max(the reference's,
@@ -52,7 +61,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["MARGIN", "SATURATION_FLOOR", "LAWS", "start_gains", "start_state", "with_set",
-           "sliding_floor", "raise_for_run_margins", "judge", "recorded_verdict",
+           "sliding_floor", "raise_for_run_margins", "AUTHORITY_FRACTION", "start_utilization",
+           "scaled_gains", "authority_cap", "judge", "recorded_verdict",
            "write_gain_set", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -61,6 +71,10 @@ OUT_DIR = ROOT / "benchmarks" / "plant_gains"
 MARGIN = 0.25
 #: saturated-fraction floor of the budget (a reference that never saturates allows 1 %)
 SATURATION_FLOOR = 0.01
+#: the fraction rho of each DoF's authority the command at the start may take (step 2b)
+AUTHORITY_FRACTION = 0.5
+#: the smallest gain scaling the cap searches (below it the set is infeasible)
+SIGMA_MIN = 1e-3
 #: the laws the procedure sets gains for
 LAWS = ("standard", "hydrodynamic", "smc", "csma")
 SLIDING = ("smc", "csma")
@@ -129,6 +143,73 @@ def raise_for_run_margins(margins: list[dict], ks: list, metrics: dict) -> tuple
     out = [[_r4(a + add[i]) for a in k] if isinstance(k, list) else _r4(k + add[i])
            for i, k in enumerate(out)]
     return out, any(s != 1.0 for s in scale) or any(add)
+
+
+def start_utilization(container: dict, gains: dict) -> np.ndarray:
+    """|tau_i(0)| / a_i per DoF: the law's command at the start state (the controller's
+    ``evaluate`` at t = 0: its model, model error and gains) in the paper's coordinates
+    (base-linear rows body-fixed, as :func:`vmsctl.authority.paper_actuator_map`) against each
+    DoF's authority a_i (:func:`vmsctl.authority.dof_authority`); inf where a_i = 0 and
+    tau_i != 0."""
+    from benchmarks.run import build_experiment
+    from vmsctl.authority import dof_authority
+
+    exp = build_experiment(copy.deepcopy(with_set(container, gains, False)))
+    tau = np.array(exp.controller.evaluate(exp.data, 0.0).tau, dtype=float)
+    tau[:3] = exp.plant.base_rotation(exp.data).T @ tau[:3]
+    a = dof_authority(exp.plant, exp.data)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(a > 0, np.abs(tau) / np.where(a > 0, a, 1.0),
+                        np.where(np.abs(tau) > 0, math.inf, 0.0))
+
+
+def _scale(v, sigma: float, floor=None):
+    """``v`` (a gain, or a per-task list of scalars / per-direction lists) x sigma, not below
+    ``floor`` (same shape) where given."""
+    if isinstance(v, list):
+        return [_scale(a, sigma, None if floor is None else floor[i]) for i, a in enumerate(v)]
+    out = float(v) * sigma
+    return _r4(out if floor is None else max(out, float(floor)))
+
+
+def scaled_gains(gains: dict, sigma: float, ks_floor=None) -> dict:
+    """Step 2b's family: K'_p, K'_d, K'_s x sigma, K'_s not below ``ks_floor`` (the sliding
+    floor of step 2; None: no floor)."""
+    return dict(gains, kp=_scale(gains["kp"], sigma), kd=_scale(gains["kd"], sigma),
+                ks=_scale(gains["ks"], sigma, ks_floor))
+
+
+def authority_cap(container: dict, gains: dict, ks_floor=None, rho: float = AUTHORITY_FRACTION,
+                  steps: int = 10) -> dict:
+    """Step 2b: the largest sigma in [SIGMA_MIN, 1] with max_i |tau_i(0)| / a_i <= rho for
+    :func:`scaled_gains` (bisection on log sigma, ``steps`` halvings; the utilisation grows
+    with sigma: (12)-(16) at rest are K'_d K'_p x~ and Lambda-weighted K'_p terms plus the
+    fixed g and K'_s sgn(s)). Returns sigma, the gains, the utilisation per DoF at sigma and at
+    sigma = 1, and ``why`` (None, or the reason no sigma meets the cap)."""
+    u1 = start_utilization(container, gains)
+    rec = {"rho": rho, "utilization_uncapped": [_r4(v) for v in u1]}
+    if np.max(u1) <= rho:
+        return rec | {"sigma": 1.0, "gains": gains, "utilization": rec["utilization_uncapped"],
+                      "why": None}
+    lo_g = scaled_gains(gains, SIGMA_MIN, ks_floor)
+    u0 = start_utilization(container, lo_g)
+    if np.max(u0) > rho:
+        i = int(np.argmax(u0))
+        return rec | {"sigma": SIGMA_MIN, "gains": lo_g, "utilization": [_r4(v) for v in u0],
+                      "why": f"authority cap: DoF {i} needs {u0[i]:.3g} of its authority at "
+                             f"the start (> {rho}) even with K'_p, K'_d x {SIGMA_MIN}"
+                             + (" (K'_s at its sliding floor)" if ks_floor is not None else "")}
+    a, b, ub = math.log(SIGMA_MIN), 0.0, u0
+    for _ in range(steps):
+        mid = 0.5 * (a + b)
+        um = start_utilization(container, scaled_gains(gains, math.exp(mid), ks_floor))
+        if np.max(um) <= rho:
+            a, ub = mid, um
+        else:
+            b = mid
+    sigma = _r4(math.exp(a))
+    return rec | {"sigma": sigma, "gains": scaled_gains(gains, sigma, ks_floor),
+                  "utilization": [_r4(v) for v in ub], "why": None}
 
 
 def recorded_verdict(plant: str, law: str, out_dir: Path = OUT_DIR) -> str | None:
@@ -233,12 +314,17 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
     """Steps 1-4 for every law of :data:`LAWS`: the record written to the JSON file."""
     base = [f"plant={plant}", f"scenario={scenario}", *extra]
     cont = {law: _compose([*base, f"controller={law}"]) for law in LAWS}
-    gains, start = {}, {}
+    gains, start, cap, floors = {}, {}, {}, {}
     for law in LAWS:
         g = start_gains(cont[law], law)
         if law in SLIDING:
             _, _, mg = start_state(with_set(cont[law], g, False))
+            floors[law] = sliding_floor(mg, [np.zeros_like(np.asarray(k, dtype=float)).tolist()
+                                             for k in g["ks"]])
             g = dict(g, ks=sliding_floor(mg, g["ks"]))
+        cap[law] = authority_cap(cont[law], g, floors.get(law))
+        g = cap[law]["gains"]
+        if law in SLIDING:
             _, _, mg = start_state(with_set(cont[law], g, False))
             start[law] = {r["task"]: r["margin"] for r in mg if r["rank"]}
         gains[law] = g
@@ -262,12 +348,24 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
     laws = {}
     for law in LAWS:
         why = judge(law, res[(law, False)], res[(law, True)], ref)
+        if cap[law]["why"]:
+            why.insert(0, cap[law]["why"])
+        elif gains[law] is not cap[law]["gains"]:  # K'_s raised by the run correction
+            u = start_utilization(cont[law], gains[law])
+            cap[law]["utilization_final"] = [_r4(v) for v in u]
+            if np.max(u) > cap[law]["rho"]:
+                why.insert(0, f"authority cap: the run-corrected K'_s needs {np.max(u):.3g} "
+                              f"of DoF {int(np.argmax(u))}'s authority at the start "
+                              f"(> {cap[law]['rho']})")
         laws[law] = {"gains": gains[law], "verdict": "feasible" if not why else
                      "infeasible: " + "; ".join(why), "reasons": why,
-                     "start_margins": start.get(law), "at_f": _keep(res[(law, False)]),
+                     "start_margins": start.get(law),
+                     "authority_cap": {k: v for k, v in cap[law].items() if k != "gains"},
+                     "at_f": _keep(res[(law, False)]),
                      "at_f0": _keep(res[(law, True)])}
     return {"plant": plant, "scenario": scenario, "overrides": extra, "margin": MARGIN,
-            "budget": _BUDGET, "reference": "standard", "laws": laws}
+            "authority_fraction": AUTHORITY_FRACTION, "budget": _BUDGET, "reference": "standard",
+            "laws": laws}
 
 
 def _jsonable(o):
