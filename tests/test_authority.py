@@ -234,3 +234,36 @@ def test_recorded_verdicts():
             assert v == "feasible" or v.startswith("infeasible: "), (plant, law, v)
         assert recorded_verdict(plant, "standard") == "feasible"
     assert recorded_verdict("nosuch", "smc") is None
+
+
+def test_scaled_gains_keeps_the_sliding_floor():
+    from benchmarks.plant_gains import scaled_gains
+
+    g = {"kp": 3.0, "kd": [[10.0, 20.0], 4.0], "ks": [[8.0, 1.0], 2.0]}
+    out = scaled_gains(g, 0.5, ks_floor=[[5.0, 0.0], 1.5])
+    assert out["kp"] == 1.5 and out["kd"] == [[5.0, 10.0], 2.0]
+    assert out["ks"] == [[5.0, 0.5], 1.5]  # 4 -> floor 5, 0.5 free, 1 -> floor 1.5
+
+
+def test_authority_cap_bisects_and_reports_infeasible(monkeypatch):
+    """A utilisation u(sigma) = c0 + c1 sigma (per DoF) on a fake start: the cap finds the
+    largest sigma with max u <= rho; with c0 > rho no sigma meets it (infeasible, the DoF
+    named); with u(1) <= rho the set is unchanged."""
+    import benchmarks.plant_gains as pg
+
+    def fake(c0, c1):
+        def util(container, gains):
+            return np.array([c0 + c1 * gains["kp"] / 2.0, 0.01])
+        return util
+
+    g = {"kp": 2.0, "kd": [1.0], "ks": [0.0]}
+    monkeypatch.setattr(pg, "start_utilization", fake(0.1, 4.0))
+    r = pg.authority_cap({}, g, rho=0.5, steps=30)
+    assert r["why"] is None and r["sigma"] == pytest.approx(0.1, rel=1e-3)
+    assert max(r["utilization"]) <= 0.5 and r["utilization_uncapped"][0] == pytest.approx(4.1)
+    monkeypatch.setattr(pg, "start_utilization", fake(0.6, 4.0))
+    r = pg.authority_cap({}, g, rho=0.5)
+    assert r["why"].startswith("authority cap: DoF 0 needs 0.6")
+    monkeypatch.setattr(pg, "start_utilization", fake(0.1, 0.3))
+    r = pg.authority_cap({}, g, rho=0.5)
+    assert r["sigma"] == 1.0 and r["gains"] is g
