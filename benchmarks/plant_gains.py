@@ -20,7 +20,8 @@ authority of DoF i, :mod:`vmsctl.authority`):
    (D_i + deficit_i) / D_i, D_i its largest |Jbar_i^+T f| at the start; a task inactive at
    the start, D_i = 0, gets (1 + MARGIN) deficit_i added) and the run repeated, at most
    ``--iterations`` times (default 1) (:func:`raise_for_run_margins`).
-2b. **Authority cap.** The command the law gives at the start (tau(0) of the controller's own
+2b. **Authority cap** (``--authority-cap RHO``; off by default, see below). The command the
+   law gives at the start (tau(0) of the controller's own
    terms, its model and model error included, :func:`start_utilization`) may take at most
    :data:`AUTHORITY_FRACTION` of each DoF's authority a_i (:mod:`vmsctl.authority`):
    max_i |tau_i(0)| / a_i <= rho. Where the step-1/2 set exceeds it, K'_p and K'_d (and K'_s
@@ -28,7 +29,11 @@ authority of DoF i, :mod:`vmsctl.authority`):
    (:func:`authority_cap`, bisection on sigma); K'_s never drops below its step-2 floor. A set
    that cannot meet the cap even at sigma = :data:`SIGMA_MIN` (the floor or gravity alone
    demand more) is infeasible, and so is one whose K'_s the run correction of step 2 raised
-   past the cap: the sliding condition and the cap are separate requirements.
+   past the cap: the sliding condition and the cap are separate requirements. With the cap
+   the sets are written as ``NAME_capped`` and the record as ``NAME_capped.json``; without it
+   the start utilisation max_i |tau_i(0)| / a_i is still recorded. Off by default because,
+   measured on the space plant (docs/disturbances-and-gains.md), the capped sets
+   (sigma ~ 0.002-0.003) lose control at f = 0: not valid plant sets by step 4.
 3. **Budget.** The reference is (12) with its step-1 gains at the scenario's f. A set is
    *inside the budget* when, for thrusters and joints each, its energy proxy is at most the
    reference's and its saturated fraction at most max(the reference's,
@@ -310,7 +315,7 @@ def _keep(m: dict) -> dict:
 
 
 def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
-              iterations: int) -> dict:
+              iterations: int, rho: float | None = None) -> dict:
     """Steps 1-4 for every law of :data:`LAWS`: the record written to the JSON file."""
     base = [f"plant={plant}", f"scenario={scenario}", *extra]
     cont = {law: _compose([*base, f"controller={law}"]) for law in LAWS}
@@ -322,7 +327,11 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
             floors[law] = sliding_floor(mg, [np.zeros_like(np.asarray(k, dtype=float)).tolist()
                                              for k in g["ks"]])
             g = dict(g, ks=sliding_floor(mg, g["ks"]))
-        cap[law] = authority_cap(cont[law], g, floors.get(law))
+        if rho is None:  # measured, not applied
+            cap[law] = {"rho": None, "utilization_uncapped": [
+                _r4(v) for v in start_utilization(cont[law], g)], "why": None, "gains": g}
+        else:
+            cap[law] = authority_cap(cont[law], g, floors.get(law), rho)
         g = cap[law]["gains"]
         if law in SLIDING:
             _, _, mg = start_state(with_set(cont[law], g, False))
@@ -350,7 +359,7 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
         why = judge(law, res[(law, False)], res[(law, True)], ref)
         if cap[law]["why"]:
             why.insert(0, cap[law]["why"])
-        elif gains[law] is not cap[law]["gains"]:  # K'_s raised by the run correction
+        elif rho is not None and gains[law] is not cap[law]["gains"]:  # run-corrected K'_s
             u = start_utilization(cont[law], gains[law])
             cap[law]["utilization_final"] = [_r4(v) for v in u]
             if np.max(u) > cap[law]["rho"]:
@@ -364,7 +373,7 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
                      "at_f": _keep(res[(law, False)]),
                      "at_f0": _keep(res[(law, True)])}
     return {"plant": plant, "scenario": scenario, "overrides": extra, "margin": MARGIN,
-            "authority_fraction": AUTHORITY_FRACTION, "budget": _BUDGET, "reference": "standard",
+            "authority_fraction": rho, "budget": _BUDGET, "reference": "standard",
             "laws": laws}
 
 
@@ -392,6 +401,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--iterations", type=int, default=1,
                     help="sliding-margin corrections after the first run (default 1)")
     ap.add_argument("--no-write", action="store_true", help="do not write conf/controller")
+    ap.add_argument("--authority-cap", type=float, default=None, metavar="RHO",
+                    help="step 2b: cap the start command at RHO x each DoF's authority "
+                         f"(0 < RHO <= 1, e.g. {AUTHORITY_FRACTION}); writes set NAME_capped")
     a = ap.parse_args(argv)
     plant = next((o.split("=", 1)[1] for o in a.overrides if o.startswith("plant=")), None)
     if plant is None:
@@ -401,8 +413,14 @@ def main(argv: list[str] | None = None) -> int:
     scenario = next((o.split("=", 1)[1] for o in a.overrides if o.startswith("scenario=")),
                     f"{plant}_short")
     extra = [o for o in a.overrides if not o.startswith(("plant=", "scenario="))]
+    rho = a.authority_cap
+    if rho is not None and not (math.isfinite(rho) and 0.0 < rho <= 1.0):
+        print(f"vmsctl: error: --authority-cap={rho} is invalid: expected a fraction in (0, 1]",
+              file=sys.stderr)
+        return 2
+    name = plant if rho is None else f"{plant}_capped"
     try:
-        rec = procedure(plant, scenario, extra, a.jobs, a.iterations)
+        rec = procedure(plant, scenario, extra, a.jobs, a.iterations, rho)
     except VmsctlError as exc:
         print(f"vmsctl: error: {error_message(exc)}", file=sys.stderr)
         return 2
@@ -415,7 +433,7 @@ def main(argv: list[str] | None = None) -> int:
         raise
     rec["provenance"] = {"git": provenance.git_info(), "versions": provenance.versions()}
     OUT_DIR.mkdir(parents=True, exist_ok=True)
-    out = OUT_DIR / f"{plant}.json"
+    out = OUT_DIR / f"{name}.json"
     out.write_text(json.dumps(_jsonable(rec), indent=1) + "\n")
     for law, r in rec["laws"].items():
         f, z = r["at_f"], r["at_f0"]
@@ -423,9 +441,10 @@ def main(argv: list[str] | None = None) -> int:
               f"{f.get('ori_mean')}; at f = 0: pos {z.get('pos_mean_cm')} cm (initial "
               f"{z.get('initial_pos_cm')})")
         if not a.no_write:
-            write_gain_set(law, plant, r["gains"],
-                           f"benchmarks.plant_gains plant={plant} scenario={scenario} "
-                           f"(benchmarks/plant_gains/{plant}.json): {r['verdict'][:70]}")
+            cap = "" if rho is None else f" --authority-cap {rho}"
+            write_gain_set(law, name, r["gains"],
+                           f"benchmarks.plant_gains plant={plant} scenario={scenario}{cap} "
+                           f"(benchmarks/plant_gains/{name}.json): {r['verdict'][:70]}")
     print(f"-> {out}")
     return 0
 

@@ -13,6 +13,10 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
+  space_capped:  # benchmarks.plant_gains plant=space scenario=space_short --authority-cap 0.5 (benchmarks/plant_gains/space_capped.json): infeasible: loses control at f = 0: ends at 40.5 cm > initial 17.3 cm 
+    kp: 0.01045
+    kd: [[0.4807, 0.3727, 0.3622, 0.003434, 0.2205, 0.1846], [13.55, 13.62, 13.62, 0.0007523, 0.002783, 0.0002006], 9.927, 3.831, 0.2254, 35.18, 0.01198, 0.0008603]
+    ks: [[0.8011, 4.535, 1.665, 13.35, 11.8, 9.537], [22.57, 22.67, 22.71, 0.09017, 0.2711, 0.01365], 16.58, 6.374, 0.3762, 58.86, 0.01996, 0.001432]
   # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
   # this law has none for the plant)
   tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
@@ -25,10 +29,10 @@ gain_sets:
     kp: 3
     kd: [[6.35, 3.08, 3.9, 0.0329, 1.37, 0.345], [15.1, 14.9, 19, 2.99, 7.07, 6.77], 0.0125, 0.0437, 0.0165, 0.00823]
     ks: [[19.55, 5.811, 6.5, 0.1373, 2.28, 5.387], [29.47, 24.8, 31.6, 8.146, 11.8, 11.3], 0.0208, 0.0729, 0.0275, 0.0137]
-  space:  # benchmarks.plant_gains plant=space scenario=space_short (benchmarks/plant_gains/space.json): infeasible: loses control at f = 0: ends at 40.5 cm > initial 17.3 cm 
-    kp: 0.01045
-    kd: [[0.4807, 0.3727, 0.3622, 0.003434, 0.2205, 0.1846], [13.55, 13.62, 13.62, 0.0007523, 0.002783, 0.0002006], 9.927, 3.831, 0.2254, 35.18, 0.01198, 0.0008603]
-    ks: [[0.8011, 4.535, 1.665, 13.35, 11.8, 9.537], [22.57, 22.67, 22.71, 0.09017, 0.2711, 0.01365], 16.58, 6.374, 0.3762, 58.86, 0.01996, 0.001432]
+  space:  # benchmarks.plant_gains plant=space scenario=space_short (benchmarks/plant_gains/space.json): infeasible: energy_thrusters 1.18 x the reference's (> 1); saturated_f
+    kp: 3
+    kd: [[138, 107, 104, 0.986, 63.3, 53], [3890, 3910, 3910, 0.216, 0.799, 0.0576], 2850, 1100, 64.7, 10100, 3.44, 0.247]
+    ks: [[230, 178, 174, 12.5, 106, 88.3], [6480, 6510, 6520, 0.359, 1.33, 0.096], 4760, 1830, 108, 16900, 5.73, 7.728]
   tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
     # (error 0.41 vs the uvms gains' 0.707; (12) uvms = 1); trial 22: kp=18.3, kd_scale=0.3785, ks_scale=1.42
     # provenance: benchmarks/tuned/uvms-csma/best.yaml

@@ -13,6 +13,10 @@ gain_sets:
     kp: 1.2
     kd: 200.0
     ks: 0.0
+  space_capped:  # benchmarks.plant_gains plant=space scenario=space_short --authority-cap 0.5 (benchmarks/plant_gains/space_capped.json): infeasible: loses control at f = 0: ends at 31.7 cm > initial 17.3 cm 
+    kp: 0.002087
+    kd: [[16, 12.4, 12.1, 0.1144, 7.339, 6.139], [450.4, 452.1, 453.9, 0.02504, 0.09269, 0.006678], 330.4, 127.1, 7.512, 1177, 0.3982, 0.02852]
+    ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0, 0, 0]
   # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
   # this law has none for the plant)
   tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
@@ -25,9 +29,9 @@ gain_sets:
     kp: 1.2
     kd: [[424, 205, 260, 2.19, 91.3, 23], [1010, 991, 1270, 200, 471, 451], 0.83, 2.91, 1.1, 0.549]
     ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0]
-  space:  # benchmarks.plant_gains plant=space scenario=space_short (benchmarks/plant_gains/space.json): infeasible: loses control at f = 0: ends at 31.7 cm > initial 17.3 cm 
-    kp: 0.002087
-    kd: [[16, 12.4, 12.1, 0.1144, 7.339, 6.139], [450.4, 452.1, 453.9, 0.02504, 0.09269, 0.006678], 330.4, 127.1, 7.512, 1177, 0.3982, 0.02852]
+  space:  # benchmarks.plant_gains plant=space scenario=space_short (benchmarks/plant_gains/space.json): feasible
+    kp: 1.2
+    kd: [[9200, 7130, 6960, 65.8, 4220, 3530], [259000, 260000, 261000, 14.4, 53.3, 3.84], 190000, 73100, 4320, 677000, 229, 16.4]
     ks: [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0], 0, 0, 0, 0, 0, 0]
   tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
     # (error 0.431 vs the uvms gains' 1; (12) uvms = 1); trial 14: kp=18.93, kd_scale=1.411
