@@ -267,3 +267,11 @@ def test_authority_cap_bisects_and_reports_infeasible(monkeypatch):
     monkeypatch.setattr(pg, "start_utilization", fake(0.1, 0.3))
     r = pg.authority_cap({}, g, rho=0.5)
     assert r["sigma"] == 1.0 and r["gains"] is g
+
+
+def test_authority_cap_bad_value_is_one_line(capsys):
+    from benchmarks.plant_gains import main
+
+    assert main(["plant=space", "--authority-cap", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "vmsctl: error: --authority-cap=2.0 is invalid: expected a fraction in (0, 1]"
