@@ -13,6 +13,10 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
+  space_capped:  # benchmarks.plant_gains plant=space scenario=space_short --authority-cap 0.5 (benchmarks/plant_gains/space_capped.json): infeasible: loses control at f = 0: ends at 40.5 cm > initial 17.3 cm 
+    kp: 0.01045
+    kd: [[0.4807, 0.3727, 0.3622, 0.003434, 0.2205, 0.1846], [13.55, 13.62, 13.62, 0.0007523, 0.002783, 0.0002006], 9.927, 3.831, 0.2254, 35.18, 0.01198, 0.0008603]
+    ks: [[0.8011, 4.535, 1.665, 13.35, 11.8, 9.537], [22.57, 22.67, 22.71, 0.09017, 0.2711, 0.01365], 16.58, 6.374, 0.3762, 58.86, 0.01996, 0.001432]
   # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
   # this law has none for the plant)
   tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}

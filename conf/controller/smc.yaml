@@ -13,6 +13,10 @@ gain_sets:
     kp: 3.0
     kd: 3.0
     ks: 5.0
+  space_capped:  # benchmarks.plant_gains plant=space scenario=space_short --authority-cap 0.5 (benchmarks/plant_gains/space_capped.json): infeasible: authority cap: the run-corrected K'_s needs 0.505 of DoF 5
+    kp: 0.006972
+    kd: [[0.3207, 0.2487, 0.2417, 0.002291, 0.1471, 0.1232], [9.04, 9.087, 9.087, 0.000502, 0.001857, 0.0001339], 6.623, 2.556, 0.1504, 23.47, 0.007995, 0.000574]
+    ks: [[0.5345, 4.621, 1.697, 13.6, 12.03, 9.718], [15.06, 15.13, 15.15, 0.09017, 0.2711, 0.01365], 11.06, 4.253, 0.251, 39.28, 0.01332, 0.0009552]
   # the plant's tuned set (plant.tuned_gain_set: tuned_aiauv, tuned_uvms, tuned_space; null where
   # this law has none for the plant)
   tuned: ${oc.select:controller.gain_sets.${plant.tuned_gain_set},null}
