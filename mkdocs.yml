@@ -48,6 +48,8 @@ nav:
   - Tuning:
       - tuning.md
       - Tuned sets as shipped: tuning-notes.md
+  - Status and warnings: status-and-warnings.md
+  - The regression gate: gate.md
   - Robustness: robustness.md
   - Reports: reports.md
   - Results in SQL: results-sql.md
