@@ -90,6 +90,17 @@ def test_run_writes_the_job_files_into_output_dir(tmp_path):
     assert len(ts) == len(r.timeseries)
 
 
+def test_run_with_output_dir_adds_its_row_to_the_results_dataset(tmp_path):
+    rdir = tmp_path / "results"
+    r = vmsctl.run("scenario=short", *TINY, f"results.dir={rdir}", output_dir=tmp_path / "job")
+    rows = vmsctl.results(rdir)
+    assert len(rows) == 1
+    assert rows["pos_mean_cm"].iloc[0] == r.metrics["pos_mean_cm"]
+    assert rows["controller"].iloc[0] == r.metrics["controller"]
+    vmsctl.run("scenario=short", *TINY, f"results.dir={rdir}")  # no output_dir: no row
+    assert len(vmsctl.results(rdir)) == 1
+
+
 def test_sweep_expansion_follows_hydra():
     swept, jobs = expand(["controller=standard,csma", "plant=aiauv,uvms", "seed=3"])
     assert swept == ["controller", "plant"]

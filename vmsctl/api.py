@@ -34,6 +34,7 @@ would have to be read back from files; here each job returns its metrics to the 
 from __future__ import annotations
 
 import itertools
+import os
 import time
 import typing
 from dataclasses import dataclass, field
@@ -161,6 +162,10 @@ def run_container(container: dict, overrides: typing.Sequence[str] = (),
     out = None if output_dir is None else Path(output_dir)
     finish_metrics(metrics, container, list(overrides), out, time.perf_counter() - t0)
     if out is not None:
+        from .results_db import record_row  # the run's row in results.dir, as a CLI job's
+
+        record_row(metrics, container, list(overrides), out, container.get("results"),
+                   os.getcwd())
         _write_files(out, result, metrics)
     _track(container, overrides, metrics, out)
     config = OmegaConf.create(container)

@@ -41,14 +41,15 @@ import hashlib
 import math
 import os
 import platform
+import sys
 import tempfile
 import threading
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DEFAULT_DIR", "DIR_ENV", "default_dir", "run_file_name", "run_row", "write_run",
-           "connect", "query", "results", "ResultsError"]
+__all__ = ["DEFAULT_DIR", "DIR_ENV", "default_dir", "record_row", "run_file_name", "run_row",
+           "write_run", "connect", "query", "results", "ResultsError"]
 
 #: ``results.dir`` where neither the config nor :data:`DIR_ENV` names one (relative: to the
 #: command's working dir, beside Hydra's ``outputs/`` and ``multirun/``)
@@ -256,3 +257,38 @@ def results(directory: str | Path | None = None):
         return pd.DataFrame()
     return query("SELECT * FROM runs ORDER BY timestamp, job_dir", directory)
 
+
+def _warn(metrics: dict, message: str) -> None:
+    """``message`` as a warning of the run (its metrics) and on stderr: never silent."""
+    warnings = metrics.get("warnings")
+    if not isinstance(warnings, list):
+        warnings = metrics["warnings"] = list(warnings or ())
+    warnings.append(message)
+    print(f"vmsctl: warning: {message}", file=sys.stderr, flush=True)
+
+
+def record_row(metrics: dict, container: dict, overrides: list[str], out_dir: Path,
+               results: dict | None, base: str | Path, sweep_dir: str | Path | None = None,
+               job_num: int | None = None, only_missing: bool = False) -> Path | None:
+    """Write the job's row (:func:`vmsctl.results_db.run_row`) into ``results["dir"]``
+    (relative: to ``base``) unless ``results["enabled"]`` is false. A write that fails is a
+    warning appended to ``metrics["warnings"]`` (the job's result stands). ``only_missing``:
+    write only where the job has no row yet (a resumed job). Returns the file or None."""
+    results = results if isinstance(results, dict) else {}
+    if results.get("enabled", True) is False:
+        return None
+    named = results.get("dir")
+    if not isinstance(named, str) or not named or "${" in named:  # unresolved (invalid config)
+        named = str(default_dir())
+    rdir = Path(named).expanduser()
+    if not rdir.is_absolute():
+        rdir = Path(base) / rdir
+    if only_missing and (rdir / run_file_name(out_dir)).is_file():
+        return None
+    try:
+        row = run_row(metrics, container, overrides, out_dir, sweep_dir, job_num)
+        return write_run(rdir, row)
+    except Exception as exc:  # noqa: BLE001 - the job's own files are what counts
+        _warn(metrics, f"results: the row of {out_dir} was not written to {rdir} "
+                       f"({type(exc).__name__}: {exc})")
+        return None
