@@ -19,7 +19,8 @@ Rules (docs/claims.md):
 
 - a claim whose laws are not all in the sweep is ``not evaluated`` (not a failure);
 - a run that ``failed`` or is ``missing`` makes its claims ``not evaluated``, with the run's
-  message as the cause; a ``diverged`` run makes them fail (diverging is a finding);
+  message as the cause; a ``diverged`` or ``lost`` run (its steady-state error above its
+  initial error) makes them fail (losing control is a finding);
 - one seed per law (the paper's Table 2): the point ratio decides; several seeds (Monte Carlo):
   the 95 % bootstrap interval of the median paired ratio (laws paired by seed,
   :func:`benchmarks.stats.bootstrap_ci`) must lie on the claim's side of the threshold;
@@ -195,17 +196,20 @@ def evaluate_group(frame: pd.DataFrame, claim: Claim, interval: bool, diagnose=N
         return dict(numbers="", holds=NOT_EVALUATED, method=method,
                     cause="not in the sweep: " + ", ".join(missing))
     status = {law: _status_of(frame, law) for law in claim.laws}
+    # a lost run (it ended further from its target than it started) counts like a diverged
+    # one: the law lost control, so its comparisons fail (the diagnostics give the cause)
     unfinished = [f"{law} {s}: {m}".rstrip(": ") for law in claim.laws
-                  for s, m in status[law] if s != "diverged"]
+                  for s, m in status[law] if s not in ("diverged", "lost")]
     if unfinished:
         return dict(numbers="", holds=NOT_EVALUATED, method=method,
                     cause="; ".join(dict.fromkeys(unfinished)))
-    diverged = {law: len(v) for law, v in status.items() if v}
+    diverged = {law: v for law, v in status.items() if v}  # every run here diverged or lost
     numbers: dict[tuple[str, str], list[str]] = {}  # (metric, need) -> ratio texts
     failing = []
     for c in claim.comparisons:
-        gone = [f"{law} diverged ({n} run{'s' * (n > 1)})" for law, n in diverged.items()
-                if law in (c.a, c.b)]
+        gone = [", ".join(f"{law} {s} ({n} run{'s' * (n > 1)})" for s in ("diverged", "lost")
+                          if (n := sum(x == s for x, _ in v)))
+                for law, v in diverged.items() if law in (c.a, c.b)]
         if gone:
             numbers.setdefault((c.metric, c.need()), []).append(
                 f"{c.a}/{c.b}: " + ", ".join(gone))

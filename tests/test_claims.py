@@ -166,6 +166,18 @@ def test_missing_laws_are_not_evaluated_and_diverged_fails(tmp_path):
     assert r["hydro_no_worse"]["holds"] == "yes"
 
 
+def test_a_lost_run_fails_its_claims_although_its_metrics_are_finite(tmp_path):
+    root = write_sweep(tmp_path, {k: HOLDING[k] for k in ("standard", "hydrodynamic", "csma")})
+    write_job(root, 9, "smc", {**HOLDING["smc"], "pos_mean_cm": 35.4, "status": "lost",
+                               "message": "lost: 35.4 cm above the initial 17.3 cm"})
+    r = by_id(claims.write_claims(root))
+    assert r["smc_beats_csma"]["holds"] == "no"
+    assert "smc lost (1 run)" in r["smc_beats_csma"]["numbers"]
+    assert "smc: status lost" in r["smc_beats_csma"]["cause"]
+    assert r["robust_beats_standard"]["holds"] == "no"
+    assert r["hydro_no_worse"]["holds"] == "yes"
+
+
 def test_a_failed_run_is_not_evaluated_with_its_message(tmp_path):
     root = write_sweep(tmp_path, {k: HOLDING[k] for k in ("standard", "hydrodynamic", "csma")})
     write_job(root, 9, "smc", {"status": "failed", "message": "no tuned gain set"})
