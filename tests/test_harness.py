@@ -229,7 +229,9 @@ def test_gain_sets_are_the_papers_one_per_new_plant_and_tuned():
             assert sets[0] == "paper", f.name
             assert set(sets) <= {"paper", "published", "tuned"} | tuned_sets, f.name
         else:
-            assert set(sets) == plant_sets | {"tuned"} | tuned_sets, f.name
+            # plus the authority-capped variant of the space set (benchmarks.plant_gains
+            # --authority-cap; an option, not the plant's default)
+            assert set(sets) == plant_sets | {"tuned", "space_capped"} | tuned_sets, f.name
             assert raw["gain_set"] == "${plant.gain_set}", f.name
         if "tuned" in sets:
             assert raw["gain_sets"]["tuned"] == selector, f.name

@@ -255,11 +255,13 @@ def test_random_model_error_perturbs_the_joint_terms():
 
 
 def test_a_run_names_an_engaged_joint_limit():
-    """Through the closed loop (compiled, chunked): the UVMS's own scenario drives its wrist
-    joint B onto its range limit from t ~ 0.24 s under (12) (docs/known-model.md); the run
-    lists the limits and names the engaged one in its warnings."""
+    """Through the closed loop (compiled, chunked): f = 1 N m absolute on every component (the
+    UVMS scenario's former disturbance, above its 0.6 N m wrist motor) drives wrist joint B
+    onto its range limit from t ~ 0.24 s under (12) (docs/known-model.md); the run lists the
+    limits and names the engaged one in its warnings."""
     with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base=None):
         cfg = compose("config", overrides=["controller=standard", "quiet=true", "plant=uvms",
+                                           "disturbance=paper", "disturbance.scale=absolute",
                                            "scenario=uvms_short", "scenario.duration=0.6",
                                            "scenario.transient=0.3"])
     mt = Experiment(OmegaConf.to_container(cfg, resolve=True)).run().metrics

@@ -180,8 +180,9 @@ BAD_INPUT_IN_PROCESS = [
     # a plant with no tuned sets (a user's own MJCF until benchmarks.tune made some)
     ("gain_set_tuned_on_untuned_plant", ["plant.tuned_gain_set=null", "controller.gain_set=tuned"],
      ["ConfigError: controller.gain_set='tuned' is invalid: expected a gain set this law has "
-      "on plant 'aiauv': one of ['paper', 'space', 'tuned_aiauv', 'tuned_space', "
-      "'tuned_uvms', 'uvms'] (plant.tuned_gain_set is null: no tuned sets for this plant"]),
+      "on plant 'aiauv': one of ['paper', 'space', 'space_capped', 'tuned_aiauv', "
+      "'tuned_space', 'tuned_uvms', 'uvms'] (plant.tuned_gain_set is null: no tuned sets "
+      "for this plant"]),
     ("sv_tol_inf", ["controller.sv_tol=inf"],
      ["ConfigError: controller.sv_tol=inf is invalid: expected a finite number > 0"]),
     ("timestep_negative", ["sim.timestep=-0.001"],
