@@ -60,7 +60,9 @@ def test_the_sweep_writes_a_self_contained_report(sweep):
     html = (sweep / "report.html").read_text()
     table = pd.read_csv(sweep / "table2.csv")
     rows = _tbody_rows(html, "t-table2-csv")
-    assert len(rows) == len(table) == 8  # 4 laws and the paper's 4 rows
+    # 4 laws; the paper's rows stand only beside runs of the paper's scenario (not scenario=short)
+    assert len(rows) == len(table) == 4
+    assert "paper" not in set(table["source"])
     assert [r[1] for r in rows] == list(table["controller"])
     # nothing from the network: no external src/href, no script or style files
     assert not re.findall(r'(?:src|href)="(?:https?:)?//', html)
@@ -153,10 +155,10 @@ def test_chromium_renders_the_report(sweep, tmp_path):
     assert n_img == len(list(sweep.glob("*.png"))) + 1
     assert body["data-images-ok"] == str(n_img) and body["data-images-failed"] == "", body
     assert body["data-script-errors"] == "0" and "Uncaught" not in r.stderr
-    assert len(_tbody_rows(r.stdout, "t-table2-csv")) == 8
+    assert len(_tbody_rows(r.stdout, "t-table2-csv")) == 4
     assert len(_tbody_rows(r.stdout, "t-pairwise")) == 1
     values = [float(v) for v in body["data-sorted"].split()]
-    assert len(values) == 8 and values == sorted(values)  # the header click sorted the rows
+    assert len(values) == 4 and values == sorted(values)  # the header click sorted the rows
 
 
 @needs_chromium
