@@ -99,7 +99,10 @@ def test_smc_without_disturbance_is_lost():
 
 
 def test_uvms_standard_carries_tracking_and_joint_limit_warnings():
-    r = _run("controller=standard", "plant=uvms", "scenario=uvms_short", "disturbance=paper")
+    # the case: f = 1 N m absolute in every component (the UVMS scenario's former
+    # disturbance, above the 0.6 N m wrist motor; the scenario now sizes f to the authority)
+    r = _run("controller=standard", "plant=uvms", "scenario=uvms_short", "disturbance=paper",
+             "disturbance.scale=absolute")
     assert r.status == "ok"
     kinds = [w.split(":")[0] for w in r.metrics["warnings"]]
     assert "tracking error" in kinds, r.metrics["warnings"]
