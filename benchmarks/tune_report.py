@@ -41,7 +41,7 @@ __all__ = ["PROCESS_COLUMNS", "trials_frame", "best_row", "write_outputs", "pare
 
 #: trials.csv columns that depend on the process and the machine's load, not on the study:
 #: the rest of trials.csv is the same for any ``tune.n_jobs`` (benchmarks.tune, batches)
-PROCESS_COLUMNS = ("worker_pid", "wall_time", "rtf")
+PROCESS_COLUMNS = ("worker_pid", "wall_time", "rtf", "first_step_s")
 _SCORE_COLS = ("objective", "error", "feasible", "violation", "energy_ratio_thrusters",
                "energy_ratio_joints", "saturation_limit_thrusters", "saturation_limit_joints")
 

@@ -10,7 +10,12 @@ start of its message, the same list as ``filterwarnings`` in pyproject.toml's py
 from __future__ import annotations
 
 #: (action, message start, category): the warnings the project accepts, and why
-ACCEPTED: tuple[tuple[str, str, str], ...] = ()
+ACCEPTED: tuple[tuple[str, str, str], ...] = (
+    # MLflow 3.18's SQL tracking store (a SQLite URI: +tracking=mlflow, vmsctl.run) uses a
+    # SQLAlchemy loader strategy SQLAlchemy 2.1 deprecates (an SADeprecationWarning); MLflow's
+    # own code, not ours
+    ("ignore", "The ``noload`` loader strategy is deprecated", "DeprecationWarning"),
+)
 
 
 def pythonwarnings() -> str:

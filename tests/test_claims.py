@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from cli_env import pythonwarnings
 
 from benchmarks import claims, stats
 
@@ -313,7 +314,7 @@ def test_stats_counts_runs_that_did_not_finish(tmp_path):
 
 # ---------------------------------------------------------------------------- end to end
 def test_a_real_short_table2_sweep_writes_claims(tmp_path):
-    env = dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg", PYTHONPATH=str(ROOT))
+    env = dict(os.environ, PYTHONWARNINGS=pythonwarnings(), MPLBACKEND="Agg", PYTHONPATH=str(ROOT))
     r = subprocess.run([sys.executable, "-m", "benchmarks.run", "-m", "experiment=table2",
                         "scenario=short", "scenario.duration=0.3", "scenario.transient=0.1",
                         "quiet=true", f"hydra.sweep.dir={tmp_path}"], cwd=ROOT, env=env,

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from cli_env import pythonwarnings
 
 import vmsctl
 from vmsctl.api import expand
@@ -24,7 +25,7 @@ HEAVY = ("hydra", "omegaconf", "mujoco", "numpy", "numba", "pandas")
 
 
 def _cli(args, tmp_path=None):
-    env = dict(os.environ, PYTHONWARNINGS="ignore", PYTHONPATH=str(ROOT))
+    env = dict(os.environ, PYTHONWARNINGS=pythonwarnings(), PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "benchmarks.run", *args], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=240)
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from cli_env import pythonwarnings
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["scenario=short", "scenario.duration=0.3", "scenario.transient=0.1", "quiet=true"]
@@ -31,7 +32,7 @@ needs_chromium = pytest.mark.skipif(
 
 
 def _py(args, timeout=300):
-    env = dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg")
+    env = dict(os.environ, PYTHONWARNINGS=pythonwarnings(), MPLBACKEND="Agg")
     return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True,
                           text=True, timeout=timeout)
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from cli_env import pythonwarnings
 
 from benchmarks.results import record_row
 from vmsctl import results_db
@@ -122,7 +123,7 @@ def test_missing_dataset_is_one_line(tmp_path):
 
 def _py(args, timeout=240, env=None, cwd=ROOT):
     return subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout, env=dict(os.environ, PYTHONWARNINGS="ignore",
+                          timeout=timeout, env=dict(os.environ, PYTHONWARNINGS=pythonwarnings(),
                                                     MPLBACKEND="Agg", **(env or {})))
 
 
@@ -130,7 +131,7 @@ def test_a_single_run_writes_into_results_beside_outputs(tmp_path):
     """The default ``results.dir``: ``results/`` in the command's working dir, beside Hydra's
     ``outputs/``; a single run has no sweep dir and no job number."""
     env = {k: v for k, v in os.environ.items() if k != results_db.DIR_ENV}
-    env.update(PYTHONWARNINGS="ignore", PYTHONPATH=os.pathsep.join(
+    env.update(PYTHONWARNINGS=pythonwarnings(), PYTHONPATH=os.pathsep.join(
         [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
     r = subprocess.run([sys.executable, "-m", "benchmarks.run", *TINY], cwd=tmp_path, env=env,
                        capture_output=True, text=True, timeout=240)

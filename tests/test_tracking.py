@@ -17,6 +17,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from cli_env import pythonwarnings
 
 mlflow = pytest.importorskip("mlflow", reason="MLflow is the extra [track] (in [test])")
 from mlflow.tracking import MlflowClient  # noqa: E402
@@ -37,11 +38,12 @@ def server(tmp_path_factory):
     """A real MLflow tracking server on 127.0.0.1 (SQLite store, artifacts proxied)."""
     d = tmp_path_factory.mktemp("mlflow_server")
     port = _free_port()
+    log = open(d / "server.log", "wb")  # noqa: SIM115 - closed when the server has ended
     proc = subprocess.Popen(
         [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port),
          "--backend-store-uri", f"sqlite:///{d / 'mlflow.db'}",
          "--artifacts-destination", str(d / "artifacts"), "--workers", "1"],
-        stdout=open(d / "server.log", "wb"), stderr=subprocess.STDOUT, start_new_session=True)
+        stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + START_WAIT_S
     try:
@@ -63,10 +65,11 @@ def server(tmp_path_factory):
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=10)
+        log.close()
 
 
 def _run(args, timeout=300):
-    env = dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg", PYTHONPATH=str(ROOT))
+    env = dict(os.environ, PYTHONWARNINGS=pythonwarnings(), MPLBACKEND="Agg", PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "benchmarks.run", *args], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=timeout)
 
@@ -119,6 +122,7 @@ def test_vmsctl_run_logs_to_a_local_sqlite_store(tmp_path):
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     r = vmsctl.run("scenario=short", *TINY, "+tracking=mlflow", f"tracking.uri={uri}",
                    "tracking.experiment=front-door", output_dir=tmp_path / "job")
+    assert "tracking" in r.metrics, r.metrics["warnings"]
     rec = r.metrics["tracking"]
     client = MlflowClient(tracking_uri=uri)
     run = client.get_run(rec["run_id"])

@@ -25,6 +25,7 @@ import optuna
 import pandas as pd
 import pytest
 import yaml
+from cli_env import pythonwarnings
 from optuna.storages import JournalStorage
 from optuna.storages.journal import JournalFileBackend
 
@@ -38,7 +39,7 @@ def study_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("dash") / "study"
     r = subprocess.run([sys.executable, "-m", "benchmarks.tune", *TINY, f"tune.dir={out}"],
                        cwd=ROOT, capture_output=True, text=True, timeout=600,
-                       env=dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg"))
+                       env=dict(os.environ, PYTHONWARNINGS=pythonwarnings(), MPLBACKEND="Agg"))
     assert r.returncode == 0, r.stderr[-3000:]
     assert f"wrote {out}/report.html" in r.stdout
     return out

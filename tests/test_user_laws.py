@@ -18,6 +18,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from cli_env import pythonwarnings
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["scenario.duration=0.3", "scenario.transient=0.1"]
@@ -97,7 +98,7 @@ def law_pkg(tmp_path_factory):
 
 
 def _run(args, law_pkg, timeout=240):
-    env = dict(os.environ, PYTHONWARNINGS="ignore", MPLBACKEND="Agg",
+    env = dict(os.environ, PYTHONWARNINGS=pythonwarnings(), MPLBACKEND="Agg",
                PYTHONPATH=os.pathsep.join([str(law_pkg), str(ROOT)]))
     return subprocess.run([sys.executable, *args], cwd=ROOT, env=env, capture_output=True,
                           text=True, timeout=timeout)
