@@ -21,7 +21,10 @@ Measured over 0.3 s (mujoco 4.1.0, numpy 2.4.6), the largest difference up to ti
 For the continuous laws round-off grows slowly: tolerance 1e-11 on the commands and 1e-12 m
 on the error (~10-100x). SMC's sgn(s) turns round-off-size components of s (s = 0 at the
 start) into full-size command differences from the first step, so its commands are not
-compared pointwise; the trajectories stay within 7.2e-7 m (tolerance 1e-5 m).
+compared pointwise; the trajectories stay within 7.2e-7 m where OpenBLAS runs its SkylakeX
+kernels and within 2.43e-5 m under its Haswell kernels (a 2-core machine of 2026-12-23; the
+same at eb147b7, so a property of the platform's round-off, not of a change): tolerance 1e-4 m,
+4x the larger spread and 280x below the 2.8 cm the end effector moves in the window.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from vmsctl.simulate import run_experiment
 
 HORIZON = 0.2  # s
 U_RTOL = 1e-11  # continuous laws: max |du| / max |u|, measured <= 8.0e-13
-E_ATOL = {"smc": 1e-5}  # m; measured 7.2e-7 (SMC)
+E_ATOL = {"smc": 1e-4}  # m; measured 7.2e-7 (SkylakeX kernels), 2.43e-5 (Haswell kernels)
 E_ATOL_CONTINUOUS = 1e-12  # m; measured <= 8.7e-15
 
 
