@@ -33,10 +33,11 @@ def arrive_and_wait(barrier_dir: Path, index: int, n: int, timeout_s: float) -> 
 def tune_main(args: list[str], barrier_dir: str, index: int, n: int,
               timeout_s: float = 300.0) -> int:
     """``benchmarks.tune.main(args)`` whose worker waits at the barrier before its first
-    trial's run (module docstring)."""
+    trial's run (module docstring; with ``tune.n_jobs=1`` the trials run in this process
+    through ``tune.run_metrics``, looked up at each call by ``tune.study_loop``)."""
     from benchmarks import tune
 
-    real_loop, real_run = tune.worker_loop, tune.run_metrics
+    real_loop, real_run = tune.study_loop, tune.run_metrics
 
     def run_after_barrier(container: dict) -> dict:
         if not state["arrived"]:
@@ -44,7 +45,7 @@ def tune_main(args: list[str], barrier_dir: str, index: int, n: int,
             arrive_and_wait(Path(barrier_dir), index, n, timeout_s)
         return real_run(container)
 
-    def worker_loop(*a):
+    def study_loop(*a):
         tune.run_metrics = run_after_barrier  # the trials only, not the reference runs
         try:
             return real_loop(*a)
@@ -52,8 +53,8 @@ def tune_main(args: list[str], barrier_dir: str, index: int, n: int,
             tune.run_metrics = real_run
 
     state = {"arrived": False}
-    tune.worker_loop = worker_loop
+    tune.study_loop = study_loop
     try:
         return tune.main(args)
     finally:
-        tune.worker_loop = real_loop
+        tune.study_loop = real_loop
