@@ -292,12 +292,26 @@ def test_bad_input_in_process(hydra_ctx, mjcf_paths, cid, overrides, texts):
         assert text.format(**mjcf_paths) in line, line
 
 
+def _without_laws_stored_here(line: str) -> str:
+    """``line`` without the ``controller`` options this test process stored itself: a law
+    registered by an earlier test without a yaml file (vmsctl.user_laws stores
+    ``controller/<law>`` in Hydra's ConfigStore, which outlives the law's registration) is an
+    option here and not in a fresh CLI process."""
+    from hydra.core.config_store import ConfigStore
+
+    yaml = {p.stem for p in (ROOT / "conf" / "controller").glob("*.yaml")}
+    stored = {n.removesuffix(".yaml") for n in ConfigStore.instance().list("controller")}
+    for name in sorted(stored - yaml):
+        line = line.replace(f" {name}, ", " ").replace(f", {name} (", " (")
+    return line
+
+
 def test_in_process_check_agrees_with_the_cli(hydra_ctx, bad_runs, mjcf_paths):
     """The in-process helper prints what the CLI prints (so the in-process cases count)."""
     for cid, overrides, _ in BAD_INPUT:
         r, _ = bad_runs[cid]
         line = _in_process_error([*TINY, *[o.format(**mjcf_paths) for o in overrides]])
-        assert line == r.stderr.strip(), cid
+        assert _without_laws_stored_here(line) == r.stderr.strip(), cid
 
 
 def test_unknown_group_option_lists_hydras_options(bad_runs):
