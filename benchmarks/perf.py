@@ -12,6 +12,11 @@ Measures, in one run on this machine (one process, one core unless stated):
 - ``rtf_callback``: closed loop, controller at every RK4 stage, simulated s per wall s, with
   the default compiled callback (``rtf_callback_python``: ``sim.compiled=false``);
 - ``rtf_sampled``: closed loop, 1 kHz zero-order hold (``rtf_sampled_python`` likewise);
+- ``rtf_callback_montecarlo``: ``rtf_callback`` with the Monte Carlo study's controller
+  (``model_error.kind=random`` and ``sensing=noisy``'s noise, seed 0: the controller's own
+  model and MjData, :mod:`vmsctl.sensed_callback`); ``montecarlo_over_exact`` = it /
+  ``rtf_callback`` (issue 28: at least 0.85); ``rtf_callback_montecarlo_python``: the same
+  with ``sim.compiled=false`` (``--montecarlo-only``: just these four);
   each RTF is the best of ``rtf_repeats`` runs;
 - ``sweep_wall_s_basic`` / ``sweep_wall_s_joblib``: the Table 2 sweep (4 laws) through the real
   Hydra launchers, basic and joblib (2 workers), with ``scenario.duration`` = --sweep-duration
@@ -100,12 +105,19 @@ def controller_eval_us(mjcf: str | None = None, backend: str = "numba") -> float
 RTF_REPEATS = 3
 
 
-def rtf(control: str, duration: float, compiled: bool = True) -> float:
+#: the Monte Carlo study's controller (conf/model_error/random.yaml, conf/sensing/noisy.yaml)
+MONTECARLO = {"model_error.kind": "random", "model_error.inertia_scale": 1.0,
+              "model_error.coriolis_scale": 1.0, "sensing.q_std": 0.001,
+              "sensing.zeta_std": 0.001}
+
+
+def rtf(control: str, duration: float, compiled: bool = True, **extra) -> float:
     """Simulated s per wall s of the closed loop (recorder included), after a warm-up run that
     loads the compiled kernels and builds the process's C callback: the best of
-    :data:`RTF_REPEATS` runs (the least disturbed by other work on a shared machine)."""
+    :data:`RTF_REPEATS` runs (the least disturbed by other work on a shared machine);
+    ``extra``: more config keys (e.g. :data:`MONTECARLO`)."""
     over = {"sim.control": control, "scenario.duration": duration, "scenario.transient": 0.0,
-            "sim.compiled": compiled}
+            "sim.compiled": compiled, **extra}
     Experiment(_conf(**{**over, "scenario.duration": 0.01})).run()
     best = 0.0
     for _ in range(RTF_REPEATS):
@@ -272,9 +284,15 @@ def main(argv: list[str] | None = None) -> dict:
                     help="comma-separated laws: one row each under 'laws' (benchmarks.perf_laws;"
                          " 'all': every law of Table 1 and the baselines); --laws-only: only")
     ap.add_argument("--laws-only", action="store_true", help="skip everything but --laws")
+    ap.add_argument("--montecarlo-only", action="store_true",
+                    help="only rtf_callback and the Monte Carlo controller's (montecarlo_*)")
     a = ap.parse_args(argv)
     if a.laws_only:
         return _laws_report(a)
+    if a.montecarlo_only:
+        rep = montecarlo_rtf(a.rtf_duration)
+        emit_report(rep, a.out)
+        return rep
     rep: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
                              "mujoco": mujoco.__version__, "numpy": np.__version__}}
     rep["plant_step_us"] = plant_step_us()
@@ -284,6 +302,7 @@ def main(argv: list[str] | None = None) -> dict:
     rep["compiled_stage_us"] = compiled_stage_us()
     rep["rtf_callback"] = rtf("callback", a.rtf_duration)
     rep["rtf_sampled"] = rtf("sampled", a.rtf_duration)
+    rep.update(montecarlo_rtf(a.rtf_duration, exact=rep["rtf_callback"]))
     rep["rtf_callback_python"] = rtf("callback", a.rtf_duration, compiled=False)
     rep["rtf_sampled_python"] = rtf("sampled", a.rtf_duration, compiled=False)
     rep["rtf_user_law"] = rtf_user_law(a.rtf_duration)
@@ -308,6 +327,17 @@ def main(argv: list[str] | None = None) -> dict:
         rep["sweep_end_s_basic"] = basic["end_s"]
         rep["sweep_wall_s_joblib"] = sweep_wall("joblib", a.sweep_duration)
     emit_report(rep, a.out)
+    return rep
+
+
+def montecarlo_rtf(duration: float, exact: float | None = None) -> dict:
+    """``rtf_callback`` (measured here unless ``exact`` gives it), ``rtf_callback_montecarlo``,
+    their ratio ``montecarlo_over_exact`` and ``rtf_callback_montecarlo_python``."""
+    rep = {"rtf_callback": rtf("callback", duration) if exact is None else exact,
+           "rtf_callback_montecarlo": rtf("callback", duration, **MONTECARLO)}
+    rep["montecarlo_over_exact"] = rep["rtf_callback_montecarlo"] / rep["rtf_callback"]
+    rep["rtf_callback_montecarlo_python"] = rtf("callback", duration, compiled=False,
+                                                **MONTECARLO)
     return rep
 
 

@@ -39,3 +39,6 @@ hydra:
       # At the end of a multirun: table2.{csv,md,tex}, fig1/fig2/energy figures in the sweep dir.
       _target_: benchmarks.aggregate.AggregateCallback
       fail_on_diverged: false  # true: diverged/lost runs fail the sweep (exit 1) like failed jobs
+    progress:
+      # one stderr line per percent of a sweep's jobs: runs/min and the ETA (benchmarks.progress)
+      _target_: benchmarks.progress.ProgressCallback

@@ -81,14 +81,14 @@ def _short(**kw) -> ExperimentConf:
 
 
 def test_zero_spread_reproduces_the_exact_model_bit_for_bit():
-    """The controller-side model path with spread 0 (Python callback, second MjData) equals
+    """The controller-side model path with spread 0 (its own MjData, compiled) equals
     the plant-model run (compiled callback) exactly: the machinery adds no error of its own."""
     exact = run_experiment(_short(model_error__inertia_scale=1.0,
                                   model_error__coriolis_scale=1.0))
     zero = run_experiment(_short(model_error__inertia_scale=1.0, model_error__coriolis_scale=1.0,
                                  model_error__kind="random", model_error__spread=0.0,
                                  model_error__static_spread=0.0))
-    assert zero.metrics["callback"] == "python"
+    assert zero.metrics["callback"] == "compiled"
     pd.testing.assert_frame_equal(exact.timeseries, zero.timeseries, check_exact=True)
 
 

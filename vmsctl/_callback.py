@@ -178,11 +178,17 @@ class CompiledCallback:
     """The context of one closed loop (see the module docstring); ``build`` gives None when
     the configuration is not covered (the Python callback runs instead)."""
 
+    #: what the per-step loop tells the step index (vmsctl.sensed_callback; None: nothing)
+    sensing = None
+
     def __init__(self):
         self.arrays: dict[str, np.ndarray] = {}
 
     @classmethod
-    def build(cls, controller, disturbance, data: mujoco.MjData, sampled: bool):
+    def build(cls, controller, disturbance, data: mujoco.MjData, sampled: bool,
+              state_data: mujoco.MjData | None = None):
+        """The context for the plant's ``data``; the controller reads ``state_data`` (its
+        own MjData, kept in sync by the stage: vmsctl.sensed_callback) or ``data``."""
         if not K.HAVE_NUMBA or not _unchanged(controller, "evaluate") \
                 or not _unchanged(disturbance, "apply"):
             return None
@@ -193,7 +199,8 @@ class CompiledCallback:
             return None
         self = cls()
         self.fp, self.data, self.model = fp, data, fp.model
-        fp.prepare(data)  # binds the data, refreshes ip/fsc/gains from the controller
+        sd = data if state_data is None else state_data
+        fp.prepare(sd)  # binds the data, refreshes ip/fsc/gains from the controller
         dist, dsc = form
         nv, nu = fp.nv, fp.nu
         st = np.zeros(K.CB_NSTATE, dtype=np.int64)
@@ -202,7 +209,7 @@ class CompiledCallback:
         arrays = {**fp.par._asdict(), **fp.tab._asdict(), **fp.state._asdict()}
         arrays.update(
             out=np.zeros(fp.size), ranks=np.zeros(len(fp.dims), dtype=np.int64), ws=fp.ws,
-            olay=fp.olay, wlay=fp.wlay, M=d.M,
+            olay=fp.olay, wlay=fp.wlay, M=sd.M,
             M_rownnz=m.M_rownnz, M_rowadr=m.M_rowadr, M_colind=m.M_colind, ctrl=d.ctrl,
             qfrc_applied=d.qfrc_applied, xmat=d.xmat, state=st,
             last_out=np.full(fp.size, np.nan), last_ranks=np.zeros(len(fp.dims), np.int64),

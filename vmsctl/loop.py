@@ -26,7 +26,6 @@ import numpy as np
 
 from . import fallbacks
 from . import kernels as K
-from ._callback import CompiledCallback
 from .controller import ControlOutput
 from .diagnostics import run_warnings
 from .health import (
@@ -40,6 +39,7 @@ from .kernels import callback as KC
 from .known_model import UnmodelledMonitor
 from .recorder import _Diagnostics, _recorded_site_tasks, _RowColumns, compute_metrics
 from .recording import FrameRecorder
+from .sensed_callback import build_callback
 from .tasks import JointTask
 from .timeseries import TimeSeries
 
@@ -202,12 +202,11 @@ class _ClosedLoop:
         max_error = c.sim.max_error
         max_ori = c.sim.max_ori_error  # the ee orientation's own bound (|v| of the quaternion)
         limits = JointLimitWatch(m, c.scenario.transient, c.warnings.joint_limit_margin)
-        # the compiled callback evaluates the controller on the plant's own MjData: not with a
-        # perturbed model or sensing (exp.sensed), which run the Python callback
-        cb = (CompiledCallback.build(exp.controller, exp.disturbance, d,
-                                     sampled=not self.callback_mode)
-              if c.sim.compiled and exp.sensed is None else None)
-        sensed = exp.sensed
+        # the compiled callback; with a perturbed model or sensing (exp.sensed) the stage keeps
+        # the controller's own MjData itself (vmsctl.sensed_callback)
+        cb = (build_callback(exp, d, sampled=not self.callback_mode) if c.sim.compiled
+              else None)
+        sensed = exp.sensed if cb is None else cb.sensing
         dist = exp.disturbance if exp.disturbance.updates_model else None
         self.compiled = cb is not None
         if cb is not None:

@@ -34,12 +34,14 @@ from .fused import ALLOC_FALLBACK, ERR_M_NOT_PD, IP_SLIDE, fused_evaluate
 from .jit import HAVE_NUMBA, jit, numba
 from .laws import SLIDE_GSTA, sta_advance
 from .layout import CB, Buffers, O, Params, State, Tables, view1
+from .sensing import SC_PLANT, SC_PLANT_N, SC_TRUTH, at, delay, measure
 from .tasks import _stack
 
 __all__ = ["CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE",
            "CB_EE_ROW", "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS",
            "CB_ERR_M_NOT_PD", "CB_ERR_WRONG_DATA", "CB_W_PENDING", "CB_W_CLAMPED", "CB_CHUNKED",
-           "CB_K", "CB_STOP", "CB_NPER", "CB_HOLD", "CB_NWARN0", "cb_stage",
+           "CB_K", "CB_STOP", "CB_NPER", "CB_HOLD", "CB_NWARN0", "CB_SENSED", "CB_SENSED_N",
+           "cb_stage",
            "evaluate_context", "advance_pending"]
 
 # the callback's int64 state array
@@ -48,7 +50,9 @@ CB_W_PENDING, CB_W_CLAMPED = 8, 9  # the law state's update is due; steps clampe
 # the chunked loop (docstring): on; steps begun; stopped; stages per step; steps per sample;
 # MuJoCo's warning count at the run's start
 CB_CHUNKED, CB_K, CB_STOP, CB_NPER, CB_HOLD, CB_NWARN0 = range(10, 16)
-CB_NSTATE = 16
+# the controller's own MjData (kernels.sensing): the sensed context's address (0: none), length
+CB_SENSED, CB_SENSED_N = 16, 17
+CB_NSTATE = 18
 # CB_EE_KIND: which end-effector norms the summary holds (none, pose: position and
 # orientation, position only); summary = [|x~_ee,pos|, |x~_ee,ori|, max_i |x~_i|] at stage 1
 CB_EE_NONE, CB_EE_POSE, CB_EE_POS = 0, 1, 2
@@ -174,7 +178,10 @@ if HAVE_NUMBA:
         ol = _ci2(c, CB.olay)
         ranks = _ci1(c, CB.ranks)
         evaluate = st[CB_MODE] == 0 or (first and st[CB_SAMPLE_DUE] != 0)
+        sensed = st[CB_SENSED] != 0
         if evaluate:
+            if sensed:  # the controller's MjData from the plant's (kernels.sensing)
+                measure(at(st[CB_SENSED], st[CB_SENSED_N]), st[CB_K] - 1 if chunked else -1, t)
             M0 = _cf2(c, CB.M0)
             _cb_full_m(_cf1(c, CB.M), _cj1(c, CB.M_rownnz), _cj1(c, CB.M_rowadr),
                        _cj1(c, CB.M_colind), M0)
@@ -200,12 +207,14 @@ if HAVE_NUMBA:
                 lr = _ci1(c, CB.last_ranks)
                 for a in range(ranks.shape[0]):
                     lr[a] = ranks[a]
+                if sensed:  # the delayed output, the true task error (kernels.sensing)
+                    u = _cb_sensed_output(c, st, t, last, lr, ctrl)
                 for a in range(nu):
                     u_hold[a] = u[a]
-                _cb_summary(st, view1(out, ol, O.error), _cf1(c, CB.summary))
+                _cb_summary(st, view1(last, ol, O.error), _cf1(c, CB.summary))
         else:
             if first:  # sampled mode between samples: the task error for the recorder
-                _cb_task_error(c, t)
+                _cb_task_error(_cb_plant_context(c, st), t)
                 _cb_summary(st, _cf1(c, CB.err_buf), _cf1(c, CB.summary))
             for a in range(ctrl.shape[0]):
                 ctrl[a] = u_hold[a]
@@ -213,6 +222,33 @@ if HAVE_NUMBA:
             st[CB_W_PENDING] = 1  # this step's update, from last_out, at the next boundary
         if first and chunked:
             _cb_record(c, st[CB_K] - 1)
+
+    @jit
+    def _cb_plant_context(c, st):
+        """The context over the plant's MjData (its task error is the true one): ``c``
+        itself unless the controller has its own MjData (CB_SENSED)."""
+        if st[CB_SENSED] == 0:
+            return c
+        s = at(st[CB_SENSED], st[CB_SENSED_N])
+        return at(s[SC_PLANT], s[SC_PLANT_N])
+
+    @jit
+    def _cb_sensed_output(c, st, t, last, lr, ctrl):
+        """The step's output with the controller's own MjData (kernels.sensing): the delayed
+        one in ``last``/``lr``, its error replaced by the true one (SC_TRUTH) and its u in
+        ``ctrl``; gives that u."""
+        s = at(st[CB_SENSED], st[CB_SENSED_N])
+        delay(s, last, lr)
+        ol = _ci2(c, CB.olay)
+        if s[SC_TRUTH] != 0:
+            _cb_task_error(at(s[SC_PLANT], s[SC_PLANT_N]), t)
+            e, eb = view1(last, ol, O.error), _cf1(c, CB.err_buf)
+            for a in range(e.shape[0]):
+                e[a] = eb[a]
+        u = view1(last, ol, O.u)
+        for a in range(ctrl.shape[0]):
+            ctrl[a] = u[a]
+        return u
 
     @jit
     def _cb_begin_step(c, st):
