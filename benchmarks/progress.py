@@ -1,13 +1,14 @@
 """A sweep's progress: one line per percent of its jobs, with runs per minute and the ETA.
 
 A Hydra callback (``conf/config.yaml``: ``hydra.callbacks.progress``), so it works under any
-launcher that runs Hydra's job callbacks (basic, joblib, Slurm): the sweep's start
-(:meth:`ProgressCallback.on_multirun_start`, the launching process) writes
-``<sweep dir>/.progress/start.json`` (the number of jobs,
-:func:`benchmarks.aggregate.expected_jobs`; the wall-clock start; the jobs already
-finished, e.g. by an earlier run of the same command that was killed); each job's end (:meth:`ProgressCallback.on_job_end`, in whichever process
-ran the job) counts the job dirs holding a ``metrics.json`` (the file a job writes last,
-:mod:`benchmarks.run`) and, the first time the count reaches a new whole percent, prints::
+launcher that runs Hydra's job callbacks (basic, joblib, Slurm). The sweep's start
+(:meth:`ProgressCallback.on_multirun_start`, in the launching process) writes
+``<sweep dir>/.progress/start.json``: the number of jobs
+(:func:`benchmarks.aggregate.expected_jobs`), the wall-clock start and the jobs already
+finished (e.g. by an earlier run of the same command that was killed). Each job's end
+(:meth:`ProgressCallback.on_job_end`, in whichever process ran the job) counts the job dirs
+holding a ``metrics.json`` (the file a job writes last, :mod:`benchmarks.run`) and, the first
+time the count reaches a new whole percent, prints::
 
     [sweep] 37% (370/1000 runs) 41.5 runs/min, ETA 15.2 min
 
