@@ -100,7 +100,7 @@ def test_montecarlo_run_compiled_equals_python_on_seeds(seed):
 def test_model_error_alone_is_bit_identical():
     """model_error=random without noise or delay: the recorded error is the controller's
     (same kinematics), so nothing differs at all."""
-    a, b = run_both(mc_conf("smc", 3, 0.15, "sensing=none"))
+    a, b = run_both(mc_conf("smc", 3, 0.15, "sensing=exact"))
     assert_same_run(a, b, exact=True)
 
 
@@ -111,15 +111,18 @@ def test_delay_compiled_equals_python(law, mode):
     """sensing.delay = 3 control updates (with the noise and the model error): the command
     applied is the one of three updates earlier; one update per step (callback mode) or per
     sample (sampled, 250 Hz)."""
-    extra = ["sensing.delay=3", f"sim.control={mode}"]
+    extra = ["sensing.delay=3", f"sim.control={mode}", "sim.record_every=1"]
     if mode == "sampled":
         extra.append("sim.control_rate=250")
     a, b = run_both(mc_conf(law, 4, 0.15, *extra))
     assert a.status == "ok"
     n = a.metrics["n_steps"]
-    assert a.metrics["controller_evaluations"] == (n if mode == "callback" else n // 4)
+    assert a.metrics["controller_evaluations"] == (n if mode == "callback" else -(-n // 4))
     assert_same_run(a, b, exact=False)
     u = [c for c in a.timeseries.columns if c.startswith("u_")]
-    first = a.timeseries[u].to_numpy()[:4 if mode == "callback" else 13]
-    assert np.all(first == first[0])  # the first update's command until the delay is over
+    # the first update's command until the delay is over: steps 0-3 (callback), 0-15
+    # (samples at steps 0, 4, 8, 12), then the second update's
+    n_first = 4 if mode == "callback" else 16
+    cmd = a.timeseries[u].to_numpy()
+    assert np.all(cmd[:n_first] == cmd[0]) and not np.array_equal(cmd[n_first], cmd[0])
 

@@ -7,10 +7,15 @@ stage does that itself (:mod:`vmsctl.kernels.sensing`): the callback's context p
 fused evaluation at the controller's MjData (:meth:`CompiledCallback.build`'s
 ``state_data``) and a *sensed context* gives the stage what SensedController holds (the
 controller's model and data, the noise drawn up front, the delay ring) and the addresses of
-the three MuJoCo functions it calls (``mj_fwdPosition``, ``mj_comVel``, ``mj_integratePos``,
-from the MuJoCo library the bindings load). The draws are SensedController's own arrays
-(``perturb_model`` and the noise, same seeds), so a seed gives the same perturbed model and
-noise on either path; ``tests/test_sensed_callback.py`` holds the two paths equal.
+the MuJoCo functions it calls (from the MuJoCo library the bindings load): ``mj_integratePos``
+for q's noise, then the position stage and ``mj_comVel``. SensedController's position stage is
+``mj_fwdPosition``; the stage calls only its parts that compute what the fused evaluation
+reads (:data:`POSITION_PARTS`: no collision, constraints or factorisation) where, for the
+controller's model, they give those arrays bit for bit as ``mj_fwdPosition`` does
+(:func:`forward_functions` checks it at a random state), else ``mj_fwdPosition`` itself.
+The draws are SensedController's own arrays (``perturb_model`` and the noise, same seeds), so
+a seed gives the same perturbed model and noise on either path;
+``tests/test_sensed_callback.py`` holds the two paths equal.
 
 :func:`build_callback` is what the closed loop calls: the compiled callback for the
 configuration, this one where the controller is sensed, or None (the Python callback; a
@@ -34,8 +39,11 @@ from .kernels import sensing as KS
 
 __all__ = ["SensedCallback", "build_callback", "mujoco_functions"]
 
-#: the MuJoCo C functions the stage calls (kernels.sensing)
-FUNCTIONS = ("mj_fwdPosition", "mj_comVel", "mj_integratePos")
+#: the parts of ``mj_fwdPosition`` (MuJoCo's engine_forward.c, in its order) that compute what
+#: the fused evaluation reads: poses, COM frames, tendons, M, the actuator moments
+POSITION_PARTS = ("mj_kinematics", "mj_comPos", "mj_tendon", "mj_makeM", "mj_transmission")
+#: the MuJoCo C functions the stage may call (kernels.sensing)
+FUNCTIONS = ("mj_fwdPosition", "mj_comVel", "mj_integratePos", *POSITION_PARTS)
 _FUNCS: dict | None = None
 
 
@@ -81,6 +89,25 @@ def _probe(lib) -> bool:
     lib.mj_comVel(m._address, b._address)
     return all(np.array_equal(getattr(a, f), getattr(b, f))
                for f in ("qpos", "xipos", "cdof", "cvel", "cdof_dot", "M", "subtree_com"))
+
+
+def forward_functions(model: mujoco.MjModel, funcs: dict[str, int]) -> np.ndarray:
+    """The addresses the stage calls to forward the controller's MjData (kernels.sensing
+    ``fns``): :data:`POSITION_PARTS` then ``mj_comVel`` where the parts give every array of
+    the fused evaluation's ``State`` and M as ``mj_fwdPosition`` does for ``model`` (checked
+    at a random state), else ``mj_fwdPosition`` then ``mj_comVel``."""
+    a, b = mujoco.MjData(model), mujoco.MjData(model)
+    rng = np.random.default_rng(0)
+    dq = 0.1 * rng.standard_normal(model.nv)
+    mujoco.mj_integratePos(model, a.qpos, dq, 1.0)
+    b.qpos[:] = a.qpos
+    mujoco.mj_fwdPosition(model, a)
+    for name in POSITION_PARTS:
+        getattr(mujoco, name)(model, b)
+    fields = [f for f in K.State._fields if f not in ("M0", "qpos", "qvel", "cvel", "cdof_dot")]
+    same = all(np.array_equal(getattr(a, f), getattr(b, f)) for f in [*fields, "M"])
+    names = [*POSITION_PARTS] if same else ["mj_fwdPosition"]
+    return np.array([funcs[n] for n in [*names, "mj_comVel"]], dtype=np.int64)
 
 
 class _StepIndex:
@@ -134,11 +161,9 @@ class SensedCallback(CompiledCallback):
         self.sensed_arrays = dict(
             noise=noise, dq=np.zeros(nv), sd_qpos=sd.qpos, sd_qvel=sd.qvel, qpos=data.qpos,
             qvel=data.qvel, ring_out=a["sensed_ring_out"], ring_ranks=a["sensed_ring_ranks"],
-            sst=a["sensed_sst"])
+            sst=a["sensed_sst"], fns=forward_functions(sensed.cm, funcs))
         head = [0] * KS.SC_HEAD
         head[KS.SC_MODEL], head[KS.SC_DATA] = int(sensed.cm._address), int(sd._address)
-        head[KS.SC_FWDPOS] = funcs["mj_fwdPosition"]
-        head[KS.SC_COMVEL] = funcs["mj_comVel"]
         head[KS.SC_INTEGRATE] = funcs["mj_integratePos"]
         head[KS.SC_TIME] = time_offset(sd)
         head[KS.SC_NOISY], head[KS.SC_DELAY] = int(sensed.noisy), n_delay

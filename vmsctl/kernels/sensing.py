@@ -9,9 +9,11 @@ of SENSED]`` (built by vmsctl.sensed_callback):
 
 - before each evaluation, :func:`measure`: the plant's q and zeta into the controller's
   MjData, plus step k's noise (q's in the tangent space by MuJoCo's ``mj_integratePos``,
-  zeta's added), then MuJoCo's ``mj_fwdPosition`` and ``mj_comVel`` on the controller's model
-  and data: the C functions SensedController calls, through their addresses
-  (``SC_FWDPOS``, ``SC_COMVEL``, ``SC_INTEGRATE``), so the controller reads the same numbers;
+  zeta's added), then MuJoCo's position and velocity stages on the controller's model and
+  data, C functions called through their addresses (``fns``, ``SC_INTEGRATE``): SensedController
+  calls ``mj_fwdPosition`` and ``mj_comVel``; ``fns`` is those two or the parts of
+  ``mj_fwdPosition`` that compute what the fused evaluation reads (vmsctl.sensed_callback
+  checks that they give the same numbers), so the controller reads the same numbers;
 - at a step's (or sample's) evaluation, :func:`delay`: the output enters a ring of
   ``delay + 1`` slots and the one computed ``delay`` updates earlier (before that, the first)
   becomes the applied output: SensedController's queue;
@@ -30,24 +32,26 @@ import numpy as np
 
 from .jit import HAVE_NUMBA, jit, numba
 
-__all__ = ["SC_MODEL", "SC_DATA", "SC_FWDPOS", "SC_COMVEL", "SC_INTEGRATE", "SC_TIME",
+__all__ = ["SC_MODEL", "SC_DATA", "SC_INTEGRATE", "SC_TIME",
            "SC_NOISY", "SC_DELAY", "SC_TRUTH", "SC_PLANT", "SC_PLANT_N", "SC_HEAD", "SENSED",
            "SN", "SST_K", "SST_N", "sensed_context", "at", "measure", "delay"]
 
-# the head of a sensed context: the controller's mjModel* and mjData*, the addresses of
-# mj_fwdPosition, mj_comVel, mj_integratePos, offsetof(mjData, time), noise on (0/1), the
-# delay (updates), whether the recorded error is the plant's (0/1), the plant's context
-SC_MODEL, SC_DATA, SC_FWDPOS, SC_COMVEL, SC_INTEGRATE, SC_TIME = range(6)
-SC_NOISY, SC_DELAY, SC_TRUTH, SC_PLANT, SC_PLANT_N = range(6, 11)
-SC_HEAD = 11
+# the head of a sensed context: the controller's mjModel* and mjData*, the address of
+# mj_integratePos, offsetof(mjData, time), noise on (0/1), the delay (updates), whether the
+# recorded error is the plant's (0/1), the plant's context (address, length)
+SC_MODEL, SC_DATA, SC_INTEGRATE, SC_TIME = range(4)
+SC_NOISY, SC_DELAY, SC_TRUTH, SC_PLANT, SC_PLANT_N = range(4, 9)
+SC_HEAD = 9
 
 _F, _I = "f8", "i8"
 # (name, dtype, ndim): the noise per step ([q | zeta], (n_steps + 1) x 2 nv), q's noise as a
 # vector for mj_integratePos, the controller's qpos and qvel, the plant's qpos and qvel, the
-# delay ring (delay + 1 outputs and ranks) and the small state SST_*
+# delay ring (delay + 1 outputs and ranks), the small state SST_* and the addresses of the
+# MuJoCo functions ``void f(const mjModel*, mjData*)`` that forward the controller's MjData,
+# called in order
 SENSED = (("noise", _F, 2), ("dq", _F, 1), ("sd_qpos", _F, 1), ("sd_qvel", _F, 1),
           ("qpos", _F, 1), ("qvel", _F, 1), ("ring_out", _F, 2), ("ring_ranks", _I, 2),
-          ("sst", _I, 1))
+          ("sst", _I, 1), ("fns", _I, 1))
 SN = IntEnum("SN", [(n, i) for i, (n, _, _) in enumerate(SENSED)])
 # sst: the step the per-step loop is in (noise row; the chunked stage counts its own), and
 # the evaluations that entered the delay ring
@@ -155,8 +159,8 @@ if HAVE_NUMBA:
             _call_integrate(s[SC_INTEGRATE], s[SC_MODEL], s[o_q], s[o_dq], 1.0)
             for i in range(nv):
                 sv[i] += nz[row, nv + i]
-        _call_md(s[SC_FWDPOS], s[SC_MODEL], s[SC_DATA])
-        _call_md(s[SC_COMVEL], s[SC_MODEL], s[SC_DATA])
+        for f in _i1(s, SN.fns):
+            _call_md(f, s[SC_MODEL], s[SC_DATA])
 
     @jit
     def delay(s, out, ranks):
