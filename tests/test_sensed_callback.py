@@ -3,11 +3,11 @@ vmsctl.kernels.sensing) against the Python callback (vmsctl.uncertainty.SensedCo
 
 The Monte Carlo configuration (``experiment=montecarlo``: ``model_error=random``,
 ``sensing=noisy``, the paper's disturbance) for every law of Table 1 and the baselines, on a
-few seeds, with delay, in sampled mode: the two paths give the same run. Both evaluate the
-same compiled kernel on the controller's MjData, forwarded by the same MuJoCo functions from
-the same inputs, so the runs are bit-identical (:func:`assert_same_run`); the one place where
-the two compute differently is the true task error recorded under noise or delay (the
-kernel's task stack against ``TaskStack.evaluate``'s numpy), held to round-off below.
+few seeds, with delay, in sampled mode: the two paths give the same run, bit for bit. Both
+evaluate the same compiled kernel on the controller's MjData, forwarded from the same inputs by
+MuJoCo functions that compute the same arrays (the stage calls the parts of mj_fwdPosition that
+the kernel reads), and the true task error recorded under noise or delay is computed by the
+same kernel on the plant's MjData.
 """
 
 from __future__ import annotations
@@ -46,62 +46,42 @@ def run_both(cfg: dict):
     return out[True], out[False]
 
 
-def max_difference(a, b) -> float:
-    """The largest |difference| of the two runs' time series and float metrics."""
-    ta, tb = a.timeseries.to_numpy(float), b.timeseries.to_numpy(float)
-    assert ta.shape == tb.shape
-    diff = float(np.nanmax(np.abs(ta - tb), initial=0.0))
-    assert np.array_equal(np.isnan(ta), np.isnan(tb))
-    for k, v in a.metrics.items():
-        if k not in VOLATILE and isinstance(v, float) and np.isfinite(v):
-            diff = max(diff, abs(v - b.metrics[k]))
-    return diff
-
-
-def assert_same_run(a, b, exact: bool):
-    """Status, message, every metric and the time series equal: bit for bit (``exact``), else
-    to round-off (1e-12 absolute; the integer metrics and columns exactly)."""
+def assert_same_run(a, b):
+    """Status, message, every metric and the time series equal, bit for bit."""
     assert a.status == b.status and a.message == b.message
-    assert list(a.timeseries.columns) == list(b.timeseries.columns)
     for k, v in a.metrics.items():
         if k in VOLATILE:
             continue
         w = b.metrics[k]
-        if isinstance(v, float) and not exact:
-            assert v == pytest.approx(w, rel=1e-12, abs=1e-12, nan_ok=True), k
-        elif isinstance(v, float) and np.isnan(v):
+        if isinstance(v, float) and np.isnan(v):
             assert np.isnan(w), k
         else:
             assert v == w, k
-    if exact:
-        np.testing.assert_array_equal(a.timeseries.to_numpy(), b.timeseries.to_numpy())
-    else:
-        assert max_difference(a, b) <= 1e-12
-        ints = [c for c in a.timeseries.columns if c.startswith(("rank", "n_", "sat_"))]
-        assert a.timeseries[ints].equals(b.timeseries[ints])
+    assert list(a.timeseries.columns) == list(b.timeseries.columns)
+    np.testing.assert_array_equal(a.timeseries.to_numpy(), b.timeseries.to_numpy())
 
 
 @pytest.mark.parametrize("law", LAWS)
 def test_montecarlo_run_compiled_equals_python_for_every_law(law):
     """Random model error and noisy sensing under the paper's disturbance: the compiled run
-    is the Python one, for each law (the errors recorded are the true ones, to round-off)."""
+    is the Python one, bit for bit, for each law (the errors recorded: the true ones)."""
     a, b = run_both(mc_conf(law, seed=1))
     assert a.status == "ok"
     assert a.metrics["controller_evaluations"] == b.metrics["controller_evaluations"] > 0
-    assert_same_run(a, b, exact=False)
+    assert_same_run(a, b)
 
 
 @pytest.mark.parametrize("seed", [0, 2, 7])
 def test_montecarlo_run_compiled_equals_python_on_seeds(seed):
     a, b = run_both(mc_conf("csma", seed=seed))
-    assert_same_run(a, b, exact=False)
+    assert_same_run(a, b)
 
 
 def test_model_error_alone_is_bit_identical():
     """model_error=random without noise or delay: the recorded error is the controller's
     (same kinematics), so nothing differs at all."""
     a, b = run_both(mc_conf("smc", 3, 0.15, "sensing=exact"))
-    assert_same_run(a, b, exact=True)
+    assert_same_run(a, b)
 
 
 @pytest.mark.parametrize("law,mode", [("csma", "callback"), ("gsta", "callback"),
@@ -118,7 +98,7 @@ def test_delay_compiled_equals_python(law, mode):
     assert a.status == "ok"
     n = a.metrics["n_steps"]
     assert a.metrics["controller_evaluations"] == (n if mode == "callback" else -(-n // 4))
-    assert_same_run(a, b, exact=False)
+    assert_same_run(a, b)
     u = [c for c in a.timeseries.columns if c.startswith("u_")]
     # the first update's command until the delay is over: steps 0-3 (callback), 0-15
     # (samples at steps 0, 4, 8, 12), then the second update's

@@ -52,9 +52,10 @@ first one). With ``sim.control=callback`` and n > 0 the controller updates once 
 its start), so the delay is n steps; with ``sim.control=sampled`` it is n control periods.
 The recorded errors and metrics are always the *true* ones (from the plant's state).
 
-A perturbed model, noise or delay run the Python control callback (the compiled callback reads
-the plant's own MjData); the controller itself still runs its compiled fused evaluation (on
-the controller's MjData, kept in sync at every evaluation).
+With the Python control callback, :class:`SensedController` keeps the controller's MjData in
+sync at every evaluation; the compiled callback does the same inside its stage
+(:mod:`vmsctl.sensed_callback`, :mod:`vmsctl.kernels.sensing`) from the draws made here, with
+the same results (tests/test_sensed_callback.py).
 """
 
 from __future__ import annotations
