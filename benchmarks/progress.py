@@ -16,6 +16,14 @@ on stderr (also with ``quiet=true``). "The first time" is decided by an exclusiv
 ``.progress/<percent>`` (``O_CREAT | O_EXCL``), so two workers ending together print one line.
 Runs per minute count the jobs finished since this start (a resumed sweep's skipped jobs are
 counted as done, not as speed). A sweep whose size is unknown (another sweeper) prints nothing.
+
+**A worker ends with its sweep.** joblib's workers (loky) outlive a launching process killed
+with SIGKILL: they would go on running their job, writing into a job dir that the same command
+run again runs too. The sweep's start records its process id (:data:`SWEEP_PID_ENV`, inherited
+by workers started after it); a job's start in another process whose parent that is starts
+:func:`end_with_parent` once per process: a daemon thread that ends the process
+(``os._exit``) as soon as its parent is gone (``os.getppid()`` changes). Its job then has no
+``metrics.json`` (results are written atomically, that file last) and runs again.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import json
 import math
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -31,10 +40,16 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-__all__ = ["ProgressCallback", "count_finished", "progress_line", "START_FILE"]
+__all__ = ["ProgressCallback", "count_finished", "progress_line", "end_with_parent",
+           "START_FILE", "SWEEP_PID_ENV"]
 
 #: the sweep's start record, relative to the sweep dir
 START_FILE = Path(".progress") / "start.json"
+#: the launching process's id, set at the sweep's start (inherited by its workers)
+SWEEP_PID_ENV = "VMSCTL_SWEEP_PID"
+#: seconds between a worker's checks of its parent
+PARENT_POLL_S = 0.2
+_watching: list[int] = []
 
 
 def count_finished(sweep_dir: Path, depth: int = 1) -> int:
@@ -58,11 +73,33 @@ def _write_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
+def end_with_parent(parent: int, poll_s: float = PARENT_POLL_S) -> bool:
+    """Start (once per process) a daemon thread that ends this process when its parent
+    ``parent`` is gone; False if this process's parent is not ``parent``."""
+    if os.getppid() != parent:
+        return False
+    if _watching:
+        return True
+    _watching.append(parent)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        print(f"vmsctl: the sweep's process {parent} is gone: worker {os.getpid()} ends",
+              file=sys.stderr, flush=True)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="vmsctl-end-with-parent", daemon=True).start()
+    return True
+
+
 class ProgressCallback(Callback):
     """See the module docstring."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         from benchmarks.aggregate import expected_jobs
+
+        os.environ[SWEEP_PID_ENV] = str(os.getpid())
 
         total = expected_jobs(config)
         sweep = Path(str(config.hydra.sweep.dir))
@@ -77,6 +114,11 @@ class ProgressCallback(Callback):
                                             "done0": count_finished(sweep, depth)})
         except OSError as exc:
             print(f"vmsctl: no progress lines for {sweep} ({exc})", file=sys.stderr)
+
+    def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
+        pid = os.environ.get(SWEEP_PID_ENV, "")
+        if pid.isdigit() and int(pid) != os.getpid():  # a worker of the sweep's process
+            end_with_parent(int(pid))
 
     def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
         sweep = Path(str(OmegaConf.select(config, "hydra.sweep.dir")))
