@@ -38,6 +38,7 @@ import copy
 import json
 import math
 import os
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -147,7 +148,12 @@ def _json_file(path: Path) -> Any:
 
 
 def _yaml_container(path: Path) -> Any:
-    return OmegaConf.to_container(OmegaConf.load(path))
+    """A plain YAML file (``.hydra/overrides.yaml``: a list of strings) as Python values, by
+    PyYAML's C loader where there is one (OmegaConf's parse costs ~10x more per job)."""
+    import yaml
+
+    return yaml.load(Path(path).read_text(), Loader=getattr(yaml, "CSafeLoader",
+                                                             yaml.SafeLoader))
 
 
 def _config_file(path: Path) -> dict:
@@ -158,7 +164,17 @@ def _config_file(path: Path) -> dict:
         return OmegaConf.to_container(raw, resolve=False)
 
 
+#: ``hydra.job.num`` in a job's ``.hydra/hydra.yaml`` as Hydra writes it (OmegaConf.save)
+_JOB_NUM = re.compile(r"^  job:\n(?:    .*\n|      .*\n)*?    num: (\d+)$", re.M)
+
+
 def _job_num_file(path: Path) -> int | None:
+    """``hydra.job.num`` of a hydra.yaml: read from its text where it has Hydra's layout (a
+    parse of the whole file costs ~0.1 s per job, minutes for a 1000-run study), else
+    parsed."""
+    m = _JOB_NUM.search(Path(path).read_text())
+    if m is not None:
+        return int(m.group(1))
     num = OmegaConf.select(OmegaConf.load(path), "hydra.job.num", default=None)
     return None if num is None else int(num)
 

@@ -28,12 +28,16 @@ Rules (docs/claims.md):
   own warning thresholds (``warnings.*``, :mod:`vmsctl.diagnostics`): the saturated fraction
   of an actuator group, a negative sliding-condition margin K'_s - |Jbar_i^+T f| (with when),
   the active-set switch rate near the singular-value cut-off, the status, and any other
-  warning the run recorded (e.g. a joint pinned at its limit, an error above the initial one).
+  warning the run recorded (e.g. a joint pinned at its limit, an error above the initial one);
+  the actuators pinned at a limit come from the runs' time series, read for at most the first
+  :data:`PINNED_RUNS` runs of a law (in job order; a 1000-run study would read 1000 files per
+  law), once per run.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import sys
 from dataclasses import dataclass
@@ -322,6 +326,10 @@ def _longest_run(flags: np.ndarray) -> tuple[int, int]:
     return best
 
 
+#: the runs of a law (first in job order) whose time series a failing claim's cause reads
+PINNED_RUNS = 8
+
+
 def pinned_actuators(job_dir: str | Path, transient: float, threshold: float,
                      most: int = 4) -> list[str]:
     """The actuators at a limit for more than ``threshold`` of the steady state (t >=
@@ -381,14 +389,16 @@ def evaluate(jobs, claims: tuple[Claim, ...] = CLAIMS) -> pd.DataFrame:
         extra = {k: v for k, v in zip(by, key, strict=True) if k != "plant"}
         plant = ", ".join(str(p) for p in dict.fromkeys(g["plant"]))
 
+        @functools.cache
         def diagnose(law, g=g):
             found = []
-            for name in g.loc[g["law"] == law, "job"]:
+            for i, name in enumerate(g.loc[g["law"] == law, "job"]):
                 j = by_dir[name]
                 found += diagnostics(j.metrics, j.config)
-                transient = (j.config.get("scenario") or {}).get("transient", 0.0)
-                found += pinned_actuators(j.dir, float(transient),
-                                          _threshold(j.config, "saturation", 0.25))
+                if i < PINNED_RUNS:
+                    transient = (j.config.get("scenario") or {}).get("transient", 0.0)
+                    found += pinned_actuators(j.dir, float(transient),
+                                              _threshold(j.config, "saturation", 0.25))
             return list(dict.fromkeys(found))
 
         for claim in claims:

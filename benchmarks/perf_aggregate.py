@@ -7,9 +7,10 @@ finished sweep, e.g. a few short ``experiment=montecarlo`` runs), job k taking j
 ``k % n`` of SWEEP with its seed changed to ``k // n`` (the seed in ``metrics.json``'s
 provenance config, its seed keys, ``.hydra/config.yaml``, ``.hydra/overrides.yaml``) and its
 job number to k (``.hydra/hydra.yaml``). Then it times the study's end as the sweep's
-multirun-end callback runs it (:class:`benchmarks.aggregate.AggregateCallback`'s
-``kind``: tables, statistics, claims and, unless ``--no-figures``, the figures), and prints
-one JSON line: ``{"runs", "kind", "figures", "aggregate_s"}``. ``--profile`` writes a
+multirun-end callbacks run it: :class:`benchmarks.aggregate.AggregateCallback` with ``kind``
+(tables, statistics, claims and, unless ``--no-figures``, the figures), then
+:class:`benchmarks.report.ReportCallback` (``report.html``), and prints one JSON line:
+``{"runs", "kind", "figures", "aggregate_s", "report_s", "end_s"}``. ``--profile`` writes a
 pyinstrument profile (the ``perf`` extra) beside it as ``aggregate_profile.txt``.
 """
 
@@ -78,13 +79,14 @@ def synthesise(sweep: str | Path, out: str | Path, runs: int) -> Path:
 
 
 def time_aggregate(sweep: Path, kind: str, figures: bool, profile: Path | None = None
-                   ) -> float:
-    """Seconds the study's end takes on ``sweep`` (as :class:`AggregateCallback` runs it)."""
-    from benchmarks.aggregate import AggregateCallback
-
-    cb = AggregateCallback(figures=figures, kind=kind)
+                   ) -> tuple[float, float]:
+    """Seconds the study's end takes on ``sweep``: the aggregation, the report."""
     from omegaconf import OmegaConf
 
+    from benchmarks.aggregate import AggregateCallback
+    from benchmarks.report import ReportCallback
+
+    cb = AggregateCallback(figures=figures, kind=kind)
     config = OmegaConf.create({"hydra": {"sweep": {"dir": str(sweep)}}})
     prof = None
     if profile is not None:
@@ -94,11 +96,13 @@ def time_aggregate(sweep: Path, kind: str, figures: bool, profile: Path | None =
         prof.start()
     t0 = time.perf_counter()
     cb.on_multirun_end(config)  # the tables, statistics, claims, figures, exit status
-    dt = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    ReportCallback().on_multirun_end(config)
+    t2 = time.perf_counter()
     if prof is not None:
         prof.stop()
         profile.write_text(prof.output_text(unicode=False, color=False))
-    return dt
+    return t1 - t0, t2 - t1
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,9 +121,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         synthesise(a.sweep, out, a.runs)
         prof = out / "aggregate_profile.txt" if a.profile else None
-        dt = time_aggregate(out, a.kind, not a.no_figures, prof)
+        agg, rep = time_aggregate(out, a.kind, not a.no_figures, prof)
         print(json.dumps({"runs": a.runs, "kind": a.kind, "figures": not a.no_figures,
-                          "aggregate_s": round(dt, 3)}))
+                          "aggregate_s": round(agg, 3), "report_s": round(rep, 3),
+                          "end_s": round(agg + rep, 3)}))
         if prof is not None:
             print(f"profile: {prof}", file=sys.stderr)
     finally:
