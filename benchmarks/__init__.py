@@ -1,5 +1,5 @@
 """Hydra entry points of vmsctl: run one experiment (``benchmarks.run``), aggregate a sweep into
-Table 2 and Figs. 1-2 (``benchmarks.aggregate``).
+Table 2 and Figs. 1-2 (``benchmarks.sweep.aggregate``).
 
 Importing this package registers the structured-config schemas in Hydra's ConfigStore (see
 :func:`register_configs`), so ``conf/config.yaml`` (and a test composing it) finds them.
@@ -9,13 +9,50 @@ from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
 
-from vmsctl.compose import CONF_DIR, GROUP_SCHEMAS, register_schemas
+from vmsctl import moved
+from vmsctl.jobs.compose import CONF_DIR, GROUP_SCHEMAS, register_schemas
+
+#: the commands ``python -m benchmarks.<name>`` -> the module that runs them (besides ``run`` and
+#: ``doctor``, here, and the packages ``tune`` and ``perf``, whose ``__main__`` runs them):
+#: :mod:`vmsctl.moved` answers for these paths, so each command, and an import of its old path,
+#: gives that module (issue 25's re-layout; docs/design.md, "Layers")
+COMMANDS = {
+    "benchmarks.aggregate": "benchmarks.sweep.aggregate",
+    "benchmarks.baseline": "benchmarks.gate.baseline",
+    "benchmarks.claims": "benchmarks.sweep.claims",
+    "benchmarks.compare": "benchmarks.sweep.compare",
+    "benchmarks.cross_plant": "benchmarks.sweep.cross_plant",
+    "benchmarks.perf_laws": "benchmarks.perf.laws",
+    "benchmarks.plant_gains": "benchmarks.tune.plant_gains",
+    "benchmarks.regress": "benchmarks.gate.regress",
+    "benchmarks.render": "benchmarks.viz.render",
+    "benchmarks.replay": "benchmarks.viz.replay",
+    "benchmarks.report": "benchmarks.sweep.report",
+    "benchmarks.results": "benchmarks.sweep.results",
+    "benchmarks.robustness": "benchmarks.sweep.robustness",
+    "benchmarks.stats": "benchmarks.sweep.stats",
+    "benchmarks.tune_report": "benchmarks.tune.report",
+    "benchmarks.tune_shipped": "benchmarks.tune.shipped",
+}
+#: the other module paths before the re-layout -> their modules now
+MOVED = {
+    "benchmarks.aggregate_worker": "benchmarks.sweep.worker",
+    "benchmarks.figures": "benchmarks.sweep.figures",
+    "benchmarks.figure_layout": "benchmarks.sweep.figure_layout",
+    "benchmarks.report_html": "benchmarks.sweep.report_html",
+    "benchmarks.sweep_exit": "benchmarks.sweep.exit_status",
+    "benchmarks.tracking": "benchmarks.sweep.tracking",
+    "benchmarks.playback": "benchmarks.viz.playback",
+    "benchmarks.startup_phases": "benchmarks.perf.startup_phases",
+}
+moved.alias({**COMMANDS, **MOVED})
 
 __all__ = ["CONF_DIR", "GROUP_SCHEMAS", "register_configs"]
 
 
 def register_configs() -> None:
-    """Store the schemas (:func:`vmsctl.compose.register_schemas`: ``config_schema``, the schema
+    """Store the schemas (:func:`vmsctl.jobs.compose.register_schemas`: ``config_schema``, the
+    schema
     of ``config.yaml``, and ``<group>/schema_<group>``) and the launcher defaults. Idempotent."""
     register_schemas()
     cs = ConfigStore.instance()

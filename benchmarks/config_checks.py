@@ -28,7 +28,8 @@ SCENARIO_PLANT = {
     "uvms": "mjcf/uvms/uvms.xml", "uvms_short": "mjcf/uvms/uvms.xml",
     "space": "mjcf/space/space.xml", "space_short": "mjcf/space/space.xml",
 }
-#: where the shipped tuned sets' studies are (benchmarks.tune's outputs, one dir per plant-law)
+#: where the shipped tuned sets' studies are (benchmarks.tune.study's outputs, one dir per
+# plant-law)
 TUNED_DIR = Path(__file__).resolve().parent / "tuned"
 
 
@@ -48,7 +49,7 @@ def scenario_plant_warning(container: dict) -> str | None:
 
 def _canonical(mjcf) -> str:
     """An MJCF path as vmsctl resolves it (cwd, then the project root), made absolute."""
-    from vmsctl.simulate import resolve_mjcf
+    from vmsctl.sim.experiment import resolve_mjcf
 
     try:
         return str(Path(resolve_mjcf(str(mjcf))).resolve())
@@ -77,7 +78,7 @@ def tuned_set_warning(container: dict, tuned_dir: Path = TUNED_DIR) -> str | Non
             f"{law} behind it ({best.relative_to(tuned_dir.parent.parent)} "
             f"{'names controller=' + str(study_law) if study_law else 'missing'}): a set copied "
             "with another law's config (e.g. conf/controller/csma.yaml) was tuned for that law; "
-            "run benchmarks.tune for this one")
+            "run benchmarks.tune.study for this one")
 
 
 def config_warnings(container: dict) -> list[str]:

@@ -10,10 +10,10 @@ prints, without running the closed loop:
 - rank and condition number of B(q) at the start (all actuators, and the thrusters on the base);
 - weight versus buoyancy (``gravcomp``) and what it costs the thrusters;
 - the damping the controller will know (the linear Stokes part of MuJoCo's fluid model and
-  ``dof_damping``), what it will not (vmsctl.known_model), and
+  ``dof_damping``), what it will not (vmsctl.plants.known_model), and
   whether the plant has more (quadratic drag, unknown to the paper's controller);
 - MuJoCo warnings and the base drift after 1 s of zero control;
-- each DoF's authority (:mod:`vmsctl.authority`: the largest force / moment the actuators
+- each DoF's authority (:mod:`vmsctl.plants.authority`: the largest force / moment the actuators
   produce along it alone, an LP) against the disturbance's level f_i there, flagging every
   f_i / authority_i above :data:`AUTHORITY_FLAG` (no law can be expected to reject it);
 - per task of the stack: its rank at the start, the eigenvalues of Lambda_i, the fastest
@@ -25,7 +25,7 @@ prints, without running the closed loop:
 
 Exit code 0 when the report was made (whatever it found), 2 for invalid input.
 
-The sliding margin here is :func:`vmsctl.diagnostics.sliding_margin` (the definition the run's
+The sliding margin here is :func:`vmsctl.sim.diagnostics.sliding_margin` (the definition the run's
 ``sliding_margin_<task>`` metrics use) at the start state only; the run records its minimum
 over the whole run.
 """
@@ -78,7 +78,7 @@ def disturbance_qfrc(exp, t: float = 0.0) -> np.ndarray:
 def sliding_margins(exp, x, dec, f: np.ndarray) -> list[dict]:
     """Per task: K'_s - max_k |(Jbar_i^+T f)_k| (the sliding condition of the paper's proof,
     element-wise like sgn(s)), with the rank and Lambda's eigenvalues at the same state."""
-    from vmsctl.diagnostics import sliding_margin
+    from vmsctl.sim.diagnostics import sliding_margin
 
     ctl = exp.controller
     margins = sliding_margin(dec, ctl.Ks, f)  # the run recorder's definition (issue 18)
@@ -154,10 +154,10 @@ def dof_labels(plant) -> list[str]:
 
 
 def authority_rows(exp) -> list[dict]:
-    """Per DoF: authority (+, -, min; :func:`vmsctl.authority.dof_authority` at the start),
+    """Per DoF: authority (+, -, min; :func:`vmsctl.plants.authority.dof_authority` at the start),
     the disturbance's level f_i (paper coordinates; 0 for a kind without one) and
     |f_i| / authority_i (inf where the authority is 0 and f_i is not)."""
-    from vmsctl.authority import dof_authority
+    from vmsctl.plants.authority import dof_authority
 
     a, plus, minus = dof_authority(exp.plant, exp.data, both=True)
     f = np.asarray(getattr(exp.disturbance, "f", np.zeros(exp.plant.nv)), dtype=float)
@@ -181,8 +181,8 @@ def _authority_report(exp, w, todo) -> None:
     except ConfigError as exc:
         w(f"authority per DoF: not defined ({exc})")
         return
-    w(f"authority per DoF (vmsctl.authority: largest force / moment along it alone within the "
-      f"limits, LP; min of + and -) vs the disturbance {c.name!r} (scale {c.scale!r}"
+    w(f"authority per DoF (vmsctl.plants.authority: largest force / moment along it alone within "
+      f"the limits, LP; min of + and -) vs the disturbance {c.name!r} (scale {c.scale!r}"
       f"{f', ratio {c.ratio}' if c.scale == 'authority' else ''}):")
     w("  DoF                 +auth      -auth  authority          f  f/authority")
     for r in rows:
@@ -288,13 +288,13 @@ def report(exp) -> tuple[str, list[str]]:
             todo.append("net weight exceeds half the thrusters' capacity: add buoyancy")
     # damping
     x, dec, ev = exp.controller.law_inputs(d, 0.0)
-    from vmsctl.dynamics import linear_damping_matrix
+    from vmsctl.plants.dynamics import linear_damping_matrix
 
     D = linear_damping_matrix(m, d)
     w(f"damping the controller knows (linear: Stokes at viscosity {m.opt.viscosity:g} Pa s, "
       f"plus dof_damping): diag D = "
       f"{np.array2string(np.diag(D), precision=4, max_line_width=200)}")
-    from vmsctl.known_model import unmodelled_terms
+    from vmsctl.plants.known_model import unmodelled_terms
 
     for term in unmodelled_terms(m, c.sim.integrator):  # docs/known-model.md
         w(f"  not in the controller's model: {term}")
@@ -338,7 +338,7 @@ def report(exp) -> tuple[str, list[str]]:
             todo.append(f"the disturbance on {name(mujoco.mjtObj.mjOBJ_ACTUATOR, a)} "
                         f"({f[dof]:.3g} N m) exceeds its torque limit "
                         f"{min(abs(lo[a]), abs(hi[a])):g}: no law can reject it there")
-    from benchmarks.plant_gains import recorded_verdict
+    from benchmarks.tune.plant_gains import recorded_verdict
 
     verdict = recorded_verdict(c.plant.name, c.controller.name) \
         if c.controller.gain_set == c.plant.name else None
@@ -368,8 +368,8 @@ def main(argv: list[str] | None = None) -> int:
         describe_hydra_error,
         error_message,
     )
-    from vmsctl import user_laws
     from vmsctl.errors import VmsctlError
+    from vmsctl.jobs import user_laws
 
     argv = list(sys.argv[1:] if argv is None else argv)
     if any(a in ("-h", "--help") for a in argv):

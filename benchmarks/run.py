@@ -1,19 +1,19 @@
 """One experiment: ``python -m benchmarks.run [overrides]`` (``-m`` for a sweep).
 
 Composes ``conf/config.yaml`` (schema :class:`vmsctl.config.ExperimentConf`), runs
-:func:`vmsctl.simulate.run_experiment` and writes into the job's output dir
+:func:`vmsctl.sim.experiment.run_experiment` and writes into the job's output dir
 (``HydraConfig.get().runtime.output_dir``):
 
 - ``metrics.json``: every metric of the run, ``message``, ``overrides``, ``output_dir`` and
   ``provenance`` (:func:`vmsctl.provenance.collect`); non-finite numbers are written as null;
 - ``timeseries.csv.gz``: the recorded time series (t, task errors, inputs, ranks, ...).
 - ``frames.npz``: with ``sim.video_fps > 0`` only, the state at the frame rate for
-  ``benchmarks.render`` / ``benchmarks.replay`` (:mod:`vmsctl.recording`).
+  ``benchmarks.viz.render`` / ``benchmarks.viz.replay`` (:mod:`vmsctl.sim.recording`).
 
 Both are written atomically (a temporary file in the same dir, then ``os.replace``), so a
 reader never sees half a file; ``metrics.json`` is written last, so its presence means the job
 finished. A one-line summary goes to stdout, followed by one ``[law] warning: ...`` line per
-entry of the run's ``warnings`` (:mod:`vmsctl.diagnostics`); progress lines go to stderr unless
+entry of the run's ``warnings`` (:mod:`vmsctl.sim.diagnostics`); progress lines go to stderr unless
 ``quiet=true``.
 
 Errors: invalid input is reported as ONE line on stderr, ``vmsctl: error: <Type>: <key>=<value>
@@ -23,7 +23,7 @@ is invalid: expected <what is accepted>``, before any simulation, and no traceba
 - what Hydra rejects while composing the config (unknown config-group option, misspelt key,
   wrong type, unparsable override; in a multirun Hydra composes every job first, so such an
   error stops the sweep before any job runs);
-- a :class:`vmsctl.errors.VmsctlError` (:func:`vmsctl.validate.validate`'s ConfigError, a
+- a :class:`vmsctl.errors.VmsctlError` (:func:`vmsctl.sim.validate.validate`'s ConfigError, a
   PlantError or TaskStackError from building the experiment), or a ValueError/TypeError raised
   while building it (before the first step).
 
@@ -35,7 +35,7 @@ a job with invalid input, or any other exception, records a ``metrics.json`` wit
 ``failed`` and the message, the other jobs run, the aggregated table lists every job with its
 status; then one line names the failed jobs and the sweep exits 1 (0 when none failed;
 diverged and lost runs fail it only with ``hydra.callbacks.aggregate.fail_on_diverged=true``:
-:mod:`benchmarks.sweep_exit`).
+:mod:`benchmarks.sweep.exit_status`).
 
 Resume (multirun only): a job whose dir already holds a ``metrics.json`` with status ``ok``,
 ``lost`` or ``diverged`` and the same config hash (:func:`vmsctl.provenance.config_hash`: the
@@ -70,26 +70,27 @@ from omegaconf import DictConfig, OmegaConf
 import benchmarks  # registers the config schemas
 from benchmarks._hydra_fast import compose_once, exit_now
 from benchmarks.config_checks import config_warnings
-from vmsctl import provenance, user_laws
-from vmsctl.compose import COMPOSE_ERRORS as _COMPOSE_ERRORS
-from vmsctl.compose import BuildError as _BuildError
-from vmsctl.compose import (
+from vmsctl import provenance
+from vmsctl.errors import ConfigError, VmsctlError
+from vmsctl.jobs import user_laws
+from vmsctl.jobs.compose import COMPOSE_ERRORS as _COMPOSE_ERRORS
+from vmsctl.jobs.compose import BuildError as _BuildError
+from vmsctl.jobs.compose import (
     build_experiment,
     describe_hydra_error,
     error_message,
     unknown_key_message,
 )
-from vmsctl.compose import one_line as _one_line  # noqa: F401 - benchmarks' modules use it
-from vmsctl.compose import resolve_config as _resolve
-from vmsctl.compose import schema_config as _schema  # noqa: F401 - tests use it
-from vmsctl.compose import validate_container as _validate  # noqa: F401 - benchmarks.tune
-from vmsctl.errors import ConfigError, VmsctlError
-from vmsctl.jobfiles import METRIC_KEYS, finish_metrics, write_atomic, write_json_atomic
-from vmsctl.jobfiles import RESULT_FILES as _RESULT_FILES  # noqa: F401
-from vmsctl.jobfiles import failed_metrics as _failed_metrics
-from vmsctl.jobfiles import remove_stale_temporaries as _remove_stale_temporaries
-from vmsctl.jobfiles import write_frames as _write_frames
-from vmsctl.jobfiles import write_timeseries as _write_timeseries
+from vmsctl.jobs.compose import one_line as _one_line  # noqa: F401 - benchmarks' modules use it
+from vmsctl.jobs.compose import resolve_config as _resolve
+from vmsctl.jobs.compose import schema_config as _schema  # noqa: F401 - tests use it
+from vmsctl.jobs.compose import validate_container as _validate  # noqa: F401 - benchmarks.tune.study
+from vmsctl.jobs.jobfiles import METRIC_KEYS, finish_metrics, write_atomic, write_json_atomic
+from vmsctl.jobs.jobfiles import RESULT_FILES as _RESULT_FILES  # noqa: F401
+from vmsctl.jobs.jobfiles import failed_metrics as _failed_metrics
+from vmsctl.jobs.jobfiles import remove_stale_temporaries as _remove_stale_temporaries
+from vmsctl.jobs.jobfiles import write_frames as _write_frames
+from vmsctl.jobs.jobfiles import write_timeseries as _write_timeseries
 
 __all__ = ["main", "cli", "run_job", "write_atomic", "write_json_atomic", "METRIC_KEYS",
            "RESUME_STATUSES", "NO_RESUME_ENV", "existing_result", "describe_hydra_error",
@@ -186,7 +187,7 @@ def summary_line(metrics: dict, out_dir: Path) -> str:
 
 def warning_lines(metrics: dict) -> list[str]:
     """``[law] warning: ...`` per entry of ``metrics["warnings"]``
-    (:func:`vmsctl.diagnostics.run_warnings`), printed after the summary line."""
+    (:func:`vmsctl.sim.diagnostics.run_warnings`), printed after the summary line."""
     return [f"[{metrics.get('controller')}] warning: {w}"
             for w in metrics.get("warnings") or ()]
 
@@ -290,7 +291,7 @@ def record_failed_job(out_dir: Path, container: dict, message: str,
     metrics["provenance"] = provenance.collect(container, container.get("seed"), None)
     _remove_stale_temporaries(out_dir)
     (out_dir / "timeseries.csv.gz").unlink(missing_ok=True)
-    from benchmarks.results import record_row
+    from benchmarks.sweep.results import record_row
 
     record_row(metrics, container, list(overrides), out_dir, container.get("results"),
                os.getcwd(), sweep_dir=out_dir.parent)
@@ -300,8 +301,8 @@ def record_failed_job(out_dir: Path, container: dict, message: str,
 
 def _record_results(metrics: dict, container: dict, out_dir: Path,
                     only_missing: bool = False) -> None:
-    """The job's row in the results dataset (``results.dir``, :mod:`benchmarks.results`)."""
-    from benchmarks.results import record_job
+    """The job's row in the results dataset (``results.dir``, :mod:`benchmarks.sweep.results`)."""
+    from benchmarks.sweep.results import record_job
 
     record_job(metrics, container, out_dir, only_missing)
 
@@ -320,7 +321,7 @@ def cli(app=None) -> None:
     still reports invalid input in one line), and they are printed as one line. Where the user
     set ``HYDRA_FULL_ERROR=1``, everything is re-raised with its traceback. The user's law
     modules (``+controller.module=...``, entry points) are loaded first
-    (:func:`vmsctl.user_laws.prepare`), so ``controller=<their law>`` composes."""
+    (:func:`vmsctl.jobs.user_laws.prepare`), so ``controller=<their law>`` composes."""
     app = main if app is None else app
     try:
         user_laws.prepare(sys.argv[1:])
@@ -353,8 +354,8 @@ def cli(app=None) -> None:
 def _exit_after_sweep() -> None:
     """Exit 1 after a multirun with failed jobs (or, with
     ``hydra.callbacks.aggregate.fail_on_diverged=true``, diverged or lost runs): the status
-    :mod:`benchmarks.sweep_exit` settled at the sweep's end; nothing after a single run."""
-    from benchmarks import sweep_exit
+    :mod:`benchmarks.sweep.exit_status` settled at the sweep's end; nothing after a single run."""
+    from benchmarks.sweep import exit_status as sweep_exit
 
     code = sweep_exit.exit_code()
     if code:
@@ -363,7 +364,7 @@ def _exit_after_sweep() -> None:
 
 def _import_mujoco_without_gl() -> None:
     """Import MuJoCo without its OpenGL backend (GLFW: ~0.1 s) in the process of ``python -m
-    benchmarks.run``, where nothing renders (``benchmarks.render`` is its own process and sets
+    benchmarks.run``, where nothing renders (``benchmarks.viz.render`` is its own process and sets
     ``MUJOCO_GL=egl`` itself). ``MUJOCO_GL=disable`` is MuJoCo's own switch
     (``mujoco/rendering/classic/gl_context.py``); it is set for the import only and never where
     the user set ``MUJOCO_GL``."""

@@ -34,8 +34,8 @@ hydra:
     report:
       # report.html in the sweep dir; first here so that Hydra, which runs the multirun-end
       # callbacks in reverse order, runs it after every other one (their files are in it)
-      _target_: benchmarks.report.ReportCallback
+      _target_: benchmarks.sweep.report.ReportCallback
     aggregate:
       # At the end of a multirun: table2.{csv,md,tex}, fig1/fig2/energy figures in the sweep dir.
-      _target_: benchmarks.aggregate.AggregateCallback
+      _target_: benchmarks.sweep.aggregate.AggregateCallback
       fail_on_diverged: false  # true: diverged/lost runs fail the sweep (exit 1) like failed jobs

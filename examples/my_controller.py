@@ -4,9 +4,10 @@
     python examples/my_controller.py -m controller.name=tanh_smc,csma scenario=short
 
 The law: (13) minus K_s tanh(s / eps), a smooth boundary layer in place of CSMA's sat_eps (15).
-Every law of Table 1 shares one form (vmsctl/laws.py); a new one subclasses
-:class:`vmsctl.laws.HierarchicalLaw`, overrides :meth:`sliding_term` (or ``task_force`` /
-``torque`` for more) and is registered with :func:`vmsctl.laws.register_law` under the name that
+Every law of Table 1 shares one form (vmsctl/control/laws/); a new one subclasses
+:class:`vmsctl.control.laws.HierarchicalLaw`, overrides :meth:`sliding_term` (or ``task_force`` /
+``torque`` for more) and is registered with :func:`vmsctl.control.laws.register_law` under the name
+that
 ``controller.name`` selects. The config is the harness's own (``conf/``): all overrides work,
 and the gains come from ``controller=...`` (default: csma's, K'_p = K'_d = 3, K'_s = 5).
 Unless ``controller.name=...`` is given, this script selects ``tanh_smc``. Outputs go where
@@ -22,7 +23,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from benchmarks.run import cli, run_job
-from vmsctl.laws import HierarchicalLaw, register_law
+from vmsctl.control.laws import HierarchicalLaw, register_law
 
 
 class TanhSlidingLaw(HierarchicalLaw):

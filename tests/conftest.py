@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from vmsctl.plant import Plant
+from vmsctl.plants.plant import Plant
 
 TESTS_DIR = Path(__file__).resolve().parent
 BOX_ARM_XML = TESTS_DIR / "models" / "box_arm.xml"
@@ -32,7 +32,7 @@ PLANT_NAMES = ("aiauv", "box_arm")
 
 @pytest.fixture(scope="session", autouse=True)
 def _results_dataset(tmp_path_factory):
-    """The jobs tests run write their results rows (:mod:`vmsctl.results_db`) into a temporary
+    """The jobs tests run write their results rows (:mod:`vmsctl.jobs.results_db`) into a temporary
     dir (``VMSCTL_RESULTS_DIR``, the default of ``results.dir``), not into ``./results`` of the
     checkout nor the user's own dataset; a test of the dataset names its own ``results.dir``."""
     before = os.environ.get("VMSCTL_RESULTS_DIR")
@@ -115,7 +115,7 @@ def random_state_fixture():
 def no_callback_left():
     """The test starts and ends without a process-global control callback (MuJoCo's, and the
     compiled callback's active context); modules use it with ``pytest.mark.usefixtures``."""
-    from vmsctl import _callback
+    from vmsctl.sim import compiled_callback as _callback
 
     assert mujoco.get_mjcb_control() is None
     yield

@@ -1,10 +1,10 @@
-"""Two Slurm array tasks of ``benchmarks.tune`` that both run trials, deterministically.
+"""Two Slurm array tasks of ``benchmarks.tune.study`` that both run trials, deterministically.
 
 Without a barrier, which task runs the study's trials depends on the machine's load: a task
 that Slurm starts, or that finishes the reference runs, a few trials' time after the other
 finds the study full (``tune.n_trials`` reached) and contributes nothing, and
 ``test_two_slurm_workers_share_one_study`` fails once in a while. :func:`tune_main` runs
-``benchmarks.tune.main`` with one change: a worker's first trial starts only once every task's
+``benchmarks.tune.study.main`` with one change: a worker's first trial starts only once every task's
 worker is inside its own first trial (a file per arrival in ``barrier_dir``), so each task has
 asked at least one trial before any task asks a second. A task that does not arrive within
 ``timeout_s`` (Slurm left it pending) fails with a message saying so. Pickled by value
@@ -32,10 +32,10 @@ def arrive_and_wait(barrier_dir: Path, index: int, n: int, timeout_s: float) -> 
 
 def tune_main(args: list[str], barrier_dir: str, index: int, n: int,
               timeout_s: float = 300.0) -> int:
-    """``benchmarks.tune.main(args)`` whose worker waits at the barrier before its first
+    """``benchmarks.tune.study.main(args)`` whose worker waits at the barrier before its first
     trial's run (module docstring; with ``tune.n_jobs=1`` the trials run in this process
     through ``tune.run_metrics``, looked up at each call by ``tune.study_loop``)."""
-    from benchmarks import tune
+    from benchmarks.tune import study as tune
 
     real_loop, real_run = tune.study_loop, tune.run_metrics
 

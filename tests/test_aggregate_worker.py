@@ -1,4 +1,4 @@
-"""benchmarks.aggregate_worker: the Table 2 sweep's tables and figures written by a worker
+"""benchmarks.sweep.worker: the Table 2 sweep's tables and figures written by a worker
 forked at the sweep's start are the files the serial aggregation writes, and every way the
 worker can fail ends with every file written by the sweep's own process (issue 17)."""
 
@@ -18,9 +18,9 @@ import pytest
 import yaml
 from omegaconf import OmegaConf
 
-import benchmarks.aggregate as agg
-import benchmarks.figures as figs
-from benchmarks.aggregate_worker import ENV, PLAN_WAIT_ENV, AggregationWorker
+import benchmarks.sweep.aggregate as agg
+import benchmarks.sweep.figures as figs
+from benchmarks.sweep.worker import ENV, PLAN_WAIT_ENV, AggregationWorker
 
 LAWS = ("standard", "smc", "csma")
 TABLES = ("table2.csv", "table2.md", "table2.tex")
@@ -302,7 +302,7 @@ def test_a_planned_crop_box_is_the_one_savefig_finds(sweep):
 
     import matplotlib.pyplot as plt
 
-    from benchmarks import figure_layout
+    from benchmarks.sweep import figure_layout
 
     jobs = agg.load_jobs(sweep[0])
     inputs = figs._figure_inputs(jobs)

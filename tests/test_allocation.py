@@ -1,4 +1,5 @@
-"""Thrust allocation tau -> u through the AIAUV's B(q) at keyframe c_shape (vmsctl/allocation.py).
+"""Thrust allocation tau -> u through the AIAUV's B(q) at keyframe c_shape
+(vmsctl/plants/allocation.py).
 
 B is 14 x 15 of full row rank there (7 thrusters +-40 N, 8 joint motors +-10 N m).
 
@@ -17,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vmsctl.allocation import ALLOCATORS, Allocator
-from vmsctl.plant import Plant
+from vmsctl.plants.allocation import ALLOCATORS, Allocator
+from vmsctl.plants.plant import Plant
 
 SEEDS = range(5)
 

@@ -1,6 +1,7 @@
-"""Disturbances sized to each plant (vmsctl.authority, issue 26 item 2), the doctor's authority
+"""Disturbances sized to each plant (vmsctl.plants.authority, issue 26 item 2), the doctor's
+authority
 flag, the saturation diagnostics of a run that loses control, and the plant-gain procedure's
-pieces (benchmarks.plant_gains). No closed-loop run: each test takes seconds."""
+pieces (benchmarks.tune.plant_gains). No closed-loop run: each test takes seconds."""
 
 from __future__ import annotations
 
@@ -11,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vmsctl.authority import axis_authority, check_ratio, dof_authority
 from vmsctl.config import ExperimentConf
-from vmsctl.diagnostics import loss_cause, saturation_onsets
 from vmsctl.errors import ConfigError
-from vmsctl.plant import Plant
-from vmsctl.validate import validate
+from vmsctl.plants.authority import axis_authority, check_ratio, dof_authority
+from vmsctl.plants.plant import Plant
+from vmsctl.sim.diagnostics import loss_cause, saturation_onsets
+from vmsctl.sim.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -92,14 +93,14 @@ def test_bad_ratio_on_the_command_line_is_one_line_exit_2():
 
 
 def _compose(*overrides):
-    from benchmarks.tune import compose_experiment
+    from benchmarks.tune.study import compose_experiment
 
     return compose_experiment(list(overrides))
 
 
 def test_aiauv_paper_disturbance_is_unchanged():
     """The paper's scenario keeps f = 1 absolute in every component."""
-    from vmsctl.simulate import Experiment
+    from vmsctl.sim.experiment import Experiment
 
     for sc in ("paper", "short"):
         c = _compose(f"scenario={sc}")
@@ -112,7 +113,7 @@ def test_aiauv_paper_disturbance_is_unchanged():
 def test_plant_scenarios_size_f_to_authority(plant):
     """Every f_i of the plant's own scenarios is 0.1 x authority_i (so <= 0.5 of it);
     disturbance.scale=absolute gives back f = 1."""
-    from vmsctl.simulate import Experiment
+    from vmsctl.sim.experiment import Experiment
 
     for sc in (plant, f"{plant}_short"):
         c = _compose(f"plant={plant}", f"scenario={sc}")
@@ -133,7 +134,7 @@ def test_doctor_flags_a_component_above_half_the_authority():
     """The UVMS with the paper's absolute f = 1: 1 N m on joint B is 1.67 of its 0.6 N m;
     with the authority scaling nothing is flagged."""
     from benchmarks.doctor import authority_rows
-    from vmsctl.simulate import Experiment
+    from vmsctl.sim.experiment import Experiment
 
     rows = authority_rows(Experiment(_compose("plant=uvms", "scenario=uvms_short",
                                               "disturbance.scale=absolute")))
@@ -164,7 +165,7 @@ def test_saturation_onsets_and_cause():
 
 # ---------------------------------------------------------------- the procedure's pieces
 def test_sliding_floor_raises_and_never_lowers():
-    from benchmarks.plant_gains import MARGIN, sliding_floor
+    from benchmarks.tune.plant_gains import MARGIN, sliding_floor
 
     margins = [{"Jf": np.array([4.0, 0.1])}, {"Jf": np.array([0.0])}]
     out = sliding_floor(margins, [[1.0, 2.0], 0.5])
@@ -174,7 +175,7 @@ def test_sliding_floor_raises_and_never_lowers():
 
 
 def test_write_gain_set_replaces_only_its_block(tmp_path):
-    from benchmarks.plant_gains import write_gain_set
+    from benchmarks.tune.plant_gains import write_gain_set
 
     (tmp_path / "controller").mkdir()
     src = (ROOT / "conf" / "controller" / "smc.yaml").read_text()
@@ -196,7 +197,7 @@ def test_write_gain_set_replaces_only_its_block(tmp_path):
 def test_run_margin_correction():
     """A task the disturbance reaches at the start (D = 4) with run margin -2 gets its floor
     x (4 + 2) / 4; one inactive at the start (D = 0) with margin -1 gets 1.25 added."""
-    from benchmarks.plant_gains import MARGIN, raise_for_run_margins
+    from benchmarks.tune.plant_gains import MARGIN, raise_for_run_margins
 
     margins = [{"task": "ee", "Jf": np.array([4.0, 1.0]), "disturbance": 4.0},
                {"task": "j", "Jf": np.array([0.0]), "disturbance": 0.0},
@@ -213,7 +214,7 @@ def test_run_margin_correction():
 
 def test_joints_at_limit():
     """A UVMS joint set to its range's upper end is reported; the keyframe's are not."""
-    from vmsctl.loop import joints_at_limit
+    from vmsctl.sim.loop import joints_at_limit
 
     p = Plant.load(ROOT / "mjcf" / "uvms" / "uvms.xml", "ee", "base", "work")
     d = p.make_data()
@@ -226,7 +227,7 @@ def test_joints_at_limit():
 def test_recorded_verdicts():
     """Every law of both plant records has a verdict that starts with feasible / infeasible
     and gives its reasons; the reference (12) is feasible by construction of the budget."""
-    from benchmarks.plant_gains import LAWS, recorded_verdict
+    from benchmarks.tune.plant_gains import LAWS, recorded_verdict
 
     for plant in ("uvms", "space"):
         for law in LAWS:
@@ -237,7 +238,7 @@ def test_recorded_verdicts():
 
 
 def test_scaled_gains_keeps_the_sliding_floor():
-    from benchmarks.plant_gains import scaled_gains
+    from benchmarks.tune.plant_gains import scaled_gains
 
     g = {"kp": 3.0, "kd": [[10.0, 20.0], 4.0], "ks": [[8.0, 1.0], 2.0]}
     out = scaled_gains(g, 0.5, ks_floor=[[5.0, 0.0], 1.5])
@@ -249,7 +250,7 @@ def test_authority_cap_bisects_and_reports_infeasible(monkeypatch):
     """A utilisation u(sigma) = c0 + c1 sigma (per DoF) on a fake start: the cap finds the
     largest sigma with max u <= rho; with c0 > rho no sigma meets it (infeasible, the DoF
     named); with u(1) <= rho the set is unchanged."""
-    import benchmarks.plant_gains as pg
+    import benchmarks.tune.plant_gains as pg
 
     def fake(c0, c1):
         def util(container, gains):
@@ -270,7 +271,7 @@ def test_authority_cap_bisects_and_reports_infeasible(monkeypatch):
 
 
 def test_authority_cap_bad_value_is_one_line(capsys):
-    from benchmarks.plant_gains import main
+    from benchmarks.tune.plant_gains import main
 
     assert main(["plant=space", "--authority-cap", "2"]) == 2
     err = capsys.readouterr().err.strip()

@@ -1,4 +1,5 @@
-"""The baselines beyond Table 1 (vmsctl.baselines, docs/baselines.md): each law's defining property,
+"""The baselines beyond Table 1 (vmsctl.control.laws.baselines, docs/baselines.md): each law's
+defining property,
 with a negative control that a plausible bug fails, the integral states' stepping rule and
 anti-windup, and the fast path held equal to the numpy reference.
 
@@ -18,14 +19,14 @@ from omegaconf import OmegaConf
 
 import benchmarks  # noqa: F401  (registers the config schemas)
 from vmsctl import kernels as K
-from vmsctl.baselines import BASELINE_LAWS
-from vmsctl.baselines.osc import osc_acceleration
-from vmsctl.baselines.sta import GSTALaw, phi1, phi2
-from vmsctl.baselines.state import IntegralState
-from vmsctl.baselines.tpik import dls_pinv, tpik_velocity
+from vmsctl.control.hierarchy import weighted_pinv
+from vmsctl.control.laws.baselines import BASELINE_LAWS
+from vmsctl.control.laws.baselines.osc import osc_acceleration
+from vmsctl.control.laws.baselines.sta import GSTALaw, phi1, phi2
+from vmsctl.control.laws.baselines.state import IntegralState
+from vmsctl.control.laws.baselines.tpik import dls_pinv, tpik_velocity
 from vmsctl.errors import ConfigError
-from vmsctl.hierarchy import weighted_pinv
-from vmsctl.simulate import PROJECT_ROOT, Experiment
+from vmsctl.sim.experiment import PROJECT_ROOT, Experiment
 
 pytestmark = pytest.mark.usefixtures("no_callback_left")
 
@@ -425,8 +426,8 @@ def test_each_baseline_runs_the_paper_scenario_briefly(law):
 @pytest.mark.parametrize("key,value", [("controller.k1", -1.0), ("controller.k2", 0.0),
                                        ("controller.sta_scale", "mass")])
 def test_bad_sta_gain_names_the_key(key, value):
-    from vmsctl.simulate import to_conf
-    from vmsctl.validate import validate
+    from vmsctl.sim.experiment import to_conf
+    from vmsctl.sim.validate import validate
 
     c = to_conf(conf("gsta"))
     setattr(c.controller, key.split(".")[1], value)

@@ -1,4 +1,5 @@
-"""benchmarks.claims and benchmarks.stats on synthetic sweep dirs (files written here), the CLIs'
+"""benchmarks.sweep.claims and benchmarks.sweep.stats on synthetic sweep dirs (files written here),
+the CLIs'
 exit 2 on a missing dir, and one real short Table 2 sweep end to end writing claims.csv."""
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import pytest
 import yaml
 from cli_env import pythonwarnings
 
-from benchmarks import claims, stats
+from benchmarks.sweep import claims, stats
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -252,7 +253,7 @@ def _cli(module, *args):
                           capture_output=True, text=True, timeout=60)
 
 
-@pytest.mark.parametrize("module", ["benchmarks.claims", "benchmarks.stats"])
+@pytest.mark.parametrize("module", ["benchmarks.sweep.claims", "benchmarks.sweep.stats"])
 def test_cli_exit_2_on_a_missing_dir(tmp_path, module):
     r = _cli(module, str(tmp_path / "nowhere"))
     assert r.returncode == 2
@@ -330,7 +331,7 @@ def test_a_real_short_table2_sweep_writes_claims(tmp_path):
 
 # ---------------------------------------------------------------------------- cross-plant page
 def test_cross_plant_cells_cover_the_matrix():
-    from benchmarks import cross_plant
+    from benchmarks.sweep import cross_plant
 
     cells = cross_plant.cells(short=True)
     assert [(p, f) for p, f, _ in cells] == [(p, f) for p in ("aiauv", "uvms", "space")
@@ -344,7 +345,7 @@ def test_cross_plant_cells_cover_the_matrix():
 
 
 def test_cross_plant_page_from_cells(tmp_path):
-    from benchmarks import cross_plant
+    from benchmarks.sweep import cross_plant
 
     num = 0
     for plant in ("aiauv", "uvms"):

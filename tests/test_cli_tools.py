@@ -1,6 +1,6 @@
 """The command-line tools beyond run/regress, each run as a user runs it (issue 27 item 7):
-``benchmarks.baseline``, ``benchmarks.compare``, ``benchmarks.tune_report`` and
-``benchmarks.perf`` (a short report, its keys asserted)."""
+``benchmarks.gate.baseline``, ``benchmarks.sweep.compare``, ``benchmarks.tune.report`` and
+``benchmarks.perf.measure`` (a short report, its keys asserted)."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ def _fake_sweep(root: Path, laws: list[str]) -> Path:
 def test_baseline_promotes_a_sweeps_table(tmp_path):
     sweep = _fake_sweep(tmp_path / "sweep", ["standard", "csma"])
     (sweep / "table2.csv").write_bytes((BASELINES / "table2_short.csv").read_bytes())
-    r = _cli("benchmarks.baseline", str(sweep), "--name", "mine", "--out-dir",
+    r = _cli("benchmarks.gate.baseline", str(sweep), "--name", "mine", "--out-dir",
              str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr[-2000:]
     assert (tmp_path / "out" / "mine.csv").read_bytes() == (sweep / "table2.csv").read_bytes()
@@ -67,13 +67,13 @@ def test_baseline_promotes_a_sweeps_table(tmp_path):
     jobs = {j["job"]: j for j in meta["jobs"]}
     assert sorted(jobs) == ["0", "1"]
     assert jobs["1"]["controller"] == "csma" and jobs["1"]["config_hash"] == f"{1:064x}"
-    r = _cli("benchmarks.baseline", str(tmp_path / "nowhere"), "--out-dir", str(tmp_path))
+    r = _cli("benchmarks.gate.baseline", str(tmp_path / "nowhere"), "--out-dir", str(tmp_path))
     assert r.returncode != 0 and "no table2.csv" in r.stderr
 
 
 def test_compare_writes_its_table_and_figure(tmp_path):
     sweep = _fake_sweep(tmp_path, ["csma", "osc", "tpik"])
-    r = _cli("benchmarks.compare", str(sweep))
+    r = _cli("benchmarks.sweep.compare", str(sweep))
     assert r.returncode == 0, r.stderr[-2000:]
     df = pd.read_csv(sweep / "baselines.csv")
     assert list(df.controller) == ["csma", "osc", "tpik"]  # Table 1's law first
@@ -88,7 +88,7 @@ def test_compare_writes_its_table_and_figure(tmp_path):
 
 def test_tune_report_prints_the_tuned_sets():
     dirs = [str(ROOT / "benchmarks" / "tuned" / d) for d in ("aiauv-csma", "uvms-csma")]
-    r = _cli("benchmarks.tune_report", *dirs)
+    r = _cli("benchmarks.tune.report", *dirs)
     assert r.returncode == 0, r.stderr[-2000:]
     lines = r.stdout.strip().splitlines()
     assert lines[0].startswith("| plant | law | gains | values |")
@@ -99,13 +99,13 @@ def test_tune_report_prints_the_tuned_sets():
         ("uvms", "(16) CSMA", "uvms"), ("uvms", "(16) CSMA", "tuned")]
     assert cells[1][3] == "kp 3, kd 3, ks 5"  # benchmarks/tuned/aiauv-csma/best.yaml
     assert cells[3][3].startswith("kp 18.3") and cells[3][8] == "yes"
-    r = _cli("benchmarks.tune_report", "/nonexistent")
+    r = _cli("benchmarks.tune.report", "/nonexistent")
     assert r.returncode == 2 and r.stderr.startswith("vmsctl: error: ConfigError: DIR=")
 
 
 def test_perf_short_report_has_its_keys(tmp_path):
     out = tmp_path / "perf.json"
-    r = _cli("benchmarks.perf", "--laws-only", "--laws", "standard,csma", "--rtf-duration",
+    r = _cli("benchmarks.perf.measure", "--laws-only", "--laws", "standard,csma", "--rtf-duration",
              "0.2", "--out", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads(out.read_text())

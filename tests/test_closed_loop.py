@@ -1,4 +1,4 @@
-"""The closed loop (``vmsctl.simulate``): short paper-scenario runs of the four laws, the
+"""The closed loop (``vmsctl.sim.experiment``): short paper-scenario runs of the four laws, the
 control-callback contract (one evaluation per RK4 stage, zero-order hold in sampled mode, the
 process-global callback always removed), the plant-side disturbances, divergence reporting and
 the metrics.
@@ -17,8 +17,8 @@ import pandas as pd
 import pytest
 
 from vmsctl.config import ExperimentConf
-from vmsctl.disturbances import Disturbance
-from vmsctl.simulate import Experiment, _ClosedLoop, compute_metrics, control_callback
+from vmsctl.sim.disturbances import Disturbance
+from vmsctl.sim.experiment import Experiment, _ClosedLoop, compute_metrics, control_callback
 
 # the paper's gains (Section 6): (12), (13) K'_p = 1.2, K'_d = 200; (14), (16) K'_p = K'_d = 3,
 # K'_s = 5

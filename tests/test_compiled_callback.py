@@ -1,4 +1,4 @@
-"""The compiled control callback (vmsctl._callback) against the Python callback.
+"""The compiled control callback (vmsctl.sim.compiled_callback) against the Python callback.
 
 Both compute the same closed loop; on the same configuration their metrics and recorded time
 series are bit-identical (the stage function calls the same compiled kernel on the same
@@ -12,10 +12,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from vmsctl import _callback
 from vmsctl.config import ExperimentConf
-from vmsctl.disturbances import ConstantDisturbance
-from vmsctl.simulate import Experiment
+from vmsctl.sim import compiled_callback as _callback
+from vmsctl.sim.disturbances import ConstantDisturbance
+from vmsctl.sim.experiment import Experiment
 
 VOLATILE = {"wall_time", "rtf", "first_step_s", "callback"}
 
@@ -147,7 +147,7 @@ def test_compiled_disturbance_form_maps_like_paper_to_qfrc(aiauv, random_state, 
     """The kernel's f(t) -> qfrc_applied ([R f_lin, f_ang, f_joints], R of a random base
     orientation) equals Disturbance.apply at several times (the step's gate included)."""
     from vmsctl import kernels as K
-    from vmsctl.disturbances import make_disturbance
+    from vmsctl.sim.disturbances import make_disturbance
 
     dist = make_disturbance(aiauv, kind, value=np.linspace(-2, 3, aiauv.nv), t_start=0.3,
                             frequency=2.0, bandwidth=3.0, seed=1, current=[0.1, 0, 0])
@@ -256,7 +256,7 @@ def test_user_task_without_jacobian_dot_runs_with_finite_differences():
     """A user task that gives no jacobian_dot: the controller falls back to derivatives along
     the flow by finite differences (reference path, Python callback), and the run agrees with
     the analytic one to the differences' truncation error."""
-    from vmsctl.tasks import Task, TaskStack
+    from vmsctl.control.tasks import Task, TaskStack
 
     class UserJoint(Task):  # a joint task written by a user: error and Jacobian only
         def __init__(self, inner):
@@ -291,7 +291,7 @@ def test_allocation_fallback_in_the_stage_matches_the_allocator(aiauv):
     the fused kernel returns ALLOC_FALLBACK and the compiled stage allocates by lstsq, as the
     Allocator does (minimum-norm least squares, clipped, achieved / residual / saturated)."""
     from vmsctl import kernels as K
-    from vmsctl.allocation import Allocator
+    from vmsctl.plants.allocation import Allocator
 
     m = aiauv.model
     d = mujoco.MjData(m)  # qpos0: straight

@@ -33,7 +33,7 @@ import numpy as np
 import pytest
 from test_closed_loop import make_conf
 
-from vmsctl.simulate import run_experiment
+from vmsctl.sim.experiment import run_experiment
 
 HORIZON = 0.2  # s
 U_RTOL = 1e-11  # continuous laws: max |du| / max |u|, measured <= 8.0e-13

@@ -1,6 +1,6 @@
 """What a new user trips over (issue 27 item 12): a scenario of another plant, a tuned set
 copied with another law's config, and the boundary-layer check for any law with a boundary
-layer (benchmarks/config_checks.py, vmsctl.recorder.boundary_layer_eps)."""
+layer (benchmarks/config_checks.py, vmsctl.sim.recorder.boundary_layer_eps)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from benchmarks.config_checks import config_warnings, scenario_plant_warning, tuned_set_warning
-from benchmarks.tune import compose_experiment
-from vmsctl.laws import HierarchicalLaw, make_law
-from vmsctl.recorder import boundary_layer_eps
+from benchmarks.tune.study import compose_experiment
+from vmsctl.control.laws import HierarchicalLaw, make_law
+from vmsctl.sim.recorder import boundary_layer_eps
 
 
 def test_a_scenario_of_another_plant_warns():

@@ -1,4 +1,4 @@
-"""The model terms of (3b) read from MuJoCo (vmsctl/dynamics.py), on both test plants.
+"""The model terms of (3b) read from MuJoCo (vmsctl/plants/dynamics.py), on both test plants.
 
 Each identity is checked at 5 seeded random states per plant (random unit quaternion, joint
 angles inside their limits, velocities ~ N(0, 1)), against MuJoCo's own quantities:
@@ -11,7 +11,7 @@ angles inside their limits, velocities ~ N(0, 1)), against MuJoCo's own quantiti
 | M = M^T, M > 0, M = [mj_mulM(e_k)]_k, M = body sum      | 1e-12 rel   | 0, 0, 2.5e-16  |
 | D = D^T >= 0; density 0: -D qvel = qfrc_fluid           | 1e-9 rel    | 1.2e-15        |
 
-Negative control (why :class:`vmsctl.dynamics.BodyJacobians` is needed): the "naive" matrix
+Negative control (why :class:`vmsctl.plants.dynamics.BodyJacobians` is needed): the "naive" matrix
 C_n = 1/2 d(qfrc_bias)/d(qvel) *does* reproduce the Coriolis vector, C_n qvel = c(q, qvel)
 (measured 1.0e-11): c is a quadratic form in qvel, so by Euler's theorem on homogeneous
 functions 1/2 (dc/dqvel) qvel = c for *any* velocity coordinates. What it breaks is (4b):
@@ -35,7 +35,7 @@ import numpy as np
 import pytest
 from conftest import fresh_model
 
-from vmsctl.dynamics import (
+from vmsctl.plants.dynamics import (
     BodyJacobians,
     ModelView,
     coriolis_matrix,
@@ -43,7 +43,7 @@ from vmsctl.dynamics import (
     linear_damping_matrix,
     mass_matrix,
 )
-from vmsctl.plant import Plant
+from vmsctl.plants.plant import Plant
 
 SEEDS = range(5)
 FD_STEP = 1e-6

@@ -8,7 +8,7 @@ import re
 from pathlib import Path
 
 from benchmarks import run as brun
-from benchmarks.tune import compose_experiment
+from benchmarks.tune.study import compose_experiment
 from vmsctl import fallbacks
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,8 +29,8 @@ def test_no_blanket_except_pass_in_the_project():
 
 
 def test_a_failing_fused_path_is_a_named_warning(monkeypatch):
-    from vmsctl.baselines.controller import shadow_fast_path
-    from vmsctl.controller import HierarchicalController
+    from vmsctl.control.controller import HierarchicalController
+    from vmsctl.control.laws.baselines.controller import shadow_fast_path
 
     exp = _experiment("controller=osc")
     ctl = exp.controller
@@ -63,7 +63,7 @@ def test_a_normal_run_has_no_fallback():
 
     r = subprocess.run([sys.executable, "-c", (
         "import json\nfrom benchmarks import run as brun\n"
-        "from benchmarks.tune import compose_experiment\n"
+        "from benchmarks.tune.study import compose_experiment\n"
         "c = compose_experiment(['quiet=true', 'scenario=short', 'scenario.duration=0.6', "
         "'scenario.transient=0.3'])\n"
         "print(json.dumps(brun.build_experiment(c).run().metrics['warnings']))\n")],

@@ -8,7 +8,7 @@ the flow, the law, the allocation). Only the order of floating-point operations 
 | quantity                                   | tolerance   | measured (seeds below)      |
 |--------------------------------------------|-------------|-----------------------------|
 | body/site/geom Jacobians vs mj_jac/jacDot  | 1e-12 abs   | 0 (same formulas)           |
-| C, g, D vs vmsctl.dynamics                 | 1e-12 rel   | <= 3e-16                    |
+| C, g, D vs vmsctl.plants.dynamics                 | 1e-12 rel   | <= 3e-16                    |
 | Jacobi SVD vs LAPACK (U S V^T, S)          | 1e-12 rel   | ~1e-15                      |
 | Jbar^+, Lambda, v_r (no derivative)        | 5e-11 rel   | <= 8.1e-14                  |
 | tau, Gamma, vr_dot (and the variants)      | 5e-11 rel   | <= 3.8e-12                  |
@@ -19,7 +19,8 @@ Each tolerance is about 10x the worst measured value (mujoco 4.1.0, numpy 2.4.6)
 so a real error shows while other LAPACK builds' round-off still passes.
 
 Both paths take the derivatives analytically (``derivatives=analytic``: Jbar^+_dot and
-v_r_dot from dJ/dt and Mdot = C + C^T, :func:`vmsctl.hierarchy.decomposition_rate`); no finite
+v_r_dot from dJ/dt and Mdot = C + C^T, :func:`vmsctl.control.hierarchy.decomposition_rate`); no
+finite
 difference is involved, and ``deriv_step`` is unused by either (checked below). Gamma and
 vr_dot differ more than Jbar^+ because the rates chain several products and solves of
 round-off-different factors (the Jacobi SVD vs LAPACK's).
@@ -33,12 +34,12 @@ import pytest
 from conftest import random_state
 
 from vmsctl import kernels as K
-from vmsctl.allocation import Allocator
-from vmsctl.controller import Gains, HierarchicalController, ModelError
-from vmsctl.dynamics import coriolis_matrix, gravity_vector, linear_damping_matrix
-from vmsctl.laws import LAWS, CSMALaw, make_law
-from vmsctl.plant import Plant
-from vmsctl.scenario import ScenarioSpec, build_stack
+from vmsctl.control.controller import Gains, HierarchicalController, ModelError
+from vmsctl.control.laws import LAWS, CSMALaw, make_law
+from vmsctl.plants.allocation import Allocator
+from vmsctl.plants.dynamics import coriolis_matrix, gravity_vector, linear_damping_matrix
+from vmsctl.plants.plant import Plant
+from vmsctl.sim.scenario import ScenarioSpec, build_stack
 
 SEEDS = range(6)
 RTOL = 5e-11  # measured worst 3.8e-12 (tau of the variants), see the table above
@@ -257,7 +258,7 @@ def test_changed_gains_are_reread_and_deriv_step_is_unused(aiauv):
 
 # ---------------------------------------------------------------- pieces vs MuJoCo
 def _chain_tables(model):
-    from vmsctl.controller import _last_dof
+    from vmsctl.control.controller import _last_dof
 
     jt = model.dof_jntid
     jtype = model.jnt_type[jt]

@@ -1,4 +1,4 @@
-"""benchmarks.figures._save_figs: the PDFs drawn in a forked child, the PNGs here; the files
+"""benchmarks.sweep.figures._save_figs: the PDFs drawn in a forked child, the PNGs here; the files
 equal those written one by one (issue 17: figure cost at a sweep's end)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-import benchmarks.figures as bfig  # noqa: E402
+import benchmarks.sweep.figures as bfig  # noqa: E402
 
 
 def _figs():

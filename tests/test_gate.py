@@ -1,4 +1,5 @@
-"""The regression gate on vmsctl itself (``benchmarks.regress``; benchmarks/baselines/README.md).
+"""The regression gate on vmsctl itself (``benchmarks.gate.regress``;
+benchmarks/baselines/README.md).
 
 The test runs the real Table 2 sweep through the Hydra CLI in its documented shortened variant
 (``scenario=short``: 7 s instead of 20 s, the same 5 s transient, so a 2 s steady state),
@@ -24,7 +25,7 @@ import pandas as pd
 import pytest
 
 from vmsctl.config import ExperimentConf
-from vmsctl.simulate import run_experiment
+from vmsctl.sim.experiment import run_experiment
 
 ROOT = Path(__file__).resolve().parent.parent
 BASELINES = ROOT / "benchmarks" / "baselines"

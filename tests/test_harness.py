@@ -1,4 +1,4 @@
-"""Tests of the Hydra harness: conf/, benchmarks/run.py, benchmarks/aggregate.py, provenance.
+"""Tests of the Hydra harness: conf/, benchmarks/run.py, benchmarks/sweep/aggregate.py, provenance.
 
 Composition of every config-group option, schema rejection of misspelt keys and wrong types,
 gain-set switching, and one tiny multirun through the real launcher machinery (a subprocess)
@@ -23,8 +23,8 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
 import benchmarks
-from benchmarks.aggregate import LAW_ORDER, PAPER_TABLE2, TABLE_COLUMNS
 from benchmarks.run import METRIC_KEYS
+from benchmarks.sweep.aggregate import LAW_ORDER, PAPER_TABLE2, TABLE_COLUMNS
 from vmsctl import provenance
 from vmsctl.config import ExperimentConf
 
@@ -40,7 +40,7 @@ EXPECTED = {
         "hydrodynamic": {"name": "hydrodynamic", "kp": 1.2, "kd": 200.0, "ks": 0.0, "eps": 0.01},
         "smc": {"name": "smc", "kp": 3.0, "kd": 3.0, "ks": 5.0, "eps": 0.01},
         "csma": {"name": "csma", "kp": 3.0, "kd": 3.0, "ks": 5.0, "eps": 0.01},
-        # the baselines (vmsctl.baselines)
+        # the baselines (vmsctl.control.laws.baselines)
         "sta": {"name": "sta", "kp": 3.0, "kd": 3.0, "k1": 8.0, "k2": 4.0, "k3": 0.0},
         "gsta": {"name": "gsta", "kp": 3.0, "kd": 3.0, "k1": 8.0, "k2": 4.0, "k3": 0.2},
         "osc": {"name": "osc", "kp": 10.0, "kd": 6.3},
@@ -132,7 +132,7 @@ def test_hydra_settings(hydra_ctx):
     h = _compose(hydra_cfg=True).hydra
     assert h.job.chdir is False
     assert h.run.dir.startswith("outputs/") and h.sweep.dir.startswith("multirun/")
-    assert h.callbacks.aggregate._target_ == "benchmarks.aggregate.AggregateCallback"
+    assert h.callbacks.aggregate._target_ == "benchmarks.sweep.aggregate.AggregateCallback"
 
 
 def test_experiment_table2_sweeps_the_four_laws(hydra_ctx):
@@ -145,7 +145,7 @@ def test_experiment_table2_sweeps_the_four_laws(hydra_ctx):
 
 def test_the_table2_sweep_is_known_to_launch_four_jobs(hydra_ctx):
     # the aggregation worker plans the figures' layouts at the last job's start
-    from benchmarks.aggregate import expected_jobs
+    from benchmarks.sweep.aggregate import expected_jobs
 
     assert expected_jobs(_compose(["experiment=table2"], hydra_cfg=True)) == len(LAW_ORDER)
 
@@ -208,12 +208,12 @@ def _plants() -> dict:
 
 def test_gain_sets_are_the_papers_one_per_new_plant_and_tuned():
     # `paper` (Section 6) for the AIAUV, one set per further plant (conf/plant/*.yaml with its
-    # own `gain_set`, issue 12), and `tuned_<plant>` (benchmarks.tune on that plant, issue 14)
+    # own `gain_set`, issue 12), and `tuned_<plant>` (benchmarks.tune.study on that plant, issue 14)
     # for the four laws of Table 1 on every plant: each tuned set is the best.yaml of its study,
     # kept next to it in benchmarks/tuned/<plant>-<law>/; `tuned` selects the plant's one
     # (plant.tuned_gain_set). The baselines (issue 13) have AIAUV gains (`paper`, tpik's
     # literature set `published`) and tuned sets where a study ran.
-    from vmsctl.baselines import BASELINE_LAWS
+    from vmsctl.control.laws.baselines import BASELINE_LAWS
 
     plants = _plants()
     plant_sets = {gs for gs, _ in plants.values()}
@@ -229,7 +229,7 @@ def test_gain_sets_are_the_papers_one_per_new_plant_and_tuned():
             assert sets[0] == "paper", f.name
             assert set(sets) <= {"paper", "published", "tuned"} | tuned_sets, f.name
         else:
-            # plus the authority-capped variant of the space set (benchmarks.plant_gains
+            # plus the authority-capped variant of the space set (benchmarks.tune.plant_gains
             # --authority-cap; an option, not the plant's default)
             assert set(sets) == plant_sets | {"tuned", "space_capped"} | tuned_sets, f.name
             assert raw["gain_set"] == "${plant.gain_set}", f.name
@@ -373,7 +373,7 @@ def test_failed_job_keeps_its_row(sweep, tmp_path):
     m.update(status="failed", message="ConfigError: boom", pos_mean_cm=None)
     (dst / "1" / "metrics.json").write_text(json.dumps(m))
     (dst / "0" / "metrics.json").unlink()  # a killed job
-    from benchmarks.aggregate import aggregate
+    from benchmarks.sweep.aggregate import aggregate
 
     df = aggregate(dst, figures=False, quiet=True)
     ours = df[df.source == "vmsctl"].set_index("controller")

@@ -1,10 +1,10 @@
-"""The task hierarchy of Section 3 (vmsctl/hierarchy.py) and the controller's Gamma, Delta.
+"""The task hierarchy of Section 3 (vmsctl/control/hierarchy.py) and the controller's Gamma, Delta.
 
 Pure-matrix part: the M-weighted Moore-Penrose inverse A^+ = A^+_{I,M} on random full-rank
 and rank-deficient A (Penrose conditions with weight M, 1e-10) and its singular-value cut.
 
 Model part: 5 seeded random AIAUV states (velocities ~ N(0, 1)) with the paper's task stack
-(vmsctl.scenario.build_stack: ee pose, base pose, 8 joint tasks; m = 20 > d = 14), with the
+(vmsctl.sim.scenario.build_stack: ee pose, base pose, 8 joint tasks; m = 20 > d = 14), with the
 exact model and with the paper's 40 % error in M and C. Then along a real closed-loop
 trajectory: 0.3 s of the paper scenario, CSMA (16), K'_p = K'_d = 3, K'_s = 5, 40 % model
 error, RK4 at 1 ms, the controller run from MuJoCo's control callback (1200 evaluations).
@@ -52,8 +52,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from vmsctl.controller import Gains, HierarchicalController, ModelError
-from vmsctl.hierarchy import (
+from vmsctl.control.controller import Gains, HierarchicalController, ModelError
+from vmsctl.control.hierarchy import (
     block_diagonal,
     block_gain,
     block_slices,
@@ -61,9 +61,9 @@ from vmsctl.hierarchy import (
     projected_gain,
     weighted_pinv,
 )
-from vmsctl.laws import make_law
-from vmsctl.plant import Plant
-from vmsctl.scenario import ScenarioSpec, build_stack
+from vmsctl.control.laws import make_law
+from vmsctl.plants.plant import Plant
+from vmsctl.sim.scenario import ScenarioSpec, build_stack
 
 SEEDS = range(5)
 SV_TOL = 0.01

@@ -21,13 +21,13 @@ from omegaconf import OmegaConf
 
 import benchmarks  # noqa: F401  (registers the config schemas)
 from vmsctl import kernels as K
-from vmsctl.controller import Gains, HierarchicalController
-from vmsctl.dynamics import JointSprings, ModelView, restoring_vector
-from vmsctl.known_model import UnmodelledMonitor, unmodelled_terms
-from vmsctl.laws import make_law
-from vmsctl.plant import Plant
-from vmsctl.scenario import ScenarioSpec, build_stack
-from vmsctl.simulate import PROJECT_ROOT, Experiment
+from vmsctl.control.controller import Gains, HierarchicalController
+from vmsctl.control.laws import make_law
+from vmsctl.plants.dynamics import JointSprings, ModelView, restoring_vector
+from vmsctl.plants.known_model import UnmodelledMonitor, unmodelled_terms
+from vmsctl.plants.plant import Plant
+from vmsctl.sim.experiment import PROJECT_ROOT, Experiment
+from vmsctl.sim.scenario import ScenarioSpec, build_stack
 
 pytestmark = pytest.mark.usefixtures("no_callback_left")
 
@@ -95,7 +95,7 @@ def test_known_passive_equals_qfrc_passive(free_spring, seed):
 def test_compiled_and_numpy_controllers_agree_on_the_damped_arm(law):
     """The commands of the two backends at a random state of the damped arm (D's joint part
     in Delta = Jbar^+T D Jbar^+ or OSC's D zeta, the springs in g): equal to 1e-10."""
-    from vmsctl.baselines.controller import controller_class_for
+    from vmsctl.control.laws.baselines.controller import controller_class_for
 
     plant = damped_arm()
     stack = build_stack(plant, plant.make_data(), ScenarioSpec())

@@ -1,4 +1,4 @@
-"""Tests of the plant: mjcf/aiauv.xml, its generator and the Plant handle (vmsctl/plant.py).
+"""Tests of the plant: mjcf/aiauv.xml, its generator and the Plant handle (vmsctl/plants/plant.py).
 
 Every test asserts a number with a stated tolerance; the documented values live in
 mjcf/README.md and are repeated here as module constants.
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from vmsctl.errors import PlantError
-from vmsctl.mjcf_gen import SnakeParams, snake_xml
-from vmsctl.plant import DEFAULT_MJCF, Plant
+from vmsctl.plants.generators.aiauv import SnakeParams, snake_xml
+from vmsctl.plants.plant import DEFAULT_MJCF, Plant
 
 MJCF_DIR = Path(__file__).resolve().parent.parent / "mjcf"
 PARAMS = SnakeParams()
@@ -66,7 +66,8 @@ def warnings(d: mujoco.MjData) -> dict[str, int]:
 
 def test_committed_xml_matches_generator():
     assert DEFAULT_MJCF.read_text() == snake_xml(), (
-        "mjcf/aiauv.xml is stale: run `python -m vmsctl.mjcf_gen --out mjcf/aiauv.xml`"
+        "mjcf/aiauv.xml is stale: run "
+        "`python -m vmsctl.plants.generators.aiauv --out mjcf/aiauv.xml`"
     )
 
 

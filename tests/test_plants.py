@@ -26,9 +26,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from vmsctl.plant import Plant
-from vmsctl.space_gen import SpaceParams, space_xml
-from vmsctl.uvms_gen import UVMSParams, axis_damping, uvms_xml
+from vmsctl.plants.generators.space import SpaceParams, space_xml
+from vmsctl.plants.generators.uvms import UVMSParams, axis_damping, uvms_xml
+from vmsctl.plants.plant import Plant
 
 ROOT = Path(__file__).resolve().parent.parent
 UVMS_XML = ROOT / "mjcf" / "uvms" / "uvms.xml"
@@ -58,10 +58,10 @@ def space() -> Plant:
 
 # ---------------------------------------------------------------- generated files
 def test_committed_xml_matches_generators():
-    assert UVMS_XML.read_text() == uvms_xml(), "run `python -m vmsctl.uvms_gen --out " \
-        "mjcf/uvms/uvms.xml`"
-    assert SPACE_XML.read_text() == space_xml(), "run `python -m vmsctl.space_gen --out " \
-        "mjcf/space/space.xml`"
+    assert UVMS_XML.read_text() == uvms_xml(), \
+        "run `python -m vmsctl.plants.generators.uvms --out mjcf/uvms/uvms.xml`"
+    assert SPACE_XML.read_text() == space_xml(), \
+        "run `python -m vmsctl.plants.generators.space --out mjcf/space/space.xml`"
 
 
 # ------------------------------------------- UVMS vs the published numbers (mjcf/uvms/README.md)
@@ -84,7 +84,7 @@ def test_uvms_vehicle_mass_inertia_buoyancy(uvms: Plant):
     np.testing.assert_allclose(m.body_pos[am], [0, 0, 0])
     # whole UVMS: 9.32 N heavy (mjcf/uvms/README.md)
     d = uvms.make_data()
-    from vmsctl.dynamics import gravity_vector
+    from vmsctl.plants.dynamics import gravity_vector
 
     assert gravity_vector(m, d)[2] == pytest.approx(9.3192, abs=1e-3)
 
@@ -176,7 +176,7 @@ def test_space_masses_inertias(space: Plant):
 # ---------------------------------------------------------------- asymmetric limits
 def _run(cfg_overrides: dict):
     from vmsctl.config import ExperimentConf
-    from vmsctl.simulate import run_experiment
+    from vmsctl.sim.experiment import run_experiment
 
     c = ExperimentConf()
     c.quiet = True
@@ -329,10 +329,10 @@ def test_aiauv_keeps_the_paper_gain_set():
 
 @pytest.mark.parametrize("plant", ["uvms", "space"])
 def test_plant_gain_sets_are_the_procedure_output(plant):
-    """conf/controller/*.yaml's `uvms` / `space` sets are benchmarks.plant_gains' output:
+    """conf/controller/*.yaml's `uvms` / `space` sets are benchmarks.tune.plant_gains' output:
     lambda_rate_gains at the start, SMC's K'_s raised to (1 + MARGIN) |Jbar^+T f|."""
     from benchmarks.doctor import lambda_rate_gains
-    from vmsctl.simulate import Experiment
+    from vmsctl.sim.experiment import Experiment
 
     for law in ("standard", "smc"):
         c = _compose(f"plant={plant}", f"scenario={plant}", f"controller={law}", "quiet=true")
@@ -347,11 +347,11 @@ def test_plant_gain_sets_are_the_procedure_output(plant):
             for a, b in zip(c["controller"]["ks"], g["ks"], strict=True):
                 np.testing.assert_allclose(a, b, rtol=1e-9)
             continue
-        # benchmarks.plant_gains step 2: K'_s at least the sliding floor at the start (a task
+        # benchmarks.tune.plant_gains step 2: K'_s at least the sliding floor at the start (a task
         # inactive there may be raised further by the run correction), as the record says
         import json
 
-        from benchmarks import plant_gains as pg
+        from benchmarks.tune import plant_gains as pg
 
         rec = json.loads((ROOT / "benchmarks" / "plant_gains" / f"{plant}.json").read_text())
         assert rec["laws"]["smc"]["gains"]["ks"] == c["controller"]["ks"]

@@ -16,8 +16,8 @@ import pytest
 from cli_env import pythonwarnings
 
 import vmsctl
-from vmsctl.api import expand
-from vmsctl.jobfiles import METRIC_KEYS
+from vmsctl.jobs.api import expand
+from vmsctl.jobs.jobfiles import METRIC_KEYS
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["scenario.duration=0.3", "scenario.transient=0.1"]
@@ -42,11 +42,11 @@ def test_import_vmsctl_is_cheap_and_exports_the_api():
         assert repr(name) in names
     for name in vmsctl.__all__:
         if name == "results" and not any(importlib.util.find_spec(m) for m in (
-                "vmsctl.results", "vmsctl.results_db")):
+                "vmsctl.results", "vmsctl.jobs.results_db")):
             continue  # the results dataset's module is not on this branch
         assert getattr(vmsctl, name) is not None
-    assert vmsctl.Experiment is importlib.import_module("vmsctl.simulate").Experiment
-    assert vmsctl.register_law is importlib.import_module("vmsctl.laws").register_law
+    assert vmsctl.Experiment is importlib.import_module("vmsctl.sim.experiment").Experiment
+    assert vmsctl.register_law is importlib.import_module("vmsctl.control.laws").register_law
     with pytest.raises(AttributeError, match="no attribute 'nosuch'"):
         vmsctl.nosuch  # noqa: B018
     assert (ROOT / "vmsctl" / "py.typed").is_file()

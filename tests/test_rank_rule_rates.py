@@ -1,5 +1,6 @@
-"""The continuous rank rules' analytic rates (vmsctl/spectral.py, hierarchy.decomposition_rate)
-against central differences of vmsctl.hierarchy.decompose, on random task stacks.
+"""The continuous rank rules' analytic rates (vmsctl/control/spectral.py,
+hierarchy.decomposition_rate)
+against central differences of vmsctl.control.hierarchy.decompose, on random task stacks.
 
 The cut-off ``tol`` is set to the median weighted singular value, so several directions sit
 inside the smooth rule's band (and the damped rule's weights are far from 0 and 1): there the
@@ -13,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import vmsctl.hierarchy as H
-from vmsctl.hierarchy import decompose, decomposition_rate
-from vmsctl.spectral import activation, activation_slope, weighted_block_rate
+import vmsctl.control.hierarchy as H
+from vmsctl.control.hierarchy import decompose, decomposition_rate
+from vmsctl.control.spectral import activation, activation_slope, weighted_block_rate
 
 DIMS = [3, 2, 1, 4, 2]
 
@@ -119,9 +120,9 @@ def test_controller_analytic_rates_are_the_limit_of_its_fd_rates(aiauv, rule):
     sv_tol = 0.02 puts the joint tasks' singular values inside the smooth band."""
     from conftest import random_state
 
-    from vmsctl.controller import Gains, HierarchicalController, ModelError
-    from vmsctl.laws import make_law
-    from vmsctl.scenario import ScenarioSpec, build_stack
+    from vmsctl.control.controller import Gains, HierarchicalController, ModelError
+    from vmsctl.control.laws import make_law
+    from vmsctl.sim.scenario import ScenarioSpec, build_stack
 
     d = random_state(aiauv, 2)  # three directions inside the band at this state
     stack = build_stack(aiauv, aiauv.make_data(), ScenarioSpec())

@@ -1,6 +1,6 @@
-"""``benchmarks.regress``: Table 2 against a baseline, per-metric tolerances, exit codes.
+"""``benchmarks.gate.regress``: Table 2 against a baseline, per-metric tolerances, exit codes.
 
-Synthetic tables in :mod:`benchmarks.aggregate`'s CSV layout (paper rows included, which
+Synthetic tables in :mod:`benchmarks.sweep.aggregate`'s CSV layout (paper rows included, which
 regress must ignore). Exit codes are checked through the real CLI
 (``python -m benchmarks.regress`` in a subprocess, cwd = repo root)."""
 
@@ -14,8 +14,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from benchmarks import regress
-from benchmarks.regress import (
+from benchmarks.gate import regress
+from benchmarks.gate.regress import (
     DEFAULT_TOLERANCES,
     METRICS,
     RegressInputError,
@@ -448,7 +448,7 @@ def test_each_law_has_its_measured_tolerance():
     """Every law's rows get twice its measured spread (regress.MEASURED_SPREAD): SMC's level
     moved 0.083 % across BLAS kernels, so +50 % on its pos_mean fails, and so does +50 % on
     CSMA's (1e-9); a change inside SMC's spread passes."""
-    from benchmarks.regress import CONTROLLER_TOLERANCES, MEASURED_SPREAD, compare
+    from benchmarks.gate.regress import CONTROLLER_TOLERANCES, MEASURED_SPREAD, compare
 
     base = make_table()
     base.loc[base.controller == "smc", "status"] = "ok"

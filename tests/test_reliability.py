@@ -177,7 +177,7 @@ BAD_INPUT_IN_PROCESS = [
      ["ConfigError: controller.gain_set='tuned' is invalid: expected a gain set this law has "
       "on plant 'aiauv': one of ['paper', 'tuned_aiauv', 'tuned_space', 'tuned_uvms'] (no "
       "'tuned_mars' set"]),
-    # a plant with no tuned sets (a user's own MJCF until benchmarks.tune made some)
+    # a plant with no tuned sets (a user's own MJCF until benchmarks.tune.study made some)
     ("gain_set_tuned_on_untuned_plant", ["plant.tuned_gain_set=null", "controller.gain_set=tuned"],
      ["ConfigError: controller.gain_set='tuned' is invalid: expected a gain set this law has "
       "on plant 'aiauv': one of ['paper', 'space', 'space_capped', 'tuned_aiauv', "
@@ -294,7 +294,7 @@ def test_bad_input_in_process(hydra_ctx, mjcf_paths, cid, overrides, texts):
 
 def _without_laws_stored_here(line: str) -> str:
     """``line`` without the ``controller`` options this test process stored itself: a law
-    registered by an earlier test without a yaml file (vmsctl.user_laws stores
+    registered by an earlier test without a yaml file (vmsctl.jobs.user_laws stores
     ``controller/<law>`` in Hydra's ConfigStore, which outlives the law's registration) is an
     option here and not in a fresh CLI process."""
     from hydra.core.config_store import ConfigStore
@@ -343,7 +343,7 @@ def test_hydra_full_error_reraises(bad_runs):
 def test_multirun_composition_error_stops_before_any_job(bad_runs):
     r, out = bad_runs["multirun_compose"]
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    from vmsctl.user_laws import HOW_TO_REGISTER
+    from vmsctl.jobs.user_laws import HOW_TO_REGISTER
 
     assert r.stderr.strip().splitlines() == [
         "vmsctl: error: ConfigError: controller=pid is invalid: expected one of csma, gsta, "

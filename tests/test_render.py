@@ -1,4 +1,4 @@
-"""Frame recording (sim.video_fps), benchmarks.render and benchmarks.replay.
+"""Frame recording (sim.video_fps), benchmarks.viz.render and benchmarks.viz.replay.
 
 The recording is checked in-process (frame times, the state it holds, no effect on the run, the
 Python and the compiled callback paths agree). Rendering runs headless in subprocesses (MuJoCo
@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.replay import KEY_LEFT, KEY_RIGHT, KEY_SPACE, KEY_UP, Player
-from vmsctl import recording
+from benchmarks.viz.replay import KEY_LEFT, KEY_RIGHT, KEY_SPACE, KEY_UP, Player
 from vmsctl.config import ExperimentConf
-from vmsctl.simulate import Experiment
+from vmsctl.sim import recording
+from vmsctl.sim.experiment import Experiment
 
 ROOT = Path(__file__).resolve().parent.parent
 FPS = 10
@@ -176,7 +176,7 @@ def test_render_a_sweep_as_a_labelled_grid(run_dir, gl, tmp_path):
     v = _read_video(sweep / "video.mp4")
     assert v.shape == (3, 120, 160, 3)  # 3 jobs: 2 x 2 panels of 80 x 60
     assert np.abs(v[:, :60, :80].astype(float) - v[:, :60, 80:]).mean() > 0.5  # own labels
-    page = (sweep / "report.html").read_text()  # benchmarks.report: the video beside the jobs
+    page = (sweep / "report.html").read_text()  # benchmarks.sweep.report: the video beside the jobs
     assert '<video controls preload="metadata" src="video.mp4">' in page and 'href="1/"' in page
     r = _py(["-m", "benchmarks.render", str(sweep), "--only", "standard,0", "--format", "gif",
              "--width", "80", "--height", "60", "--fps", "10", "--end", "0.3"])
@@ -197,7 +197,7 @@ def _main_error_line(main, argv, capsys) -> str:
 
 
 def test_render_errors_are_one_line_and_exit_2(run_dir, tmp_path, capsys):
-    from benchmarks.render import main
+    from benchmarks.viz.render import main
 
     empty = tmp_path / "norun"
     empty.mkdir()
@@ -220,7 +220,7 @@ def test_render_without_a_gl_backend_is_one_line(run_dir):
 
 # ---------------------------------------------------------------------------- replay
 def test_replay_without_a_display_is_one_line(run_dir, tmp_path, capsys, monkeypatch):
-    from benchmarks.replay import main
+    from benchmarks.viz.replay import main
 
     if not sys.platform.startswith("linux"):
         pytest.skip("the display check is Linux's (DISPLAY / WAYLAND_DISPLAY)")

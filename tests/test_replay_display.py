@@ -22,12 +22,12 @@ ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.skipif(shutil.which("Xvfb") is None,
                                 reason="Xvfb is not installed (Debian: apt-get install xvfb)")
 
-#: benchmarks.replay.main with the viewer's handle wrapped: after a frame's sync, in the
+#: benchmarks.viz.replay.main with the viewer's handle wrapped: after a frame's sync, in the
 #: viewer loop's own thread, the handle is closed once the file argv[2] exists
 _DRIVER = """
 import os, sys
 import mujoco.viewer
-from benchmarks import replay
+from benchmarks.viz import replay
 
 real = mujoco.viewer.launch_passive
 

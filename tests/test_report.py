@@ -1,9 +1,9 @@
-"""report.html (issue 29, item 1): written at a sweep's end, rewritten by benchmarks.report,
+"""report.html (issue 29, item 1): written at a sweep's end, rewritten by benchmarks.sweep.report,
 self-contained, and loaded by a real browser (Debian's chromium, headless) without a script
 error, with every image decoded and the sweep's rows in its table.
 
 The browser tests skip, saying why, where no chromium is installed (``.ci/run`` installs it
-where apt-get and root are available). The page's own check (:mod:`benchmarks.report_html`)
+where apt-get and root are available). The page's own check (:mod:`benchmarks.sweep.report_html`)
 writes the decoded images and script errors into ``<body>``'s attributes; a page broken on
 purpose shows that check failing, and chromium's console log is read as a second witness.
 """

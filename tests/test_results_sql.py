@@ -1,7 +1,8 @@
-"""All runs in one SQL table (issue 29, item 4): vmsctl.results_db and benchmarks.results.
+"""All runs in one SQL table (issue 29, item 4): vmsctl.jobs.results_db and
+benchmarks.sweep.results.
 
 - rows of several writers at once (processes, and a joblib sweep) are all there, none torn;
-- two sweeps into one ``results.dir`` answer one SQL query; ``vmsctl.results_db.results()``
+- two sweeps into one ``results.dir`` answer one SQL query; ``vmsctl.jobs.results_db.results()``
   returns every run; the CLI prints a table, a bad query is one line and exit 2;
 - a failed run's row (NULL metrics) and an ok run's row form one table with typed columns;
 - ``results.enabled=false`` writes nothing; a write that fails is a warning of the run.
@@ -19,8 +20,8 @@ import pandas as pd
 import pytest
 from cli_env import pythonwarnings
 
-from benchmarks.results import record_row
-from vmsctl import results_db
+from benchmarks.sweep.results import record_row
+from vmsctl.jobs import results_db
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ["scenario=short", "scenario.duration=0.2", "scenario.transient=0.1", "quiet=true"]
@@ -46,7 +47,7 @@ _CONFIG = {"plant": {"name": "aiauv"}, "controller": {"name": "csma", "gain_set"
 _WRITER = """
 import sys
 from pathlib import Path
-from vmsctl import results_db
+from vmsctl.jobs import results_db
 out, start, n = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 for i in range(start, start + n):
     m = {"controller": "csma", "status": "ok", "pos_mean_cm": float(i),

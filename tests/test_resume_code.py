@@ -71,7 +71,7 @@ def test_code_hash_covers_the_whole_harness_and_the_launcher_plugin(tmp_path):
     src = _code_copy(tmp_path)
     h0 = provenance.code_hash.__wrapped__(src)
     assert h0 == provenance.code_hash()
-    for rel in ("benchmarks/aggregate.py", "benchmarks/tune.py",
+    for rel in ("benchmarks/sweep/aggregate.py", "benchmarks/tune/study.py",
                 "hydra_plugins/vmsctl_launcher/slurm_launcher.py"):
         f = src / rel
         text = f.read_text()

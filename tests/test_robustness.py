@@ -25,10 +25,10 @@ from cli_env import warnings_env
 from figcheck import pdf_pages, png_colours
 
 from vmsctl.config import ExperimentConf
+from vmsctl.control.hierarchy import activation, decompose
 from vmsctl.errors import ConfigError
-from vmsctl.hierarchy import activation, decompose
-from vmsctl.simulate import Experiment, run_experiment
-from vmsctl.uncertainty import perturb_model
+from vmsctl.sim.experiment import Experiment, run_experiment
+from vmsctl.sim.uncertainty import perturb_model
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -102,13 +102,13 @@ def test_perturbed_model_reaches_the_controller():
     sd = exp.sensed._measure(d)
     ctl = exp.controller
     Mp = ctl.view.terms(sd).M
-    from vmsctl.dynamics import mass_matrix
+    from vmsctl.plants.dynamics import mass_matrix
 
     Mt = mass_matrix(exp.model, d)
     rel = np.abs(np.diag(Mp) - np.diag(Mt)) / np.diag(Mt)
     assert 0.01 < rel.max() < 0.6
     np.linalg.cholesky(Mp)
-    from vmsctl.dynamics import ModelView
+    from vmsctl.plants.dynamics import ModelView
 
     gp, gt = ctl.view.terms(sd).g, ModelView(exp.model).terms(d).g
     assert 0 < np.abs(gp - gt).max() < 30  # +-2 % of 156 N per link, COM shifts
@@ -141,8 +141,8 @@ def test_noise_and_delay_are_seeded_and_change_the_run():
 
 # ---------------------------------------------------------------------------- disturbances
 def test_waves_have_the_stated_std_and_run_compiled():
-    from vmsctl.disturbances import make_disturbance
-    from vmsctl.plant import Plant
+    from vmsctl.plants.plant import Plant
+    from vmsctl.sim.disturbances import make_disturbance
 
     p = Plant.load()
     w = make_disturbance(p, "waves", value=2.0, peak_period=8.0, gamma=3.3, seed=1)
@@ -240,7 +240,7 @@ def test_bad_input_cli_one_line_exit_2():
 
 
 def test_aggregating_a_grid_without_cells_is_one_line_exit_2(tmp_path, capsys):
-    from benchmarks.robustness import main
+    from benchmarks.sweep.robustness import main
 
     assert main([str(tmp_path), "-q"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -324,7 +324,7 @@ def test_montecarlo_is_bit_reproducible_and_launcher_independent(tmp_path):
     for seed in (3, 4):
         cfg = json.loads((runs[seed] / "metrics.json").read_text())["provenance"]["config"]
         assert cfg["model_error"]["kind"] == "random" and cfg["sensing"]["seed"] == seed
-        from benchmarks.robustness import _drop_none  # metrics.json: inf -> null
+        from benchmarks.sweep.robustness import _drop_none  # metrics.json: inf -> null
 
         mine = run_experiment(_drop_none({k: v for k, v in cfg.items() if k != "resume"}))
         with gzip.open(runs[seed] / "timeseries.csv.gz") as fh:

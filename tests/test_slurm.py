@@ -8,7 +8,7 @@ table), one with bad input (``controller.kp=-1``: recorded as failed by the harn
 kept) and one that Slurm cancels before it starts (``scancel`` in the job's setup line: recorded
 as failed with Slurm's state, the others kept, the table still written); a second submit into
 the same dir skips the finished jobs. No ``sacct`` warning may appear (the cluster has no
-accounting; the launcher polls with ``squeue``). Two array tasks of ``benchmarks.tune``
+accounting; the launcher polls with ``squeue``). Two array tasks of ``benchmarks.tune.study``
 (submitted with submitit as README's "Several hosts (Slurm)" shows) share one tiny study: exactly
 ``tune.n_trials`` COMPLETE trials in the journal and in trials.csv, none lost or repeated, both
 workers contributed, best.yaml written.
@@ -79,7 +79,7 @@ def slurm_sweep(tmp_path_factory):
     d = tmp_path_factory.mktemp("slurm_sweep")
     first = _submit(d)
     # jobs 2 (bad input) and 3 (cancelled) failed: the sweep names them and exits 1
-    # (benchmarks/sweep_exit.py); the others' results and the table are kept
+    # (benchmarks/sweep/exit_status.py); the others' results and the table are kept
     assert first.returncode == 1, first.stdout[-3000:] + first.stderr[-3000:]
     assert "vmsctl: 2 of 4 jobs failed: job 2 (controller.kp=-1)" in first.stderr
     mtimes = {p.parent.name: p.stat().st_mtime_ns for p in d.glob("*/metrics.json")}
@@ -91,7 +91,7 @@ def slurm_sweep(tmp_path_factory):
 def _local_metrics(kp: float) -> dict:
     """The metrics of the sweep's job with ``controller.kp=kp``, run in this process."""
     from benchmarks import run as brun
-    from benchmarks.tune import compose_experiment
+    from benchmarks.tune.study import compose_experiment
 
     c = compose_experiment(["controller=standard", f"controller.kp={kp}", "scenario=short",
                             "scenario.duration=1.0", "scenario.transient=0.5", "quiet=true"])
@@ -161,7 +161,8 @@ _TUNE_TINY = ["controller=csma", "scenario=short", "scenario.duration=1.5",
 
 @pytest.fixture(scope="module")
 def slurm_study(tmp_path_factory):
-    """Two array tasks of ``benchmarks.tune.main`` submitted with submitit as the README shows:
+    """Two array tasks of ``benchmarks.tune.study.main`` submitted with submitit as the README
+    shows:
     (study dir, the tasks' exit codes, their Slurm job ids, the tasks' stdout, submitit's log
     messages while waiting)."""
     submitit = pytest.importorskip("submitit")
@@ -176,7 +177,7 @@ def slurm_study(tmp_path_factory):
     ex.update_parameters(slurm_partition="cpu", timeout_min=10, cpus_per_task=1,
                          slurm_array_parallelism=2)
     args = [*_TUNE_TINY, f"tune.dir={out}"]
-    # benchmarks.tune.main, each task's first trial held until both tasks are in one: both
+    # benchmarks.tune.study.main, each task's first trial held until both tasks are in one: both
     # contribute whatever the load (tests/slurm_barrier.py)
     jobs = ex.map_array(slurm_barrier.tune_main,
                         [args + [f"tune.worker_offset={i}"] for i in range(2)],

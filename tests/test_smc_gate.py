@@ -1,7 +1,7 @@
 """The gate can see SMC (issue 18, item 9): ``pos_rate``, the decay rate of the steady-state
 end-effector position error, is stable under round-off where the error's level is not (see
 ``benchmarks/baselines/README.md`` and the comment above ``RTOL_RATE_SMC`` in
-``benchmarks/regress.py`` for the measurement). Against the committed baseline, without a
+``benchmarks/gate/regress.py`` for the measurement). Against the committed baseline, without a
 sweep: a table whose SMC row converges 50 % slower (time constant x 1.5, rate / 1.5) or 20 %
 slower fails the gate; one within the measured round-off spread (rate -3 %) passes. The
 sweep-based negative control is in ``tests/test_gate.py``.
@@ -16,8 +16,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmarks import regress
-from vmsctl.recorder import _decay_rate, compute_metrics
+from benchmarks.gate import regress
+from vmsctl.sim.recorder import _decay_rate, compute_metrics
 
 BASELINES = Path(__file__).resolve().parent.parent / "benchmarks" / "baselines"
 

@@ -170,7 +170,8 @@ def test_config_files_parsed_once_compose_what_hydra_composes(tmp_path):
 
 def test_the_light_cache_load_runs_the_cached_stage_bit_for_bit(tmp_path):
     """In a fresh process the compiled stage comes from numba's cache without numba's context
-    refresh (vmsctl._callback._cached_cfunc), and its run equals the Python callback's bit
+    refresh (vmsctl.sim.compiled_callback._cached_cfunc), and its run equals the Python callback's
+    bit
     for bit (the same check as tests/test_compiled_callback.py, here on the light load)."""
     code = (
         "import sys, json\n"
@@ -235,7 +236,7 @@ import numpy as np
 from vmsctl import kernels as K
 from vmsctl.config import ExperimentConf
 from vmsctl.kernels.decompose import _decompose_py
-from vmsctl.simulate import Experiment
+from vmsctl.sim.experiment import Experiment
 
 c = ExperimentConf()
 c.quiet = True
@@ -348,7 +349,7 @@ def test_the_validated_merge_is_the_experiment_config(overrides):
 
     import benchmarks
     import benchmarks.run as run
-    from vmsctl.simulate import to_conf
+    from vmsctl.sim.experiment import to_conf
 
     with initialize_config_dir(str(benchmarks.CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=overrides)
@@ -375,7 +376,8 @@ from pathlib import Path
 import numpy as np
 from vmsctl import _numba_cache as nc
 nc.CACHE_DIR = Path(sys.argv[1])
-from vmsctl import _callback, kernels as K
+from vmsctl import kernels as K
+from vmsctl.sim import compiled_callback as _callback
 calls = []
 init = nc.init_runtime
 nc.init_runtime = lambda ctx: calls.append(init(ctx)) or calls[-1]
@@ -424,7 +426,8 @@ nc.CACHE_DIR = Path(sys.argv[1])
 if sys.argv[2] == "numba":
     nc.lazy_shared_modules = contextlib.nullcontext
 from numba.core import registry
-from vmsctl import _callback, kernels as K
+from vmsctl import kernels as K
+from vmsctl.sim import compiled_callback as _callback
 st = _callback._stage_cfunc()
 ints = np.zeros(3, dtype=np.int64)
 ok = nc.load_cached_overload(K.decompose_kernel, (np.zeros((12, 14)), ints,

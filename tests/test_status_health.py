@@ -1,5 +1,5 @@
 """Status ``lost``, the per-kind divergence bounds and the tracking warnings (issue 27 item 5;
-vmsctl/health.py, docs/status-and-warnings.md).
+vmsctl/sim/health.py, docs/status-and-warnings.md).
 
 - the ee orientation error (|v| of the error quaternion, at most 1) has its own divergence
   bound ``sim.max_ori_error``: ``sim.max_error`` (m, rad) can never see it;
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from benchmarks import run as brun
-from benchmarks.tune import compose_experiment
-from vmsctl import health
+from benchmarks.tune.study import compose_experiment
 from vmsctl.config import WarningsConf
 from vmsctl.errors import ConfigError
+from vmsctl.sim import health
 
 
 def _run(*overrides: str):

@@ -1,4 +1,4 @@
-"""The exit status of a multirun (issue 27 item 6; benchmarks/sweep_exit.py): failed jobs are
+"""The exit status of a multirun (issue 27 item 6; benchmarks/sweep/exit_status.py): failed jobs are
 named on one line and the sweep exits 1; diverged and lost runs are results (exit 0) unless
 ``hydra.callbacks.aggregate.fail_on_diverged=true``."""
 
@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from benchmarks import sweep_exit
+from benchmarks.sweep import exit_status as sweep_exit
 
 ROOT = Path(__file__).resolve().parent.parent
 

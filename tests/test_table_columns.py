@@ -9,9 +9,9 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from benchmarks import aggregate as agg
-from benchmarks import figures as figs
-from benchmarks import regress
+from benchmarks.gate import regress
+from benchmarks.sweep import aggregate as agg
+from benchmarks.sweep import figures as figs
 
 
 def _job(root: Path, num: int, law: str, overrides: list[str], pos: float) -> None:

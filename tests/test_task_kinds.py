@@ -1,6 +1,6 @@
 """Every task kind ``scenario.tasks`` accepts, end to end in a closed loop (issue 18, item 1).
 
-Two stacks cover the five kinds of :data:`vmsctl.scenario.TASK_KINDS` (the paper's
+Two stacks cover the five kinds of :data:`vmsctl.sim.scenario.TASK_KINDS` (the paper's
 ``[ee_pose, base_pose, joints]`` and the position-only ``[ee_position, base_position, joints]``,
 m = 14 = d), a third mixes them. For each: the recorded series has the task's error columns
 (``*_pos_err`` for every end-effector / base task, ``*_ori_err`` only for a pose task), finite
@@ -17,11 +17,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from benchmarks import aggregate as agg
-from benchmarks import figures as figs
+from benchmarks.sweep import aggregate as agg
+from benchmarks.sweep import figures as figs
 from vmsctl.config import ExperimentConf
-from vmsctl.scenario import TASK_KINDS
-from vmsctl.simulate import Experiment
+from vmsctl.sim.experiment import Experiment
+from vmsctl.sim.scenario import TASK_KINDS
 
 STACKS = (
     ("ee_pose", "base_pose", "joints"),

@@ -1,4 +1,4 @@
-"""Tasks (5)-(6) and the task stack (vmsctl/tasks.py), on both test plants.
+"""Tasks (5)-(6) and the task stack (vmsctl/control/tasks.py), on both test plants.
 
 Jacobians against central differences of the task error along the flow,
 
@@ -23,11 +23,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from vmsctl.errors import TaskStackError
-from vmsctl.plant import Plant
-from vmsctl.references import Constant, Sinusoid
-from vmsctl.scenario import ScenarioSpec, build_stack
-from vmsctl.tasks import (
+from vmsctl.control.references import Constant, Sinusoid
+from vmsctl.control.tasks import (
     JointTask,
     SiteOrientationTask,
     SitePoseTask,
@@ -35,6 +32,9 @@ from vmsctl.tasks import (
     TaskStack,
     quat_error,
 )
+from vmsctl.errors import TaskStackError
+from vmsctl.plants.plant import Plant
+from vmsctl.sim.scenario import ScenarioSpec, build_stack
 
 SEEDS = range(5)
 FD_STEP = 1e-6

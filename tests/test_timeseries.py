@@ -1,4 +1,4 @@
-"""vmsctl.timeseries: the time series a job writes without pandas is byte for byte what
+"""vmsctl.sim.timeseries: the time series a job writes without pandas is byte for byte what
 ``pandas.DataFrame(rows).to_csv(index=False)`` gives (issue 17: no pandas in a job)."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from vmsctl.config import ExperimentConf
-from vmsctl.simulate import run_experiment
-from vmsctl.timeseries import TimeSeries
+from vmsctl.sim.experiment import run_experiment
+from vmsctl.sim.timeseries import TimeSeries
 
 
 def _pandas_csv(rows):

@@ -1,4 +1,5 @@
-"""benchmarks.tune: the objective, bad input, a tiny study's files, its best trial reproduced by
+"""benchmarks.tune.study: the objective, bad input, a tiny study's files, its best trial reproduced
+by
 benchmarks.run, and a study killed with SIGKILL that the same command completes (and, with one
 worker, completes with the same trials as an uninterrupted one)."""
 
@@ -21,9 +22,9 @@ from cli_env import warnings_env
 from figcheck import png_colours
 
 from benchmarks import run as run_mod
-from benchmarks import tune
-from benchmarks.regress import DEFAULT_TOLERANCES
-from benchmarks.tune_report import PROCESS_COLUMNS, pareto_front
+from benchmarks.gate.regress import DEFAULT_TOLERANCES
+from benchmarks.tune import study as tune
+from benchmarks.tune.report import PROCESS_COLUMNS, pareto_front
 from vmsctl.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -370,7 +371,7 @@ def test_two_workers_give_the_same_trials_as_one(tiny_study, tmp_path):
 
 
 def test_summary_table_of_the_shipped_studies():
-    from benchmarks.tune_report import summary_markdown, summary_rows
+    from benchmarks.tune.report import summary_markdown, summary_rows
 
     files = sorted((ROOT / "benchmarks" / "tuned").glob("*/best.yaml"))
     assert len(files) >= 4

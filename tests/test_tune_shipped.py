@@ -1,4 +1,4 @@
-"""benchmarks.tune_shipped: the one command that re-makes every shipped tuned set (issue 26
+"""benchmarks.tune.shipped: the one command that re-makes every shipped tuned set (issue 26
 item 4): the studies it runs, its refusal of a checkout that is not clean, and the gain set it
 writes into a controller config (the rest of the file kept)."""
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from benchmarks import tune_shipped as ts
+from benchmarks.tune import shipped as ts
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from vmsctl.config import ExperimentConf
-from vmsctl.simulate import run_experiment
+from vmsctl.sim.experiment import run_experiment
 
 PAPER_GAINS = {
     "standard": (1.2, 200.0, 0.0),

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from conftest import random_state
 
-from vmsctl._callback import CompiledCallback
-from vmsctl.allocation import Allocator
-from vmsctl.controller import Gains, HierarchicalController, ModelError
-from vmsctl.disturbances import make_disturbance
-from vmsctl.laws import HierarchicalLaw, LawInputs
-from vmsctl.scenario import ScenarioSpec, build_stack
+from vmsctl.control.controller import Gains, HierarchicalController, ModelError
+from vmsctl.control.laws import HierarchicalLaw, LawInputs
+from vmsctl.plants.allocation import Allocator
+from vmsctl.sim.compiled_callback import CompiledCallback
+from vmsctl.sim.disturbances import make_disturbance
+from vmsctl.sim.scenario import ScenarioSpec, build_stack
 
 
 class TanhLaw(HierarchicalLaw):

@@ -1,6 +1,6 @@
 """A run's ``warnings`` (issue 18, item 10): what a user must know beyond the status.
 
-- the sliding-condition margin K'_s - |Jbar_i^+T f| (:func:`vmsctl.diagnostics.sliding_margin`)
+- the sliding-condition margin K'_s - |Jbar_i^+T f| (:func:`vmsctl.sim.diagnostics.sliding_margin`)
   recomputed independently at the initial state (numpy decomposition, f mapped by hand);
 - each threshold of :class:`vmsctl.config.WarningsConf` fires above it and not below;
 - end to end: ``scenario.tasks=[ee_position,base_pose,joints]`` ends ``ok`` with saturation,
@@ -23,9 +23,14 @@ import pandas as pd
 import pytest
 
 from vmsctl.config import ExperimentConf, WarningsConf
-from vmsctl.diagnostics import boundary_layer_bandwidth, run_warnings, sliding_margin, warning_tags
-from vmsctl.hierarchy import decompose
-from vmsctl.simulate import Experiment
+from vmsctl.control.hierarchy import decompose
+from vmsctl.sim.diagnostics import (
+    boundary_layer_bandwidth,
+    run_warnings,
+    sliding_margin,
+    warning_tags,
+)
+from vmsctl.sim.experiment import Experiment
 
 ROOT = Path(__file__).resolve().parent.parent
 

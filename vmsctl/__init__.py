@@ -5,13 +5,14 @@ The public API, imported on first use (PEP 562 module ``__getattr__``), so ``imp
 costs no more than reading this file; ``vmsctl.run`` loads Hydra, MuJoCo and the compiled
 kernels when it is first touched:
 
-- experiments from the command line's overrides: :func:`run`, :func:`sweep` (:mod:`vmsctl.api`),
+- experiments from the command line's overrides: :func:`run`, :func:`sweep`
+(:mod:`vmsctl.jobs.api`),
   every run of a results dataset: :func:`results` (:mod:`vmsctl.results`);
 - experiments from a config object: :class:`Experiment`, :func:`run_experiment`
-  (:mod:`vmsctl.simulate`), with the schema :class:`ExperimentConf` (:mod:`vmsctl.config`);
+  (:mod:`vmsctl.sim.experiment`), with the schema :class:`ExperimentConf` (:mod:`vmsctl.config`);
 - your own law: :class:`HierarchicalLaw`, :class:`LawInputs`, :func:`register_law`,
-  :data:`LAWS` (:mod:`vmsctl.laws`); tasks: :class:`Task`, :class:`TaskStack`
-  (:mod:`vmsctl.tasks`); plants: :func:`load_plant`, :class:`Plant`;
+  :data:`LAWS` (:mod:`vmsctl.control.laws`); tasks: :class:`Task`, :class:`TaskStack`
+  (:mod:`vmsctl.control.tasks`); plants: :func:`load_plant`, :class:`Plant`;
 - errors: :class:`VmsctlError`, :class:`ConfigError`, :class:`PlantError`,
   :class:`TaskStackError` (:mod:`vmsctl.errors`).
 
@@ -25,26 +26,30 @@ import importlib.util
 import sys
 import types
 
+from . import moved
+
+moved.install()  # the module paths before issue 25's re-layout answer (vmsctl.moved)
+
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
 
 #: public name -> the module that defines it
 _EXPORTS = {
-    "run": "vmsctl.api",
-    "sweep": "vmsctl.api",
-    "load_plant": "vmsctl.api",
-    "RunOutput": "vmsctl.api",
-    "results": ("vmsctl.results", "vmsctl.results_db"),  # the first that exists
-    "Experiment": "vmsctl.simulate",
-    "run_experiment": "vmsctl.simulate",
-    "RunResult": "vmsctl.loop",
+    "run": "vmsctl.jobs.api",
+    "sweep": "vmsctl.jobs.api",
+    "load_plant": "vmsctl.jobs.api",
+    "RunOutput": "vmsctl.jobs.api",
+    "results": ("vmsctl.results", "vmsctl.jobs.results_db"),  # the first that exists
+    "Experiment": "vmsctl.sim.experiment",
+    "run_experiment": "vmsctl.sim.experiment",
+    "RunResult": "vmsctl.sim.loop",
     "ExperimentConf": "vmsctl.config",
-    "HierarchicalLaw": "vmsctl.laws",
-    "LawInputs": "vmsctl.laws",
-    "register_law": "vmsctl.laws",
-    "LAWS": "vmsctl.laws",
-    "Task": "vmsctl.tasks",
-    "TaskStack": "vmsctl.tasks",
-    "Plant": "vmsctl.plant",
+    "HierarchicalLaw": "vmsctl.control.laws",
+    "LawInputs": "vmsctl.control.laws",
+    "register_law": "vmsctl.control.laws",
+    "LAWS": "vmsctl.control.laws",
+    "Task": "vmsctl.control.tasks",
+    "TaskStack": "vmsctl.control.tasks",
+    "Plant": "vmsctl.plants.plant",
     "VmsctlError": "vmsctl.errors",
     "ConfigError": "vmsctl.errors",
     "PlantError": "vmsctl.errors",
@@ -54,15 +59,16 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
-    from .api import RunOutput, load_plant, run, sweep  # noqa: F401
+    from vmsctl.control.laws import LAWS, HierarchicalLaw, LawInputs, register_law  # noqa: F401
+    from vmsctl.control.tasks import Task, TaskStack  # noqa: F401
+    from vmsctl.jobs.api import RunOutput, load_plant, run, sweep  # noqa: F401
+    from vmsctl.plants.plant import Plant  # noqa: F401
+    from vmsctl.sim.experiment import Experiment, run_experiment  # noqa: F401
+    from vmsctl.sim.loop import RunResult  # noqa: F401
+
     from .config import ExperimentConf  # noqa: F401
     from .errors import ConfigError, PlantError, TaskStackError, VmsctlError  # noqa: F401
-    from .laws import LAWS, HierarchicalLaw, LawInputs, register_law  # noqa: F401
-    from .loop import RunResult  # noqa: F401
-    from .plant import Plant  # noqa: F401
     from .results import results  # noqa: F401
-    from .simulate import Experiment, run_experiment  # noqa: F401
-    from .tasks import Task, TaskStack  # noqa: F401
 
 
 #: public names that are also submodules (``vmsctl.results`` the function, in

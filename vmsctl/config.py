@@ -2,13 +2,14 @@
 
 The Hydra harness (``conf/``, ``benchmarks/run.py``) registers :class:`ExperimentConf` as the
 schema of ``config.yaml``, so a misspelt key or a wrong type is rejected by Hydra itself;
-:func:`vmsctl.simulate.run_experiment` takes the same object (or a plain dict / DictConfig with
+:func:`vmsctl.sim.experiment.run_experiment` takes the same object (or a plain dict / DictConfig
+with
 these keys). Defaults are the paper's conditions (Section 6) with the CSMA law.
 
 Gain sets (``controller.gain_set``, by default the plant's ``plant.gain_set``): ``paper`` are
 the paper's values (Section 6), the AIAUV's set. ``tuned`` is the plant's tuned set
 (``plant.tuned_gain_set``: ``tuned_aiauv``, ``tuned_uvms``, ``tuned_space``), the best gains of
-a ``benchmarks.tune`` study on that plant under the paper's fairness criterion (energy and
+a ``benchmarks.tune.study`` study on that plant under the paper's fairness criterion (energy and
 saturation budgets relative to (12) with the plant's gains), with provenance in
 ``benchmarks/tuned/<plant>-<law>/best.yaml``. The UVMS and the space plant have their own sets
 (``uvms``, ``space``: ``python -m benchmarks.plant_gains plant=NAME``, the lambda_rate procedure
@@ -51,14 +52,15 @@ class ControllerConf:
     deriv_step: float = 1e-4  # s, central differences along the flow (derivatives=fd)
     allocation: str = "lsq_clip"  # lsq_clip | bounded
     backend: str = "numba"  # numba (compiled hot path) | numpy (reference); same mathematics
-    # how singular directions of each task enter (vmsctl.hierarchy.RANK_RULES): hard (the
+    # how singular directions of each task enter (vmsctl.control.hierarchy.RANK_RULES): hard (the
     # paper's cut-off at sv_tol) | damped (damped least squares, lambda = sv_tol) | smooth
     # (activation rising across [sv_tol (1 - rank_band), sv_tol (1 + rank_band)])
     rank_rule: str = "hard"
     rank_band: float = 0.5
-    # baselines (vmsctl.baselines; docs/baselines.md): super-twisting gains of gsta/sta (scalars or
+    # baselines (vmsctl.control.laws.baselines; docs/baselines.md): super-twisting gains of
+    # gsta/sta (scalars or
     # one entry per task), TPIK's velocity-loop integral gain and damped least squares, and
-    # the integral states' anti-windup (vmsctl.baselines.state)
+    # the integral states' anti-windup (vmsctl.control.laws.baselines.state)
     k1: Any = 0.0  # gsta/sta: -k1 phi1(s)
     k2: Any = 0.0  # gsta/sta: w_dot = -k2 phi2(s)
     k3: Any = 0.0  # gsta only (sta: 0)
@@ -75,7 +77,7 @@ class ModelErrorConf:
     name: str = "paper"
     inertia_scale: float = 1.4  # controller's M = scale * M (the paper: 40 % error)
     coriolis_scale: float = 1.4
-    kind: str = "scale"  # scale (the factors above) | random (vmsctl.uncertainty.perturb_model)
+    kind: str = "scale"  # scale (the factors above) | random (vmsctl.sim.uncertainty.perturb_model)
     spread: float = 0.4  # random: relative spread of every factor, 1 + spread U(-1, 1)
     length_scale: float = 0.02  # m, random: COM / CB offsets are length_scale spread U(-1, 1)
     static_spread: float = 0.02  # random: relative spread of each link's weight and buoyancy
@@ -96,7 +98,7 @@ class DisturbanceConf:
     gamma: float = 3.3  # waves (JONSWAP peak enhancement; 1: Pierson-Moskowitz)
     current_std: float = 0.05  # m/s, current_field
     current_period: float = 60.0  # s, current_field
-    # how the level is given (vmsctl.authority): absolute (`value`, N / N m) | authority
+    # how the level is given (vmsctl.plants.authority): absolute (`value`, N / N m) | authority
     # (f_i = ratio x the authority of DoF i: its motor limit, the thrusters' LP maximum);
     # conf/disturbance/*.yaml take it from scenario.disturbance_scale
     scale: str = "absolute"
@@ -105,7 +107,7 @@ class DisturbanceConf:
 
 @dataclass
 class SensingConf:
-    """What the controller measures (vmsctl.uncertainty.SensedController)."""
+    """What the controller measures (vmsctl.sim.uncertainty.SensedController)."""
 
     name: str = "exact"
     q_std: Any = 0.0  # scalar or list of nv: noise std on q (tangent space; m, rad)
@@ -125,7 +127,7 @@ class ScenarioConf:
     tasks: list[str] = field(default_factory=lambda: ["ee_pose", "base_pose", "joints"])
     allow_underdetermined: bool = False  # allow m < d (Assumption 4 off)
     # the disturbance.scale this scenario sizes f with (absolute: the paper's f = 1; the
-    # UVMS and space scenarios: authority, vmsctl.authority)
+    # UVMS and space scenarios: authority, vmsctl.plants.authority)
     disturbance_scale: str = "absolute"
 
 
@@ -158,7 +160,7 @@ class PlantConf:
     # the gain set of each law that fits this plant (conf/controller/*.yaml, `gain_sets`); the
     # controller configs default `gain_set` to it, `controller.gain_set=...` still overrides
     gain_set: str = "paper"
-    # the gain set `controller.gain_set=tuned` selects on this plant (benchmarks.tune's best
+    # the gain set `controller.gain_set=tuned` selects on this plant (benchmarks.tune.study's best
     # gains on it, conf/controller/*.yaml; provenance in benchmarks/tuned/<plant>-<law>/);
     # null (a user's own plant until a study made some): `tuned` is refused in one line
     tuned_gain_set: str | None = None
@@ -166,7 +168,7 @@ class PlantConf:
 
 @dataclass
 class WarningsConf:
-    """Thresholds of a run's ``warnings`` (:func:`vmsctl.diagnostics.run_warnings`); a warning
+    """Thresholds of a run's ``warnings`` (:func:`vmsctl.sim.diagnostics.run_warnings`); a warning
     never changes the status."""
 
     enabled: bool = True  # false: no diagnostics, an empty warnings list
@@ -183,7 +185,7 @@ class WarningsConf:
 
 @dataclass
 class ResultsConf:
-    """The results dataset (:mod:`vmsctl.results_db`): each job writes one Parquet row into
+    """The results dataset (:mod:`vmsctl.jobs.results_db`): each job writes one Parquet row into
     ``dir`` (relative: to the command's working dir); not part of the config hash."""
 
     enabled: bool = True
@@ -193,7 +195,7 @@ class ResultsConf:
 @dataclass
 class TrackingConf:
     """Where a job is logged besides its output dir (``+tracking=mlflow``:
-    :mod:`benchmarks.tracking`, docs/tracking.md). Not part of the experiment: left out of the
+    :mod:`benchmarks.sweep.tracking`, docs/tracking.md). Not part of the experiment: left out of the
     config hash (:data:`vmsctl.provenance.HASH_EXCLUDED_KEYS`)."""
 
     backend: str | None = None  # null: no tracking; mlflow (set by +tracking=mlflow)

@@ -8,8 +8,8 @@ are the same experiment.
 
 The hash covers the experiment only: the top-level keys in :data:`HASH_EXCLUDED_KEYS`
 (``hydra``: Hydra's runtime settings, ``quiet``: console output, ``resume``: the harness's
-resume switch, ``results``: where the job's row goes, :mod:`vmsctl.results_db`,
-``tracking``: where a job is logged, :mod:`benchmarks.tracking`) are left out, so
+resume switch, ``results``: where the job's row goes, :mod:`vmsctl.jobs.results_db`,
+``tracking``: where a job is logged, :mod:`benchmarks.sweep.tracking`) are left out, so
 ``quiet=true`` or another output dir gives the same hash; the recorded ``config`` keeps them.
 ``benchmarks.run`` uses the hash to resume a sweep.
 
@@ -110,7 +110,7 @@ def code_hash(root: str | Path = PROJECT_ROOT, patterns: tuple[str, ...] = CODE_
 
 
 def _mjcf_path(cfg_container: dict) -> Path | None:
-    """The plant's MJCF file (``plant.mjcf``, resolved as :func:`vmsctl.simulate.resolve_mjcf`
+    """The plant's MJCF file (``plant.mjcf``, resolved as :func:`vmsctl.sim.experiment.resolve_mjcf`
     does), or None where the config names none."""
     path = (cfg_container.get("plant") or {}).get("mjcf") if isinstance(cfg_container, dict) \
         else None

@@ -19,4 +19,4 @@ hydra:
       controller: standard,hydrodynamic,smc,csma,sta,gsta,osc,osc_successive,tpik
   callbacks:
     compare:
-      _target_: benchmarks.compare.CompareCallback
+      _target_: benchmarks.sweep.compare.CompareCallback

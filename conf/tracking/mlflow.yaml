@@ -13,4 +13,4 @@ tracking:
 hydra:
   callbacks:
     tracking:
-      _target_: benchmarks.tracking.MlflowCallback
+      _target_: benchmarks.sweep.tracking.MlflowCallback

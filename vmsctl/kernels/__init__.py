@@ -10,10 +10,12 @@ One stage of the pipeline per module (as MuJoCo's engine_*.c), read top to botto
 - :mod:`.decompose`: the decomposition (7)-(10), compiled as is (:func:`decompose_kernel`)
   and fused with its rates (:func:`decompose_with_rates`); :mod:`.rates`: one block's rates;
   :mod:`.weighted`: one block under a continuous rank rule, with its rates;
-- :mod:`.laws`: the laws' task force and torque (12)-(16), :data:`COMPILED_LAWS`;
+- :mod:`.laws`: the laws' task force and torque (12)-(16), the switching codes ``SLIDE_*`` (the law
+class -> code
+  table is :data:`vmsctl.control.controller.COMPILED_LAWS`: the kernels import no law class);
 - :mod:`.allocation`: B(q), lsq_clip and its lstsq fallback;
 - :mod:`.fused`: :func:`fused_evaluate`, the stages above in one call;
-- :mod:`.callback`: one RK4 stage of the compiled control callback (vmsctl._callback).
+- :mod:`.callback`: one RK4 stage of the compiled control callback (vmsctl.sim.compiled_callback).
 
 How to add a law, a buffer, a stage: see README.md in this folder. Compilation is cached on
 disk (``cache=True``, in ``__pycache__``); numba invalidates a cached function only when its
@@ -85,13 +87,11 @@ from .fused import (  # noqa: E402
 from .jacobians import _model_terms, jac_point, jacdot_point, joint_passive  # noqa: E402
 from .jit import HAVE_NUMBA  # noqa: E402
 from .laws import (  # noqa: E402
-    COMPILED_LAWS,
     SLIDE_GSTA,
     SLIDE_NONE,
     SLIDE_SAT,
     SLIDE_SGN,
     sta_advance,
-    sta_records,
 )
 from .layout import (  # noqa: E402
     CB,
@@ -135,11 +135,11 @@ __all__ = [
     "HAVE_NUMBA", "decompose_kernel", "decompose_with_rates", "fused_evaluate", "fused_layout",
     "layout", "context", "OUT", "WORK", "CONTEXT", "O", "W", "CB", "Params", "Tables", "State",
     "Buffers",
-    "OK", "ERR_M_NOT_PD", "ALLOC_FALLBACK", "IP", "IP_PY_LAW", "COMPILED_LAWS",
+    "OK", "ERR_M_NOT_PD", "ALLOC_FALLBACK", "IP", "IP_PY_LAW",
     "SLIDE_NONE", "SLIDE_SGN", "SLIDE_SAT", "REF_CONST", "REF_SIN", "TASK_JOINT", "TASK_POS",
     "TASK_ORI", "TASK_POSE", "actuator_map", "lsq_clip", "lstsq_clip",
     "CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE", "CB_EE_ROW",
     "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS", "CB_ERR_M_NOT_PD",
     "CB_ERR_WRONG_DATA", "_model_terms", "joint_passive",
-    "SLIDE_GSTA", "sta_advance", "sta_records", "CB_W_PENDING", "CB_W_CLAMPED",
+    "SLIDE_GSTA", "sta_advance", "CB_W_PENDING", "CB_W_CLAMPED",
 ]

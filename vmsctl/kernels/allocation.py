@@ -1,4 +1,4 @@
-"""Thrust allocation (:class:`vmsctl.allocation.Allocator`, ``lsq_clip``): B(q) from MuJoCo's
+"""Thrust allocation (:class:`vmsctl.plants.allocation.Allocator`, ``lsq_clip``): B(q) from MuJoCo's
 sparse actuator moments, u = clip(B^T (B B^T)^{-1} tau) by Cholesky while B B^T is safely
 invertible, else the allocator's fallback (minimum-norm least squares, rcond 1e-10)."""
 

@@ -1,21 +1,24 @@
-"""The compiled control callback's stage (vmsctl._callback): one RK4 stage of the closed loop
+"""The compiled control callback's stage (vmsctl.sim.compiled_callback): one RK4 stage of the
+closed loop
 — disturbance, M from MuJoCo's sparse inertia, the fused evaluation, the allocation fallback,
 ctrl, stage-1 bookkeeping — with no Python in between; for a law with an integral state
 (super-twisting, ``SLIDE_GSTA``) also the state's step-boundary update (below).
 
-MuJoCo calls a C function pointer (a small numba cfunc built by vmsctl._callback) that
+MuJoCo calls a C function pointer (a small numba cfunc built by vmsctl.sim.compiled_callback) that
 forwards to :func:`cb_stage`, compiled as a cached cfunc, with the address of a *context*: an
 int64 array ``[mjData*, offsetof(mjData, time), then (address, n0, n1) per array of
 layout.CONTEXT]``; :data:`~.layout.CB` names each array's index.
 
-**Law state** (vmsctl.baselines.state's rule): the held w (``sta_w``) is advanced at the
+**Law state** (vmsctl.control.laws.baselines.state's rule): the held w (``sta_w``) is advanced at
+the
 first stage of step k+1, before that stage's evaluation, from step k's stage-1 output
 (``last_out``: in sampled mode the last sample's) by :func:`~.laws.sta_advance`;
 ``CB_W_PENDING`` says that a step's update is due, and :func:`advance_pending` (called by
-vmsctl._callback when the callback is uninstalled) applies the last step's, so that w after a
+vmsctl.sim.compiled_callback when the callback is uninstalled) applies the last step's, so that w
+after a
 run is the Python loop's z_N. ``CB_W_CLAMPED`` counts the steps the anti-windup clamp held.
 
-**Chunked stepping** (``CB_CHUNKED``; vmsctl.simulate steps ``mj_step(m, d, nstep)``): the
+**Chunked stepping** (``CB_CHUNKED``; vmsctl.sim.experiment steps ``mj_step(m, d, nstep)``): the
 stage finds the step boundaries itself (every ``CB_NPER`` calls: 4 under RK4), counts the
 steps (``CB_K``), sets the sample-due rule (``k % CB_HOLD == 0``) and, at stage 1 of step k,
 writes the loop's per-step records of step k (``run_*``: u, the summary, a rank switch). Before
@@ -137,7 +140,8 @@ if HAVE_NUMBA:
         return fused_evaluate(_params(c), _tables(c), _state(c), t, buf)
 
     def cb_stage(ctx_addr, ctx_len, d_addr):
-        """One callback call (one RK4 stage); see the module docstring and vmsctl._callback,
+        """One callback call (one RK4 stage); see the module docstring and
+        vmsctl.sim.compiled_callback,
         which compiles this as a cached C function (``void(int64, int64, int64)``)."""
         c = numba.carray(_i2p(ctx_addr), ctx_len, np.int64)
         st = _ci1(c, CB.state)
@@ -240,7 +244,7 @@ if HAVE_NUMBA:
 
     @jit
     def _cb_record(c, k):
-        """Step k's records for the loop (as vmsctl.simulate's per-step loop writes them): the
+        """Step k's records for the loop (as vmsctl.sim.experiment's per-step loop writes them): the
         stage-1 (or held) u, the summary, and whether the ranks differ from step k-1's."""
         u, uk = _cf1(c, CB.u_hold), _cf2(c, CB.run_u)[k]
         for a in range(u.shape[0]):

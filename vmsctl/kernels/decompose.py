@@ -1,7 +1,7 @@
 """The hierarchy's decomposition (7)-(10): :func:`decompose_kernel` is
-:func:`vmsctl.hierarchy.decompose` compiled (numpy calls, LAPACK SVD), and
+:func:`vmsctl.control.hierarchy.decompose` compiled (numpy calls, LAPACK SVD), and
 :func:`decompose_with_rates` the fused path's version with its exact rates along the flow, as
-:func:`vmsctl.hierarchy.decomposition_rate` (Gram-matrix Jacobi SVD, warm-started; the
+:func:`vmsctl.control.hierarchy.decomposition_rate` (Gram-matrix Jacobi SVD, warm-started; the
 block rates in :mod:`.rates`). Held equal to the numpy reference by tests/test_fast_path.py."""
 
 from __future__ import annotations
@@ -91,8 +91,8 @@ else:  # pragma: no cover
 
 @jit
 def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk, ws, wl):
-    """The recursion (7)-(8) as in :func:`vmsctl.hierarchy.decompose` and, along the flow,
-    its exact derivative as in :func:`vmsctl.hierarchy.decomposition_rate` (Jd = dJ/dt,
+    """The recursion (7)-(8) as in :func:`vmsctl.control.hierarchy.decompose` and, along the flow,
+    its exact derivative as in :func:`vmsctl.control.hierarchy.decomposition_rate` (Jd = dJ/dt,
     Md = dM/dt). Writes Jbar^+ (Jp, d x m) and its derivative Jpd, Jtr (the truncated Jbar in
     y-coordinates, Jbar = Jtr L^T), proj = Jbar Jbar^+ and its derivative projd, Lambda
     (block diagonal). False if M is not positive definite.
@@ -104,7 +104,7 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
     basis where uval (r) is 1 (:func:`~.linalg.gram_svd`). Once d directions are retained,
     P = 0 and the remaining tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped.
 
-    ``rule`` (:data:`vmsctl.spectral.RULE_CODES`), ``band``: the rank rule. Under a
+    ``rule`` (:data:`vmsctl.control.spectral.RULE_CODES`), ``band``: the rank rule. Under a
     continuous rule (damped/smooth; blocks of at most d rows) each block is
     :func:`~.weighted.weighted_block` (every direction weighted by its activation, rates
     with dh/ds * s_dot), nothing is skipped and every column of Jbar^+ is computed.

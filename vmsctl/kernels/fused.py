@@ -10,10 +10,10 @@ MuJoCo's own position/velocity stages, in one compiled call, stage by stage:
     B(q) and lsq_clip allocation                                         allocation
 
 The same mathematics as the numpy reference path of
-:class:`vmsctl.controller.HierarchicalController` (held equal to 1e-10 by
+:class:`vmsctl.control.controller.HierarchicalController` (held equal to 1e-10 by
 tests/test_fast_path.py); only the order of floating-point operations differs (the SVD of a
 task block is a Jacobi eigen-decomposition of its Gram matrix; the rates are the analytic ones
-of :func:`vmsctl.hierarchy.decomposition_rate`; Gamma and Delta are never formed).
+of :func:`vmsctl.control.hierarchy.decomposition_rate`; Gamma and Delta are never formed).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Jacobians and model terms: MuJoCo's ``mj_jac`` / ``mj_jacDot`` (engine_core_util.c) on
 ``cdof``, ``cdof_dot``, ``cvel``, ``subtree_com`` over a body's dof chain (held equal to MuJoCo
 to 1e-12), and from them the body sums C (Coriolis), g (gravity minus buoyancy) and D_lin of
-:mod:`vmsctl.dynamics` (Section 2, (3)-(4)), then the joint spring-dampers of ``mj_passive``
+:mod:`vmsctl.plants.dynamics` (Section 2, (3)-(4)), then the joint spring-dampers of ``mj_passive``
 (:func:`joint_passive`: ``dof_damping`` into D, the joint springs into g)."""
 
 from __future__ import annotations
@@ -195,7 +195,7 @@ def joint_passive(dmp, spi, spf, qpos, g, D):
     """The joint spring-dampers of ``mj_passive`` on the left side of (3b): D += diag(dmp)
     (``dof_damping``; ``dmp`` empty when all zero) and g += k (q - q_spring) per spring row
     (``spi`` [type, qposadr, dofadr], ``spf`` [k, q_spring (7)]; ball and free rotations by
-    :func:`sub_quat`), as :class:`vmsctl.dynamics.JointSprings` does. Nothing to do (not a
+    :func:`sub_quat`), as :class:`vmsctl.plants.dynamics.JointSprings` does. Nothing to do (not a
     bit changed) for a plant without them."""
     for a in range(dmp.shape[0]):
         D[a, a] += dmp[a]
@@ -224,7 +224,7 @@ def joint_passive(dmp, spi, spf, qpos, g, D):
 def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
                     grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
                     geom_xpos, C, g, D, P, Q, S, Iw, WI, cdd):
-    """C (body sum, see vmsctl.dynamics), g (gravity minus buoyancy) and D_lin.
+    """C (body sum, see vmsctl.plants.dynamics), g (gravity minus buoyancy) and D_lin.
 
     As the numpy reference does, C = P^T Q with the per-body rows P_b = [m Jp; Jr],
     Q_b = [dJp; I_w dJr + [w]x I_w Jr] stacked, and D = S^T S with S_g = [sqrt(b_lin) Jp;

@@ -1,4 +1,5 @@
-"""The laws' task force and torque, (12)-(16) in one form (as :class:`vmsctl.laws.HierarchicalLaw`):
+"""The laws' task force and torque, (12)-(16) in one form (as
+:class:`vmsctl.control.laws.HierarchicalLaw`):
 
     F = Lambda vr_dot + (Gamma_d + a Delta_d) v_r + (Gamma_s + a Delta_nd) v_x - K_d s - K_s phi(s)
     tau = g + Jbar^T F
@@ -8,13 +9,16 @@ never formed: with H = Jbar^+T (K Jbar^+ + M Jbar^+_dot), K = C (+ D), the veloc
 H_d (v_r - v_x) + H v_x (matrix-vector products only); Jbar = Jtr L^T is applied as
 Jtr (L^T zeta) and L (Jtr^T F).
 
-A compiled law is a row of :data:`COMPILED_LAWS` (the law class -> whether it compensates
+A compiled law is a row of :data:`vmsctl.control.controller.COMPILED_LAWS` (the law class ->
+whether it compensates
 damping, which switching function phi it uses); a new switching function is one more code and
 one more branch of :func:`switching` (see the package README).
 
-The super-twisting baselines (``SLIDE_GSTA``, :mod:`vmsctl.baselines.sta`) replace -K_s phi(s)
+The super-twisting baselines (``SLIDE_GSTA``, :mod:`vmsctl.control.laws.baselines.sta`) replace
+-K_s phi(s)
 by S F_sta, F_sta = -k1 phi1(s) + w element-wise, with the integral state w read from the
-``Params`` record (``sta_w``: the law's :class:`~vmsctl.baselines.state.IntegralState` array
+``Params`` record (``sta_w``: the law's :class:`~vmsctl.control.laws.baselines.state.IntegralState`
+array
 itself, held over the RK4 stages); :func:`sta_advance` is the state's step-boundary update
 (the compiled callback's, bit for bit :meth:`IntegralState.advance`).
 """
@@ -23,32 +27,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..baselines.sta import GSTALaw, STALaw
-from ..laws import CSMALaw, HydrodynamicLaw, SlidingModeLaw, StandardLaw
 from .jit import jit
 from .layout import O, W, view1, view2
 from .linalg import gain_matvec, matvec
 
-__all__ = ["SLIDE_NONE", "SLIDE_SGN", "SLIDE_SAT", "SLIDE_GSTA", "COMPILED_LAWS", "switching",
+__all__ = ["SLIDE_NONE", "SLIDE_SGN", "SLIDE_SAT", "SLIDE_GSTA", "switching",
            "velocities", "task_force", "torque", "law_inputs", "sta_force", "sta_advance",
-           "sta_records", "STA_ANTI_WINDUP", "STA_W_MAX", "STA_DT", "STA_INERTIA"]
+           "STA_ANTI_WINDUP", "STA_W_MAX", "STA_DT", "STA_INERTIA"]
 
 # switching functions phi of the sliding term (SLIDE_GSTA: the super-twisting term instead)
 SLIDE_NONE, SLIDE_SGN, SLIDE_SAT, SLIDE_GSTA = 0, 1, 2, 3
 # the slots of Params.sta_p: anti-windup on, |w_i| bound, the step dt, S = Lambda (else I)
 STA_ANTI_WINDUP, STA_W_MAX, STA_DT, STA_INERTIA = range(4)
-
-#: law class -> (hydrodynamic: 0/1, switching function code); laws not listed run in Python
-#: on the compiled hierarchy (controller._FastPath, ``law_in_python``)
-COMPILED_LAWS = {
-    StandardLaw: (0, SLIDE_NONE),
-    HydrodynamicLaw: (1, SLIDE_NONE),
-    SlidingModeLaw: (1, SLIDE_SGN),
-    CSMALaw: (1, SLIDE_SAT),
-    GSTALaw: (1, SLIDE_GSTA),  # (14) with the generalized super-twisting term
-    STALaw: (1, SLIDE_GSTA),  # its k3 = 0 case (the gains' k3 row is zero)
-}
-
 
 @jit
 def switching(code, x, eps):
@@ -219,7 +209,7 @@ def sta_force(par, s_, Lam, fs, F):
 
 @jit
 def sta_advance(w, s_, saturated, k, p):
-    """The step-boundary update of the held state (vmsctl.baselines.state, bit for bit
+    """The step-boundary update of the held state (vmsctl.control.laws.baselines.state, bit for bit
     IntegralState.advance): w <- clip(w + dt w_dot', +-w_max) with w_dot = -k2 phi2(s) of the
     step's stage-1 s; while an actuator saturated at that stage (and anti-windup is on), the
     components with w_i w_dot_i >= 0 are held. Returns 1 if the clamp held one, else 0."""
@@ -245,27 +235,6 @@ def sta_advance(w, s_, saturated, k, p):
                 z = wmax
         w[a] = z
     return clamped
-
-
-def sta_records(law, m: int, dt: float, par=None):
-    """(sta_w, sta_k, sta_p) of the :class:`~.layout.Params` record: for a super-twisting law
-    its state's own array (shared, never copied: what the kernel reads is the state the
-    simulation loop or the compiled callback advances), its cached gains (3 x m) and the
-    switches, refreshed in place; zeros for any other law. With ``par`` given: ``par`` with
-    these fields, replaced only when an array changed (the callers rebuild contexts then)."""
-    p = np.zeros(4) if par is None else par.sta_p
-    if not isinstance(law, GSTALaw):
-        return (np.zeros(m), np.zeros((3, m)), p) if par is None else par
-    w, k = law.state.value(m), law.kernel_gains(m)
-    p[STA_ANTI_WINDUP] = 1.0 if law.state.anti_windup else 0.0
-    p[STA_W_MAX] = law.state.z_max
-    p[STA_DT] = dt
-    p[STA_INERTIA] = 1.0 if law.scale == "inertia" else 0.0
-    if par is None:
-        return w, k, p
-    if par.sta_w is not w or par.sta_k is not k:
-        par = par._replace(sta_w=w, sta_k=k)
-    return par
 
 
 @jit
@@ -306,7 +275,7 @@ def _split_blocks(X, Xd, dims, offs):
 
 @jit
 def law_inputs(par, out, ol, ws, wl):
-    """What :class:`vmsctl.laws.LawInputs` holds beyond the output buffer, into ws: Jbar =
+    """What :class:`vmsctl.control.laws.LawInputs` holds beyond the output buffer, into ws: Jbar =
     Jtr L^T; Gamma = Jbar^+T (C Jbar^+ + M Jbar^+_dot) and Delta = Jbar^+T D Jbar^+ of (11),
     split into block-diagonal and off-diagonal parts; K_x = P K'_x P (Section 3.3); as
     controller.assemble_law_inputs does (for a law that runs in Python)."""

@@ -123,7 +123,7 @@ CONTEXT = (
     ("ctrl", _F, 1), ("qfrc_applied", _F, 1), ("xmat", _F, 2), ("state", _I, 1),
     ("last_out", _F, 1), ("last_ranks", _I, 1), ("u_hold", _F, 1), ("err_buf", _F, 1),
     ("dist", _F, 2), ("dsc", _F, 1), ("summary", _F, 1),
-    # the chunked loop (vmsctl._callback.CompiledCallback.bind_run): the run's per-step
+    # the chunked loop (vmsctl.sim.compiled_callback.CompiledCallback.bind_run): the run's per-step
     # records written at stage 1 (u, |x~_ee,pos|, |x~_ee,ori|, max |x~|, rank switched), the
     # previous step's ranks, MuJoCo's warning counters (mjWarningStat: lastinfo, number) and
     # [sim.max_error]

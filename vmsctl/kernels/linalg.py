@@ -14,7 +14,7 @@ __all__ = ["retained", "retained_scalar", "chol", "inv_lower_T", "gram_svd", "ma
 @jit
 def retained(S, ns, tol, use_ranks, rank_in):
     """How many of the ns singular values S[:ns] a task keeps: the frozen rank if given,
-    else those >= tol (the cut-off rule of vmsctl.hierarchy)."""
+    else those >= tol (the cut-off rule of vmsctl.control.hierarchy)."""
     if use_ranks:
         return rank_in
     k = 0
@@ -250,7 +250,7 @@ def gain_matvec_d(K, diag, x, y):
 
 @jit
 def gain_matvec(K, x, y):
-    """y = K x for a gain matrix K (m x m; :func:`vmsctl.hierarchy.block_gain` makes them
+    """y = K x for a gain matrix K (m x m; :func:`vmsctl.control.hierarchy.block_gain` makes them
     diagonal), bit for bit :func:`matvec`: where K is diagonal and x finite, every
     off-diagonal term of a row's sum is a signed zero, so the sum 0.0 + ... is exactly
     0.0 + K_aa x_a (m products instead of m^2); otherwise (a full K, or a NaN/inf in x that

@@ -1,6 +1,6 @@
 """The rates of one task block along the flow: the derivative of its truncated SVD quantities
 (X = U_k S_k V_k^T, X^+, Pi_U, Lambda_i and the next projector), exactly as
-:func:`vmsctl.hierarchy.decomposition_rate` (frozen ranks)."""
+:func:`vmsctl.control.hierarchy.decomposition_rate` (frozen ranks)."""
 
 from __future__ import annotations
 
@@ -16,10 +16,10 @@ __all__ = ["block_rate"]
 def block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
                Xd, Qd, Y, B, H, ws, wl):
     """The rates of one task block (n > 1, rank k > 0) at rows/columns o..o+n, as in
-    :func:`vmsctl.hierarchy.decomposition_rate`: X = U_k S_k V_k^T (Jtr rows), X^+ (Ainv
+    :func:`vmsctl.control.hierarchy.decomposition_rate`: X = U_k S_k V_k^T (Jtr rows), X^+ (Ainv
     columns), Pi_U = X X^+ (proj block), Lambda_i = X^+T X^+ (Lam block).
 
-    X_dot (:func:`vmsctl.spectral.truncated_rate`), Z = X_dot X^+ (n x n), Q = X_dot^T
+    X_dot (:func:`vmsctl.control.spectral.truncated_rate`), Z = X_dot X^+ (n x n), Q = X_dot^T
     Lambda_i (d x n); then X^+_dot = X^+ (Z^T (I - Pi_U) - Z - X Q) + Q,
     Pi_U_dot = (I - Pi_U) Z + its transpose, and Ptd -= E + E^T with E = X^+ (X_dot - Z X)
     (= X^+ X_dot (I - Pi_V))."""

@@ -1,7 +1,8 @@
 """The task stack and the reference velocity: x~, J, dJ/dt, x_d_dot, x_d_ddot of the built-in
 tasks (joint, site position, orientation, pose; constant and sinusoidal references, as
-:mod:`vmsctl.tasks` and :mod:`vmsctl.references`), and v_r with its rate along the flow
-(Section 3.3, as :meth:`vmsctl.controller.HierarchicalController._rates`)."""
+:mod:`vmsctl.control.tasks` and :mod:`vmsctl.control.references`), and v_r with its rate along the
+flow
+(Section 3.3, as :meth:`vmsctl.control.controller.HierarchicalController._rates`)."""
 
 from __future__ import annotations
 
@@ -216,7 +217,7 @@ def _ref_velocity(dims, offs, proj, projd, Jp, Jpd, J, Jd, err, xd, xdd, qvel, K
                   vrdot, y, yd, pe, ped, kpe, kped, ed, z, zd):
     """v_r = P (y - K_p P x~), y = T^{-1} x_d_dot by block forward substitution
     (T_ij = J_i Jbar_j^+ below the diagonal blocks), and its rate along the flow as in
-    :meth:`vmsctl.controller.HierarchicalController._rates`:
+    :meth:`vmsctl.control.controller.HierarchicalController._rates`:
     v_r_dot = P_dot (y - K_p P x~) + P (y_dot - K_p (P_dot x~ + P x~_dot)), with
     y_dot_i = x_d_ddot_i - J_dot_i z_i - J_i z_dot_i (z_i = sum_j<i Jbar_j^+ y_j) and
     x~_dot = J zeta - x_d_dot. Workspaces y .. ed (m), z, zd (d)."""

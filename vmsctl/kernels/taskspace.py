@@ -1,15 +1,18 @@
 """The task-space baselines compiled: prioritized OSC (augmented and successive projector)
-and TPIK with its velocity PI (:mod:`vmsctl.baselines.osc`, :mod:`vmsctl.baselines.tpik`,
+and TPIK with its velocity PI (:mod:`vmsctl.control.laws.baselines.osc`,
+:mod:`vmsctl.control.laws.baselines.tpik`,
 docs/baselines.md), one branch of the fused evaluation after the model terms and the task
 stack (no hierarchy and no rates: these laws do not use them).
 
 The law and its parameters are inputs in the workspace, written by
-:class:`vmsctl.baselines.controller.TaskSpaceController` (slots of :data:`~.layout.WORK`):
+:class:`vmsctl.control.laws.baselines.controller.TaskSpaceController` (slots of
+:data:`~.layout.WORK`):
 ``tsp = [code, k_v, k_i, lambda_max, dls_eps, 0, 0, 0]`` (code :data:`TS_OSC`,
 :data:`TS_OSC_SUCCESSIVE`, :data:`TS_TPIK`; 0: not a task-space law), ``tkp`` / ``tkd`` the
 per-element gains (OSC: K_P, K_D; TPIK: the kinematic gains in tkp) and ``tz`` TPIK's held
 integral state z (advanced by the simulation loop at step boundaries,
-:mod:`vmsctl.baselines.state`). Outputs: tau, s, v, v_r, the ranks, and ``ts_acc`` (OSC: a;
+:mod:`vmsctl.control.laws.baselines.state`). Outputs: tau, s, v, v_r, the ranks, and ``ts_acc``
+(OSC: a;
 TPIK: zeta_r_dot), ``zeta_r``, ``zeta_err`` (TPIK) in the output buffer.
 
 Same mathematics as the numpy reference (``backend=numpy``; held equal to 1e-10 by

@@ -1,8 +1,8 @@
 """One task block under a continuous rank rule (``controller.rank_rule=damped|smooth``):
 its weighted quantities and their rates along the flow, as
-:func:`vmsctl.spectral.weighted_block_rate` (the reference's formulas, in loops).
+:func:`vmsctl.control.spectral.weighted_block_rate` (the reference's formulas, in loops).
 
-Rule codes (:data:`vmsctl.spectral.RULE_CODES`): 0 hard (not handled here: the frozen-rank
+Rule codes (:data:`vmsctl.control.spectral.RULE_CODES`): 0 hard (not handled here: the frozen-rank
 block of :mod:`.decompose`/:mod:`.rates`), 1 damped, 2 smooth."""
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ from .layout import W, view1, view2
 __all__ = ["RULE_DAMPED", "RULE_SMOOTH", "activation", "weighted_block"]
 
 RULE_HARD, RULE_DAMPED, RULE_SMOOTH = 0, 1, 2
-_DEGENERATE = 1e-8  # as vmsctl.spectral._DEGENERATE
+_DEGENERATE = 1e-8  # as vmsctl.control.spectral._DEGENERATE
 
 
 @jit
 def activation(s, tol, rule, band):
-    """(h, dh/ds) of singular value s (vmsctl.spectral.activation / activation_slope)."""
+    """(h, dh/ds) of singular value s (vmsctl.control.spectral.activation / activation_slope)."""
     if rule == RULE_DAMPED:
         t2 = tol * tol
         den = s * s + t2

@@ -1,0 +1,553 @@
+"""Aggregate a sweep into the paper's Table 2 and Figs. 1-2: ``python -m benchmarks.aggregate DIR``.
+
+Reads every job dir under DIR (a dir holding ``.hydra/config.yaml``; its ``.hydra/overrides.yaml``
+and ``metrics.json``, and ``timeseries.csv.gz`` for the figures) and writes into DIR:
+
+- ``table2.csv``, ``table2.md``, ``table2.tex``: one row per job, grouped by the swept keys,
+  with the paper's Table 2 row (``source=paper``, Section 6) after ours for each law; rows in the
+  order standard, hydrodynamic, smc, csma (then any other law). Columns: ``source, controller,
+  equation, model_error, disturbance``, every other override that changes the experiment
+  (:func:`experiment_keys`: swept or the same in every job, e.g. ``scenario=short`` or
+  ``scenario.tasks``, lists shown as ``a, b, c``), ``status``, the six Table 2
+  metrics, ``energy_thrusters, energy_joints``, ``pos_rate`` (the steady-state decay rate of the
+  ee position error, 1/s, :func:`vmsctl.sim.experiment.compute_metrics`; the gate's statistic of
+  SMC), ``warnings`` (the kinds of the run's warnings,
+  :func:`vmsctl.sim.diagnostics.warning_tags`; the lines themselves are listed under table2.md and
+  printed after the table) (the CSV adds ``job`` and ``message``). A
+  diverged/failed job keeps its row, with its status and NaN metrics it could not compute; a job
+  dir without ``metrics.json`` (killed) has status ``missing``.
+- ``fig1.png``/``.pdf`` (the paper's Fig. 1): two-norms of the end-effector and base position
+  and orientation errors and one-norms of the active and inactive joint errors vs time;
+- ``fig2.png``/``.pdf`` (Fig. 2): one-norms of the thruster forces and joint torques vs time;
+- ``energy.png``: the energy proxy sum_k u[k]^2 dt per law, thrusters and joints.
+
+One line per job; the line's label is the law (plus the other swept values where a law has
+several jobs); overrides every job shares are the figures' subtitle. The table is printed to
+the console. A Hydra callback (:class:`AggregateCallback`, set in ``conf/config.yaml``) runs
+this at the end of a multirun: for Table 2 in a worker process forked at the sweep's start,
+which has read the jobs' files, made the figures' empty axes and planned their layouts while
+the jobs ran (:mod:`benchmarks.sweep.worker`, :func:`benchmarks.sweep.figures.draw_ahead`); the
+files are the same. The figures are drawn by :mod:`benchmarks.sweep.figures` (its public names are
+also read from this module).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+from vmsctl.sim.diagnostics import warning_tags
+
+if TYPE_CHECKING:  # pandas is imported where tables are built: every job imports this
+    import pandas as pd  # module (the Hydra callback), and most never aggregate
+
+__all__ = ["aggregate", "write_aggregate", "load_jobs", "load_job", "FileCache", "build_table",
+           "AggregateCallback", "PAPER_TABLE2", "experiment_keys", "display_value",
+           "expected_jobs", "warning_notes", "TABLE_COLUMNS", "METRIC_COLUMNS", "LAW_ORDER",
+           "main"]  # the figures: benchmarks.sweep.figures (its public names are read here too)
+
+LAW_ORDER = ("standard", "hydrodynamic", "smc", "csma")
+EQUATIONS = {"standard": "(12)", "hydrodynamic": "(13)", "smc": "(14)", "csma": "(16)"}
+METRIC_COLUMNS = ("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max", "ori_std",
+                  "energy_thrusters", "energy_joints", "pos_rate")
+#: fixed columns; swept keys other than controller/model_error/disturbance go after ``disturbance``
+TABLE_COLUMNS = ("source", "controller", "equation", "model_error", "disturbance", "status",
+                 *METRIC_COLUMNS)
+
+#: Dyrhaug et al. (2023), Table 2 (Section 6): steady-state end-effector pose error two-norms under
+#: a 40 % error in M and C and f = 1. The paper gives no energy numbers (NaN here).
+PAPER_TABLE2 = {
+    "standard": (1.56, 1.65, 0.60, 1.03e-2, 1.09e-2, 4.16e-4),
+    "hydrodynamic": (1.50, 1.61, 0.78, 1.03e-2, 1.08e-2, 3.81e-4),
+    "smc": (0.07, 0.16, 0.15, 0.13e-2, 0.16e-2, 1.25e-4),
+    "csma": (0.24, 0.30, 0.23, 0.16e-2, 0.18e-2, 0.86e-4),
+}
+
+#: swept keys the fixed columns already show
+_COVERED = ("controller", "controller.name", "model_error", "model_error.name", "disturbance",
+            "disturbance.name")
+_COLOURS = {"standard": "C0", "hydrodynamic": "C1", "smc": "C2", "csma": "C3"}
+_STYLES = ("-", "--", ":", "-.")
+
+
+# ---------------------------------------------------------------------------- reading jobs
+@dataclass
+class Job:
+    dir: Path
+    config: dict  # resolved job config
+    overrides: dict[str, str]  # key -> value, hydra.* excluded
+    metrics: dict
+    num: int
+
+    @property
+    def controller(self) -> str:
+        return str(self.metrics.get("controller") or _get(self.config, "controller.name") or "?")
+
+
+def _get(d: dict, dotted: str, default: Any = None) -> Any:
+    for part in dotted.split("."):
+        if not isinstance(d, dict) or part not in d:
+            return default
+        d = d[part]
+    return d
+
+
+def _parse_overrides(lines: list[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for line in lines:
+        line = str(line)
+        if line.startswith("~") or "=" not in line:
+            continue
+        key, value = line.split("=", 1)
+        key = key.lstrip("+")
+        if key.startswith("hydra.") or key.startswith("hydra/"):
+            continue
+        out[key] = value
+    return out
+
+
+class FileCache:
+    """Parsed files kept between reads, each keyed by its path and (inode, size, mtime): a file
+    written again (atomically, so a new inode) is parsed again. The sweep's figure worker
+    (:mod:`benchmarks.sweep.worker`) reads each job's files as the job ends, so that the
+    aggregation at the sweep's end parses only what changed; the results are the same as
+    reading every file at the end."""
+
+    def __init__(self) -> None:
+        self._files: dict[str, tuple[tuple[int, int, int], Any]] = {}
+
+    def get(self, path: Path, parse, fresh: bool = True) -> Any:
+        """``parse(path)``, or its kept result if ``path`` is unchanged (a deep copy unless
+        ``fresh=False``: for results nobody modifies, e.g. the time-series frames)."""
+        st = os.stat(path)
+        key = (st.st_ino, st.st_size, st.st_mtime_ns)
+        kept = self._files.get(str(path))
+        if kept is None or kept[0] != key:
+            kept = (key, parse(path))
+            self._files[str(path)] = kept
+        return copy.deepcopy(kept[1]) if fresh else kept[1]
+
+
+def _read(cache: FileCache | None, path: Path, parse, fresh: bool = True) -> Any:
+    return parse(path) if cache is None else cache.get(path, parse, fresh)
+
+
+def _json_file(path: Path) -> Any:
+    return json.loads(Path(path).read_text())
+
+
+def _yaml_container(path: Path) -> Any:
+    return OmegaConf.to_container(OmegaConf.load(path))
+
+
+def _config_file(path: Path) -> dict:
+    raw = OmegaConf.load(path)
+    try:
+        return OmegaConf.to_container(raw, resolve=True)
+    except Exception:  # an interpolation only Hydra could resolve
+        return OmegaConf.to_container(raw, resolve=False)
+
+
+def _job_num_file(path: Path) -> int | None:
+    num = OmegaConf.select(OmegaConf.load(path), "hydra.job.num", default=None)
+    return None if num is None else int(num)
+
+
+def _load_config(job_dir: Path, metrics: dict, cache: FileCache | None = None) -> dict:
+    cfg = _get(metrics, "provenance.config")
+    if isinstance(cfg, dict):
+        return cfg
+    return _read(cache, job_dir / ".hydra" / "config.yaml", _config_file)
+
+
+def _job_num(job_dir: Path, fallback: int, cache: FileCache | None = None) -> int:
+    try:
+        num = _read(cache, job_dir / ".hydra" / "hydra.yaml", _job_num_file)
+        return fallback if num is None else num
+    except Exception:
+        return int(job_dir.name) if job_dir.name.isdigit() else fallback
+
+
+def load_job(job_dir: Path, fallback_num: int, cache: FileCache | None = None) -> Job:
+    """The :class:`Job` of one job dir (``fallback_num``: its number where its hydra.yaml
+    gives none); ``cache``: a :class:`FileCache` to read its files through."""
+    jd = Path(job_dir)
+    mfile = jd / "metrics.json"
+    if mfile.is_file():
+        metrics = _read(cache, mfile, _json_file)
+        metrics = {k: (math.nan if v is None and k in METRIC_COLUMNS else v)
+                   for k, v in metrics.items()}
+    else:
+        metrics = {k: math.nan for k in METRIC_COLUMNS}
+        metrics.update(status="missing", message="no metrics.json: the job did not finish")
+    ofile = jd / ".hydra" / "overrides.yaml"
+    ov = _read(cache, ofile, _yaml_container) if ofile.is_file() else []
+    return Job(jd, _load_config(jd, metrics, cache), _parse_overrides(ov or []), metrics,
+               _job_num(jd, fallback_num, cache))
+
+
+def load_jobs(root: str | Path, cache: FileCache | None = None) -> list[Job]:
+    """Every job dir under ``root`` (``root`` itself included), in job-number order;
+    ``cache``: a :class:`FileCache` to read the files through (same jobs, fewer parses)."""
+    root = Path(root)
+    dirs = sorted({p.parent.parent for p in root.rglob(".hydra/config.yaml")})
+    jobs = [load_job(jd, i, cache) for i, jd in enumerate(dirs)]
+    jobs.sort(key=lambda j: (j.num, str(j.dir)))
+    return jobs
+
+
+def swept_keys(jobs: list[Job]) -> list[str]:
+    """Override keys whose value differs between jobs, in first-seen order."""
+    keys: list[str] = []
+    for j in jobs:
+        keys += [k for k in j.overrides if k not in keys]
+    return [k for k in keys if len({j.overrides.get(k) for j in jobs}) > 1]
+
+
+#: override keys that do not change the experiment (output, resume) or that only select a
+#: preset whose keys show on their own (``experiment``)
+_NOT_EXPERIMENT = ("quiet", "resume", "experiment", "results")
+
+
+def experiment_keys(jobs: list[Job]) -> list[str]:
+    """Override keys of any job that change the experiment, in first-seen order: every key on
+    the command line or in the sweep except ``hydra.*`` and :data:`_NOT_EXPERIMENT`, whether
+    its value differs between jobs or not (a row run with ``scenario.tasks=[...]`` must not sit
+    beside the paper's row as if it were the paper's experiment)."""
+    keys: list[str] = []
+    for j in jobs:
+        keys += [k for k in j.overrides
+                 if k not in keys and k.split(".")[0] not in _NOT_EXPERIMENT]
+    return keys
+
+
+def display_value(value: str) -> str:
+    """An override's value as a table cell: a list ``[a,b,c]`` as ``a, b, c``; else as is."""
+    v = str(value).strip()
+    if len(v) >= 2 and v[0] == "[" and v[-1] == "]":
+        return ", ".join(p.strip().strip("'\"") for p in v[1:-1].split(",") if p.strip())
+    return v
+
+
+def _law_rank(name: str) -> tuple[int, str]:
+    return (LAW_ORDER.index(name), "") if name in LAW_ORDER else (len(LAW_ORDER), name)
+
+
+def _equation(name: str) -> str:
+    if name in EQUATIONS:
+        return EQUATIONS[name]
+    try:
+        from vmsctl.control.laws import LAWS
+
+        return getattr(LAWS.get(name), "equation", "") or ""
+    except ImportError:
+        return ""
+
+
+# ---------------------------------------------------------------------------- the table
+def build_table(jobs: list[Job], with_paper: bool = True,
+                root: str | Path | None = None) -> pd.DataFrame:
+    """Table 2: our rows (one per job) with the paper's row after each law's rows where the
+    law ran the paper's experiment (the AIAUV, ``scenario=paper``); ``job`` is the job dir,
+    relative to ``root`` if given."""
+    extra = [k for k in experiment_keys(jobs) if k not in _COVERED]
+    columns = [*TABLE_COLUMNS[:5], *extra, *TABLE_COLUMNS[5:], "warnings", "job", "message"]
+    ours = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
+    rows: list[dict] = []
+    laws = []
+    for j in ours:
+        if j.controller not in laws:
+            laws.append(j.controller)
+    for law in laws:
+        for j in (j for j in ours if j.controller == law):
+            row = {
+                "source": "vmsctl", "controller": law, "equation": _equation(law),
+                "model_error": _get(j.config, "model_error.name", ""),
+                "disturbance": _get(j.config, "disturbance.name", ""),
+                "status": j.metrics.get("status", "?"),
+                "job": os.path.relpath(j.dir, root) if root is not None else str(j.dir),
+                "message": j.metrics.get("message", "") or "",
+                "warnings": warning_tags(j.metrics.get("warnings")),
+            }
+            for k in extra:
+                row[k] = display_value(j.overrides.get(k, ""))
+            for k in METRIC_COLUMNS:
+                v = j.metrics.get(k)
+                row[k] = float(v) if isinstance(v, int | float) else math.nan
+            rows.append(row)
+        if with_paper and law in PAPER_TABLE2 and any(
+                _paper_plant(j) and _paper_scenario(j) for j in ours if j.controller == law):
+            row = {"source": "paper", "controller": law, "equation": _equation(law),
+                   "model_error": "paper", "disturbance": "paper", "status": "reported",
+                   "job": "", "message": "Dyrhaug et al. (2023), Table 2", "warnings": ""}
+            row.update({k: "" for k in extra})
+            row.update(zip(METRIC_COLUMNS[:6], PAPER_TABLE2[law], strict=True))
+            row.update(energy_thrusters=math.nan, energy_joints=math.nan, pos_rate=math.nan)
+            rows.append(row)
+    import pandas as pd
+
+    return pd.DataFrame(rows, columns=columns)
+
+
+def _paper_scenario(job: Job) -> bool:
+    """True for a job of the paper's scenario (``scenario=paper``, 20 s): the paper's rows are
+    shown only beside runs of its experiment, never beside ``scenario=short`` (7 s)."""
+    name = _get(job.config, "scenario.name", None) or job.overrides.get("scenario") or "paper"
+    return str(name) == "paper"
+
+
+def _paper_plant(job: Job) -> bool:
+    """True for a job on the AIAUV (``plant.name`` aiauv or a variant ``aiauv_*``, or no plant
+    name): the paper's rows describe the paper's vehicle, not the UVMS or the space plant."""
+    name = str(_get(job.config, "plant.name", "aiauv") or "aiauv")
+    return name == "aiauv" or name.startswith("aiauv_")
+
+
+def warning_notes(jobs: list[Job], root: Path | None = None) -> list[str]:
+    """``- law (job): warning: ...`` per warning of each job (the notes under table2.md)."""
+    out = []
+    for j in sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num)):
+        where = os.path.relpath(j.dir, root) if root is not None else str(j.dir)
+        for w in j.metrics.get("warnings") or ():
+            out.append(f"- {j.controller} ({where}): warning: {w}")
+    return out
+
+
+_FORMATS = {"pos_mean_cm": ".3f", "pos_max_cm": ".3f", "pos_std_mm": ".3f", "ori_mean": ".3e",
+            "ori_max": ".3e", "ori_std": ".3e", "energy_thrusters": ".4g",
+            "energy_joints": ".4g", "pos_rate": ".3f"}
+
+
+def display_table(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` without job/message, numbers formatted as strings (paper's missing: blank)."""
+    out = df.drop(columns=[c for c in ("job", "message") if c in df]).copy()
+    for col, spec in _FORMATS.items():
+        out[col] = [("" if src == "paper" else "nan") if not math.isfinite(v) else format(v, spec)
+                    for v, src in zip(df[col], df["source"], strict=True)]
+    return out.astype(str)
+
+
+def _tabulate(df: pd.DataFrame, fmt: str) -> str:
+    from tabulate import tabulate
+
+    shown = display_table(df)
+    align = ["right" if c in _FORMATS else "left" for c in shown.columns]
+    return tabulate(shown, headers="keys", tablefmt=fmt, showindex=False, disable_numparse=True,
+                    colalign=align)
+
+
+def _markdown(df: pd.DataFrame) -> str:
+    return _tabulate(df, "github")
+
+
+def _latex(df: pd.DataFrame) -> str:
+    return _tabulate(df, "latex_booktabs")
+
+
+# ---------------------------------------------------------------------------- files
+def _write_text(path: Path, text: str) -> None:
+    from benchmarks.run import write_atomic
+
+    write_atomic(path, text.encode("utf-8"))
+
+
+#: the figure functions' public names, now in :mod:`benchmarks.sweep.figures` (still read here)
+_FIGURE_NAMES = ("FIG1_PANELS", "FIGURE_FILES", "write_figures", "draw_ahead", "plan_ahead",
+                 "prepare_figures")
+
+
+def __getattr__(name: str):
+    if name in _FIGURE_NAMES:
+        from benchmarks.sweep import figures
+
+        return getattr(figures, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def aggregate(directory: str | Path, figures: bool = True, quiet: bool = False) -> pd.DataFrame:
+    """Build table2.{csv,md,tex} (and the figures) in ``directory`` from its job dirs; print
+    the table unless ``quiet``; return it (with ``job`` and ``message`` columns)."""
+    df, text = write_aggregate(directory, figures)
+    if not quiet:
+        print(text, end="")
+    return df
+
+
+def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCache | None = None,
+                    parallel: bool = False, ahead: dict | None = None
+                    ) -> tuple[pd.DataFrame, str]:
+    """The files of :func:`aggregate`; returns the table and the text it prints. ``cache``:
+    read the job dirs through a :class:`FileCache`; ``parallel``: draw the figures in two
+    processes; ``ahead``: their layouts planned ahead (:func:`write_figures`)."""
+    root = Path(directory)
+    if not root.is_dir():
+        raise FileNotFoundError(f"{root}: no such directory (expected a Hydra sweep dir)")
+    jobs = load_jobs(root, cache)
+    if not jobs:
+        raise FileNotFoundError(f"{root}: no job dirs (no .hydra/config.yaml below it)")
+    df = build_table(jobs, root=root)
+    _write_text(root / "table2.csv", df.to_csv(index=False))
+    md = _markdown(df)
+    notes = [f"- {r.controller} ({r.job}): {r.status}: {r.message}"
+             for r in df.itertuples() if r.source == "vmsctl" and r.status != "ok"]
+    notes += warning_notes(jobs, root)
+    header = ("Steady-state end-effector pose error two-norms (position in cm, std in mm; "
+              "orientation: vector part of the error quaternion) and energy proxies; "
+              "`paper` rows: Dyrhaug et al. (2023), Table 2.\n\n")
+    _write_text(root / "table2.md", header + md + "\n" + ("\n" + "\n".join(notes) + "\n"
+                                                          if notes else ""))
+    _write_text(root / "table2.tex", f"% generated by benchmarks.sweep.aggregate from {root}\n"
+                + _latex(df) + "\n")
+    if figures:
+        from benchmarks.sweep.figures import write_figures
+
+        write_figures(jobs, root, cache, parallel, ahead)
+    from benchmarks.sweep.claims import after_sweep  # claims.{csv,md} (+ stats over seeds)
+
+    lines = [md, *notes, f"wrote {root}/table2.{{csv,md,tex}}" +
+             (", fig1.{png,pdf}, fig2.{png,pdf}, energy.png" if figures else ""),
+             after_sweep(root, jobs, figures)]
+    return df, "".join(line + "\n" for line in lines)
+
+
+# ---------------------------------------------------------------------------- Hydra callback
+class AggregateCallback(Callback):
+    """Runs :func:`aggregate` on the sweep dir at the end of a multirun (``conf/config.yaml``:
+    ``hydra.callbacks.aggregate``). ``figures=false`` skips the figures.
+
+    For Table 2 a worker process (:class:`benchmarks.sweep.worker.AggregationWorker`) is
+    forked at the sweep's start: it imports pandas and matplotlib and reads each job's files
+    as the job ends (basic launcher: ``on_job_end`` runs in this process), then writes the
+    tables and figures at the end, the figures in two processes. Its files are the ones
+    :func:`aggregate` writes; where it cannot start or fails, :func:`aggregate` runs here.
+    ``VMSCTL_AGGREGATE_WORKER=0`` switches it off. At the end the sweep's failed jobs (and,
+    with ``fail_on_diverged=true``, its diverged and lost runs) are named on stderr and make
+    the process exit 1 (:mod:`benchmarks.sweep.exit_status`)."""
+
+    def __init__(self, figures: bool = True, kind: str = "table2",
+                 threshold_cm: float | None = None, fail_on_diverged: bool = False) -> None:
+        self.figures = figures
+        self.fail_on_diverged = bool(fail_on_diverged)  # benchmarks.sweep.exit_status
+        self.kind = kind  # table2 | robustness | montecarlo (benchmarks.sweep.robustness)
+        self.threshold_cm = threshold_cm
+        self._worker = None
+        self._last_job: int | None = None
+
+    def __getstate__(self) -> dict:
+        # launchers that pickle the callbacks into their workers (joblib, submitit): the
+        # worker belongs to this process only
+        state = dict(self.__dict__)
+        state["_worker"] = None
+        return state
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        if self.kind != "table2":
+            return
+        from benchmarks.sweep.worker import AggregationWorker
+
+        self._worker = AggregationWorker.start(self.figures)
+        jobs = expected_jobs(config) if self._worker is not None else None
+        self._last_job = None if jobs is None else jobs - 1
+
+    def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
+        if self._worker is not None and self.figures and self._last_job is not None \
+                and OmegaConf.select(config, "hydra.job.num") == self._last_job:
+            self._worker.draw_ahead(config.hydra.sweep.dir,
+                                    OmegaConf.select(config, "hydra.runtime.output_dir"))
+
+    def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
+        if self._worker is not None:
+            self._worker.job_done(OmegaConf.select(config, "hydra.runtime.output_dir"))
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        """The tables and figures, then the sweep's summary lines and exit status
+        (:mod:`benchmarks.sweep.exit_status`)."""
+        from benchmarks.sweep import exit_status as sweep_exit
+
+        self._aggregate_sweep(config)
+        sweep_exit.settle(Path(config.hydra.sweep.dir), self.fail_on_diverged)
+
+    def _aggregate_sweep(self, config: DictConfig) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        if self.kind != "table2":
+            self._study(sweep_dir)
+            return
+        worker, self._worker = self._worker, None
+        if worker is not None:
+            text = worker.aggregate(sweep_dir, self.figures)
+            if text is not None:
+                print(text, end="", flush=True)
+                return
+        try:
+            aggregate(sweep_dir, figures=self.figures)
+        except Exception as exc:
+            print(f"vmsctl: aggregation of {sweep_dir} failed ({type(exc).__name__}: {exc}); "
+                  f"the job dirs are intact, rerun: python -m benchmarks.aggregate {sweep_dir}",
+                  file=sys.stderr, flush=True)
+            raise
+
+    def _study(self, sweep_dir: Path) -> None:
+        """``experiment=robustness`` / ``montecarlo``: see :mod:`benchmarks.sweep.robustness`."""
+        from benchmarks.sweep.robustness import DEFAULT_THRESHOLD_CM, aggregate_study
+
+        thr = DEFAULT_THRESHOLD_CM if self.threshold_cm is None else self.threshold_cm
+        try:
+            aggregate_study(sweep_dir, self.kind, thr, figures=self.figures)
+        except Exception as exc:
+            print(f"vmsctl: aggregation of {sweep_dir} failed ({type(exc).__name__}: {exc}); "
+                  f"the job dirs are intact, rerun: python -m benchmarks.robustness "
+                  f"{sweep_dir} --kind {self.kind}", file=sys.stderr, flush=True)
+            raise
+
+
+_BASIC_SWEEPER = "hydra._internal.core_plugins.basic_sweeper.BasicSweeper"
+
+
+def expected_jobs(config: DictConfig) -> int | None:
+    """How many jobs the multirun of ``config`` launches, where its sweeper is Hydra's basic
+    one (the product of its swept values, as the sweeper expands them: its ``params`` and the
+    command line's overrides); None for another sweeper or what cannot be parsed (e.g. a
+    ``glob`` sweep). Only a hint: it tells the aggregation worker which job is the last."""
+    try:
+        sweeper = OmegaConf.select(config, "hydra.sweeper")
+        if sweeper is None or sweeper.get("_target_") != _BASIC_SWEEPER:
+            return None
+        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        params = [f"{k}={v}" for k, v in (sweeper.get("params") or {}).items()]
+        task = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
+        overrides = OverridesParser.create().parse_overrides(params + task)
+        return sum(len(batch) for batch in BasicSweeper.split_arguments(overrides, None))
+    except Exception:
+        return None
+
+
+# ---------------------------------------------------------------------------- CLI
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m benchmarks.aggregate", description=__doc__
+                                .split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("dir", help="a sweep dir (multirun/...) or a single run's output dir")
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("-q", "--quiet", action="store_true", help="do not print the table")
+    a = p.parse_args(argv)
+    try:
+        aggregate(a.dir, figures=not a.no_figures, quiet=a.quiet)
+    except FileNotFoundError as exc:
+        print(f"vmsctl: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
