@@ -32,8 +32,10 @@ over the whole run.
 
 from __future__ import annotations
 
+import json
 import math
 import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -53,6 +55,19 @@ RK4_LIMIT = 2.785
 #: f_i / authority_i above which the doctor flags a DoF (issue 26: a scenario is not degenerate
 #: when every component stays at or below half the plant's authority)
 AUTHORITY_FLAG = 0.5
+#: where ``python -m benchmarks.plant_gains`` records its verdicts (one JSON file per plant)
+PLANT_GAINS_DIR = Path(__file__).resolve().parent / "plant_gains"
+
+
+
+def recorded_verdict(plant: str, law: str, out_dir: Path = PLANT_GAINS_DIR) -> str | None:
+    """The verdict the procedure recorded for ``law`` on ``plant``
+    (``benchmarks/plant_gains/<plant>.json``), or None where there is no record."""
+    try:
+        rec = json.loads((Path(out_dir) / f"{plant}.json").read_text())
+        return str(rec["laws"][law]["verdict"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def _task_blocks(dec) -> list[slice]:
@@ -338,8 +353,6 @@ def report(exp) -> tuple[str, list[str]]:
             todo.append(f"the disturbance on {name(mujoco.mjtObj.mjOBJ_ACTUATOR, a)} "
                         f"({f[dof]:.3g} N m) exceeds its torque limit "
                         f"{min(abs(lo[a]), abs(hi[a])):g}: no law can reject it there")
-    from benchmarks.tune.plant_gains import recorded_verdict
-
     verdict = recorded_verdict(c.plant.name, c.controller.name) \
         if c.controller.gain_set == c.plant.name else None
     if verdict is not None:

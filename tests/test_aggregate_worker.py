@@ -95,7 +95,7 @@ def _config(root: Path, job: Path | None = None) -> OmegaConf:
 
 def test_the_workers_files_and_text_are_the_serial_aggregations(sweep, capsys):
     root, dirs = sweep
-    worker = AggregationWorker.start()
+    worker = AggregationWorker.start(write=agg.write_aggregate)
     assert worker is not None
     for d in dirs:
         worker.job_done(d)
@@ -112,7 +112,7 @@ def test_the_workers_files_and_text_are_the_serial_aggregations(sweep, capsys):
 
 def test_a_job_written_again_after_its_notice_is_read_again(sweep, capsys):
     root, dirs = sweep
-    worker = AggregationWorker.start()
+    worker = AggregationWorker.start(write=agg.write_aggregate)
     for d in dirs:
         worker.job_done(d)
     worker.job_done(root / "no-such-job")  # a prefetch that fails costs nothing
@@ -180,7 +180,7 @@ def test_a_failed_figure_child_is_drawn_by_its_parent(sweep, capfd, monkeypatch)
 
 def test_a_worker_without_answer_in_time_is_stopped(sweep, capsys):
     root, dirs = sweep
-    worker = AggregationWorker.start()
+    worker = AggregationWorker.start(write=agg.write_aggregate)
     assert worker.aggregate(root, timeout=0.01) is None
     assert "no answer within 0.01 s" in capsys.readouterr().err
     with pytest.raises(ChildProcessError):  # killed and reaped
@@ -189,13 +189,13 @@ def test_a_worker_without_answer_in_time_is_stopped(sweep, capsys):
 
 def test_no_worker_where_switched_off_or_unsafe(monkeypatch):
     monkeypatch.setenv(ENV, "0")
-    assert AggregationWorker.start() is None
+    assert AggregationWorker.start(write=agg.write_aggregate) is None
     monkeypatch.delenv(ENV)
     stop = threading.Event()
     t = threading.Thread(target=stop.wait)
     t.start()
     try:  # another thread runs: no fork
-        assert AggregationWorker.start() is None
+        assert AggregationWorker.start(write=agg.write_aggregate) is None
     finally:
         stop.set()
         t.join()

@@ -1,4 +1,4 @@
-"""The chunked closed loop (vmsctl.sim.loop._ClosedLoop._run_chunked) against the per-step loop.
+"""The chunked closed loop (vmsctl.sim.loop.ClosedLoop._run_chunked) against the per-step loop.
 
 With the compiled callback the loop steps ``mj_step(m, d, nstep)`` from one recorded step to
 the next, the compiled stage recording each step; a chunk in which anything could stop the run

@@ -18,7 +18,7 @@ import pytest
 
 from vmsctl.config import ExperimentConf
 from vmsctl.sim.disturbances import Disturbance
-from vmsctl.sim.experiment import Experiment, _ClosedLoop, compute_metrics, control_callback
+from vmsctl.sim.experiment import ClosedLoop, Experiment, compute_metrics, control_callback
 
 # the paper's gains (Section 6): (12), (13) K'_p = 1.2, K'_d = 200; (14), (16) K'_p = K'_d = 3,
 # K'_s = 5
@@ -202,7 +202,7 @@ RAMP = [float(i + 1) for i in range(NV)]  # 1, 2, ..., 14: distinguishes compone
 def one_callback(exp: Experiment) -> np.ndarray:
     """Call the closed loop's callback once at the current state; return qfrc_applied."""
     exp.data.qfrc_applied[:] = 123.0  # garbage the callback must overwrite
-    _ClosedLoop(exp)(exp.model, exp.data)
+    ClosedLoop(exp)(exp.model, exp.data)
     return exp.data.qfrc_applied.copy()
 
 

@@ -198,7 +198,7 @@ def test_a_mistyped_tune_key_suggests_the_right_one(tmp_path, capsys):
 
 
 def _journal_study(tmp_path, t, code, identity="id"):
-    return tune._open_study(t, tmp_path, identity, code)
+    return tune.open_study(t, tmp_path, identity, code)
 
 
 def test_a_study_of_other_code_or_batch_size_is_refused(tmp_path):
@@ -221,7 +221,7 @@ def test_a_study_of_other_code_or_batch_size_is_refused(tmp_path):
     with pytest.raises(ConfigError, match="another configuration"):
         _journal_study(tmp_path, t, code, identity="other")
     # a study written before the code was recorded is refused too
-    old = tune._open_study(tune.TuneConf(study_name="old"), tmp_path, "id")
+    old = tune.open_study(tune.TuneConf(study_name="old"), tmp_path, "id")
     assert "code" not in old.user_attrs
     with pytest.raises(ConfigError, match="no code identity recorded"):
         _journal_study(tmp_path, tune.TuneConf(study_name="old"), code)

@@ -20,7 +20,11 @@ docs/disturbances-and-gains.md); users add their own under ``controller.gain_set
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
+
+#: the harness's Hydra configs (``config.yaml`` and one folder per config group)
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 __all__ = [
     "ControllerConf",

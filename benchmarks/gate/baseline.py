@@ -26,7 +26,7 @@ def promote(sweep_dir: Path, name: str = "table2", out_dir: Path = BASELINES) ->
     sweep_dir = Path(sweep_dir)
     table = sweep_dir / "table2.csv"
     if not table.is_file():
-        raise FileNotFoundError(f"{table}: no table2.csv (run benchmarks.sweep.aggregate first)")
+        raise FileNotFoundError(f"{table}: no table2.csv (run benchmarks.aggregate first)")
     jobs = []
     for mfile in sorted(sweep_dir.glob("*/metrics.json")):
         m = json.loads(mfile.read_text())

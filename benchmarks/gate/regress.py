@@ -607,7 +607,7 @@ def _tolerance_epilog() -> str:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m benchmarks.regress",
-        description="Compare a Table 2 CSV (benchmarks.sweep.aggregate's DIR/table2.csv) against a "
+        description="Compare a Table 2 CSV (benchmarks.aggregate's DIR/table2.csv) against a "
                     "baseline (benchmarks/baselines/table2.csv), metric by metric, with "
                     "explicit tolerances.",
         epilog=_tolerance_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)

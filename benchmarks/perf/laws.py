@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--out")
     a = ap.parse_args(argv)
     rep = {"laws": law_rows([s for s in a.laws.split(",") if s], a.duration)}
-    from benchmarks.perf.measure import emit_report
+    from benchmarks.perf.emit import emit_report
 
     emit_report(rep, a.out)
     return rep

@@ -54,6 +54,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from benchmarks.perf.emit import emit_report
 from vmsctl.config import ExperimentConf
 from vmsctl.plants.generators.aiauv import SnakeParams, snake_xml
 from vmsctl.sim.experiment import Experiment
@@ -72,13 +73,13 @@ def _median_us(fn, number: int, repeat: int = 5) -> float:
 
 
 def plant_step_us() -> float:
-    e = Experiment(_conf())
+    e = Experiment(perf_conf())
     m, d = e.model, e.data
     mujoco.set_mjcb_control(None)
     return _median_us(lambda: mujoco.mj_step(m, d), 2000)
 
 
-def _conf(**over) -> ExperimentConf:
+def perf_conf(**over) -> ExperimentConf:
     c = ExperimentConf()
     c.quiet = True
     c.sim.progress_every = 0.0
@@ -92,7 +93,7 @@ def controller_eval_us(mjcf: str | None = None, backend: str = "numba") -> float
     over = {"controller.backend": backend}
     if mjcf:
         over["plant.mjcf"] = mjcf
-    e = Experiment(_conf(**over))
+    e = Experiment(perf_conf(**over))
     e.controller.evaluate(e.data)  # warm-up (and JIT load)
     return _median_us(lambda: e.controller.evaluate(e.data), 100)
 
@@ -106,10 +107,10 @@ def rtf(control: str, duration: float, compiled: bool = True) -> float:
     :data:`RTF_REPEATS` runs (the least disturbed by other work on a shared machine)."""
     over = {"sim.control": control, "scenario.duration": duration, "scenario.transient": 0.0,
             "sim.compiled": compiled}
-    Experiment(_conf(**{**over, "scenario.duration": 0.01})).run()
+    Experiment(perf_conf(**{**over, "scenario.duration": 0.01})).run()
     best = 0.0
     for _ in range(RTF_REPEATS):
-        r = Experiment(_conf(**over)).run()
+        r = Experiment(perf_conf(**over)).run()
         assert r.metrics["callback"] == ("compiled" if compiled else "python")
         best = max(best, float(r.metrics["rtf"]))
     return best
@@ -120,7 +121,7 @@ def compiled_stage_us() -> float:
     time of a closed-loop mj_step minus a bare plant step, over 4, measured back to back."""
     from vmsctl.sim.compiled_callback import CompiledCallback
 
-    e = Experiment(_conf())
+    e = Experiment(perf_conf())
     m, d = e.model, e.data
     cb = CompiledCallback.build(e.controller, e.disturbance, d, sampled=False)
 
@@ -208,10 +209,10 @@ def rtf_user_law(duration: float) -> float:
     register()
     over = {"sim.control": "callback", "scenario.duration": duration,
             "scenario.transient": 0.0, "controller.name": TanhSlidingLaw.name}
-    Experiment(_conf(**{**over, "scenario.duration": 0.01})).run()
+    Experiment(perf_conf(**{**over, "scenario.duration": 0.01})).run()
     best = 0.0
     for _ in range(RTF_REPEATS):
-        r = Experiment(_conf(**over)).run()
+        r = Experiment(perf_conf(**over)).run()
         assert r.metrics["callback"] == "python"
         best = max(best, float(r.metrics["rtf"]))
     return best
@@ -227,18 +228,18 @@ def snake_eval_us(n_joints: int) -> float:
 
 _COMPILE_CODE = """
 import json, time, numpy as np
-from benchmarks.perf.measure import _conf
+from benchmarks.perf.measure import perf_conf
 from vmsctl.sim.experiment import Experiment
 from vmsctl.kernels import decompose_kernel
-e = Experiment(_conf())
+e = Experiment(perf_conf())
 t0 = time.perf_counter()
 e.controller.evaluate(e.data)  # compiles the fused evaluation (and its helpers)
 t1 = time.perf_counter()
 decompose_kernel(np.eye(2, 3), np.array([1, 1]), np.eye(3), 0.01, np.zeros(2, dtype=np.int64),
                  False)  # the compiled decomposition (law_inputs, ControlOutput.decomposition)
 t2 = time.perf_counter()
-from vmsctl.sim.compiled_callback import _cfunc
-_cfunc()  # the compiled callback's stage function (cached) and the process's C callback
+from vmsctl.sim.compiled_callback import control_cfunc
+control_cfunc()  # the compiled callback's stage function (cached) and the process's C callback
 t3 = time.perf_counter()
 print(json.dumps({"fused_evaluate": t1 - t0, "decompose_kernel": t2 - t1,
                   "compiled_callback": t3 - t2}))
@@ -270,7 +271,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--sweep-duration", type=float, default=0.0,
                     help="scenario.duration of the timed Table 2 sweeps (0: skip; 20: full)")
     ap.add_argument("--laws", default="",
-                    help="comma-separated laws: one row each under 'laws' (benchmarks.perf.laws;"
+                    help="comma-separated laws: one row each under 'laws' (benchmarks.perf_laws;"
                          " 'all': every law of Table 1 and the baselines); --laws-only: only")
     ap.add_argument("--laws-only", action="store_true", help="skip everything but --laws")
     a = ap.parse_args(argv)
@@ -321,14 +322,6 @@ def _laws_report(a, write: bool = True) -> dict:
     if write:
         emit_report(rep, a.out)
     return rep
-
-
-def emit_report(rep: dict, out: str | None) -> None:
-    """Print the report as indented JSON, and write the same text to ``out`` if given."""
-    text = json.dumps(rep, indent=2)
-    print(text)
-    if out:
-        Path(out).write_text(text + "\n")
 
 
 if __name__ == "__main__":

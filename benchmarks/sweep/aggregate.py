@@ -34,18 +34,34 @@ also read from this module).
 from __future__ import annotations
 
 import argparse
-import copy
-import json
 import math
 import os
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+from benchmarks.sweep.jobs import (  # noqa: F401 - the job-reading names, read from here too
+    COVERED,
+    EQUATIONS,
+    LAW_ORDER,
+    METRIC_COLUMNS,
+    PAPER_TABLE2,
+    TABLE_COLUMNS,
+    FileCache,
+    Job,
+    display_value,
+    dotted_get,
+    equation_of,
+    experiment_keys,
+    law_rank,
+    load_job,
+    load_jobs,
+    swept_keys,
+    write_text,
+)
 from vmsctl.sim.diagnostics import warning_tags
 
 if TYPE_CHECKING:  # pandas is imported where tables are built: every job imports this
@@ -56,213 +72,15 @@ __all__ = ["aggregate", "write_aggregate", "load_jobs", "load_job", "FileCache",
            "expected_jobs", "warning_notes", "TABLE_COLUMNS", "METRIC_COLUMNS", "LAW_ORDER",
            "main"]  # the figures: benchmarks.sweep.figures (its public names are read here too)
 
-LAW_ORDER = ("standard", "hydrodynamic", "smc", "csma")
-EQUATIONS = {"standard": "(12)", "hydrodynamic": "(13)", "smc": "(14)", "csma": "(16)"}
-METRIC_COLUMNS = ("pos_mean_cm", "pos_max_cm", "pos_std_mm", "ori_mean", "ori_max", "ori_std",
-                  "energy_thrusters", "energy_joints", "pos_rate")
-#: fixed columns; swept keys other than controller/model_error/disturbance go after ``disturbance``
-TABLE_COLUMNS = ("source", "controller", "equation", "model_error", "disturbance", "status",
-                 *METRIC_COLUMNS)
-
-#: Dyrhaug et al. (2023), Table 2 (Section 6): steady-state end-effector pose error two-norms under
-#: a 40 % error in M and C and f = 1. The paper gives no energy numbers (NaN here).
-PAPER_TABLE2 = {
-    "standard": (1.56, 1.65, 0.60, 1.03e-2, 1.09e-2, 4.16e-4),
-    "hydrodynamic": (1.50, 1.61, 0.78, 1.03e-2, 1.08e-2, 3.81e-4),
-    "smc": (0.07, 0.16, 0.15, 0.13e-2, 0.16e-2, 1.25e-4),
-    "csma": (0.24, 0.30, 0.23, 0.16e-2, 0.18e-2, 0.86e-4),
-}
-
-#: swept keys the fixed columns already show
-_COVERED = ("controller", "controller.name", "model_error", "model_error.name", "disturbance",
-            "disturbance.name")
-_COLOURS = {"standard": "C0", "hydrodynamic": "C1", "smc": "C2", "csma": "C3"}
-_STYLES = ("-", "--", ":", "-.")
-
-
-# ---------------------------------------------------------------------------- reading jobs
-@dataclass
-class Job:
-    dir: Path
-    config: dict  # resolved job config
-    overrides: dict[str, str]  # key -> value, hydra.* excluded
-    metrics: dict
-    num: int
-
-    @property
-    def controller(self) -> str:
-        return str(self.metrics.get("controller") or _get(self.config, "controller.name") or "?")
-
-
-def _get(d: dict, dotted: str, default: Any = None) -> Any:
-    for part in dotted.split("."):
-        if not isinstance(d, dict) or part not in d:
-            return default
-        d = d[part]
-    return d
-
-
-def _parse_overrides(lines: list[str]) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for line in lines:
-        line = str(line)
-        if line.startswith("~") or "=" not in line:
-            continue
-        key, value = line.split("=", 1)
-        key = key.lstrip("+")
-        if key.startswith("hydra.") or key.startswith("hydra/"):
-            continue
-        out[key] = value
-    return out
-
-
-class FileCache:
-    """Parsed files kept between reads, each keyed by its path and (inode, size, mtime): a file
-    written again (atomically, so a new inode) is parsed again. The sweep's figure worker
-    (:mod:`benchmarks.sweep.worker`) reads each job's files as the job ends, so that the
-    aggregation at the sweep's end parses only what changed; the results are the same as
-    reading every file at the end."""
-
-    def __init__(self) -> None:
-        self._files: dict[str, tuple[tuple[int, int, int], Any]] = {}
-
-    def get(self, path: Path, parse, fresh: bool = True) -> Any:
-        """``parse(path)``, or its kept result if ``path`` is unchanged (a deep copy unless
-        ``fresh=False``: for results nobody modifies, e.g. the time-series frames)."""
-        st = os.stat(path)
-        key = (st.st_ino, st.st_size, st.st_mtime_ns)
-        kept = self._files.get(str(path))
-        if kept is None or kept[0] != key:
-            kept = (key, parse(path))
-            self._files[str(path)] = kept
-        return copy.deepcopy(kept[1]) if fresh else kept[1]
-
-
-def _read(cache: FileCache | None, path: Path, parse, fresh: bool = True) -> Any:
-    return parse(path) if cache is None else cache.get(path, parse, fresh)
-
-
-def _json_file(path: Path) -> Any:
-    return json.loads(Path(path).read_text())
-
-
-def _yaml_container(path: Path) -> Any:
-    return OmegaConf.to_container(OmegaConf.load(path))
-
-
-def _config_file(path: Path) -> dict:
-    raw = OmegaConf.load(path)
-    try:
-        return OmegaConf.to_container(raw, resolve=True)
-    except Exception:  # an interpolation only Hydra could resolve
-        return OmegaConf.to_container(raw, resolve=False)
-
-
-def _job_num_file(path: Path) -> int | None:
-    num = OmegaConf.select(OmegaConf.load(path), "hydra.job.num", default=None)
-    return None if num is None else int(num)
-
-
-def _load_config(job_dir: Path, metrics: dict, cache: FileCache | None = None) -> dict:
-    cfg = _get(metrics, "provenance.config")
-    if isinstance(cfg, dict):
-        return cfg
-    return _read(cache, job_dir / ".hydra" / "config.yaml", _config_file)
-
-
-def _job_num(job_dir: Path, fallback: int, cache: FileCache | None = None) -> int:
-    try:
-        num = _read(cache, job_dir / ".hydra" / "hydra.yaml", _job_num_file)
-        return fallback if num is None else num
-    except Exception:
-        return int(job_dir.name) if job_dir.name.isdigit() else fallback
-
-
-def load_job(job_dir: Path, fallback_num: int, cache: FileCache | None = None) -> Job:
-    """The :class:`Job` of one job dir (``fallback_num``: its number where its hydra.yaml
-    gives none); ``cache``: a :class:`FileCache` to read its files through."""
-    jd = Path(job_dir)
-    mfile = jd / "metrics.json"
-    if mfile.is_file():
-        metrics = _read(cache, mfile, _json_file)
-        metrics = {k: (math.nan if v is None and k in METRIC_COLUMNS else v)
-                   for k, v in metrics.items()}
-    else:
-        metrics = {k: math.nan for k in METRIC_COLUMNS}
-        metrics.update(status="missing", message="no metrics.json: the job did not finish")
-    ofile = jd / ".hydra" / "overrides.yaml"
-    ov = _read(cache, ofile, _yaml_container) if ofile.is_file() else []
-    return Job(jd, _load_config(jd, metrics, cache), _parse_overrides(ov or []), metrics,
-               _job_num(jd, fallback_num, cache))
-
-
-def load_jobs(root: str | Path, cache: FileCache | None = None) -> list[Job]:
-    """Every job dir under ``root`` (``root`` itself included), in job-number order;
-    ``cache``: a :class:`FileCache` to read the files through (same jobs, fewer parses)."""
-    root = Path(root)
-    dirs = sorted({p.parent.parent for p in root.rglob(".hydra/config.yaml")})
-    jobs = [load_job(jd, i, cache) for i, jd in enumerate(dirs)]
-    jobs.sort(key=lambda j: (j.num, str(j.dir)))
-    return jobs
-
-
-def swept_keys(jobs: list[Job]) -> list[str]:
-    """Override keys whose value differs between jobs, in first-seen order."""
-    keys: list[str] = []
-    for j in jobs:
-        keys += [k for k in j.overrides if k not in keys]
-    return [k for k in keys if len({j.overrides.get(k) for j in jobs}) > 1]
-
-
-#: override keys that do not change the experiment (output, resume) or that only select a
-#: preset whose keys show on their own (``experiment``)
-_NOT_EXPERIMENT = ("quiet", "resume", "experiment", "results")
-
-
-def experiment_keys(jobs: list[Job]) -> list[str]:
-    """Override keys of any job that change the experiment, in first-seen order: every key on
-    the command line or in the sweep except ``hydra.*`` and :data:`_NOT_EXPERIMENT`, whether
-    its value differs between jobs or not (a row run with ``scenario.tasks=[...]`` must not sit
-    beside the paper's row as if it were the paper's experiment)."""
-    keys: list[str] = []
-    for j in jobs:
-        keys += [k for k in j.overrides
-                 if k not in keys and k.split(".")[0] not in _NOT_EXPERIMENT]
-    return keys
-
-
-def display_value(value: str) -> str:
-    """An override's value as a table cell: a list ``[a,b,c]`` as ``a, b, c``; else as is."""
-    v = str(value).strip()
-    if len(v) >= 2 and v[0] == "[" and v[-1] == "]":
-        return ", ".join(p.strip().strip("'\"") for p in v[1:-1].split(",") if p.strip())
-    return v
-
-
-def _law_rank(name: str) -> tuple[int, str]:
-    return (LAW_ORDER.index(name), "") if name in LAW_ORDER else (len(LAW_ORDER), name)
-
-
-def _equation(name: str) -> str:
-    if name in EQUATIONS:
-        return EQUATIONS[name]
-    try:
-        from vmsctl.control.laws import LAWS
-
-        return getattr(LAWS.get(name), "equation", "") or ""
-    except ImportError:
-        return ""
-
-
 # ---------------------------------------------------------------------------- the table
 def build_table(jobs: list[Job], with_paper: bool = True,
                 root: str | Path | None = None) -> pd.DataFrame:
     """Table 2: our rows (one per job) with the paper's row after each law's rows where the
     law ran the paper's experiment (the AIAUV, ``scenario=paper``); ``job`` is the job dir,
     relative to ``root`` if given."""
-    extra = [k for k in experiment_keys(jobs) if k not in _COVERED]
+    extra = [k for k in experiment_keys(jobs) if k not in COVERED]
     columns = [*TABLE_COLUMNS[:5], *extra, *TABLE_COLUMNS[5:], "warnings", "job", "message"]
-    ours = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
+    ours = sorted(jobs, key=lambda j: (law_rank(j.controller), j.num))
     rows: list[dict] = []
     laws = []
     for j in ours:
@@ -271,9 +89,9 @@ def build_table(jobs: list[Job], with_paper: bool = True,
     for law in laws:
         for j in (j for j in ours if j.controller == law):
             row = {
-                "source": "vmsctl", "controller": law, "equation": _equation(law),
-                "model_error": _get(j.config, "model_error.name", ""),
-                "disturbance": _get(j.config, "disturbance.name", ""),
+                "source": "vmsctl", "controller": law, "equation": equation_of(law),
+                "model_error": dotted_get(j.config, "model_error.name", ""),
+                "disturbance": dotted_get(j.config, "disturbance.name", ""),
                 "status": j.metrics.get("status", "?"),
                 "job": os.path.relpath(j.dir, root) if root is not None else str(j.dir),
                 "message": j.metrics.get("message", "") or "",
@@ -287,7 +105,7 @@ def build_table(jobs: list[Job], with_paper: bool = True,
             rows.append(row)
         if with_paper and law in PAPER_TABLE2 and any(
                 _paper_plant(j) and _paper_scenario(j) for j in ours if j.controller == law):
-            row = {"source": "paper", "controller": law, "equation": _equation(law),
+            row = {"source": "paper", "controller": law, "equation": equation_of(law),
                    "model_error": "paper", "disturbance": "paper", "status": "reported",
                    "job": "", "message": "Dyrhaug et al. (2023), Table 2", "warnings": ""}
             row.update({k: "" for k in extra})
@@ -302,21 +120,21 @@ def build_table(jobs: list[Job], with_paper: bool = True,
 def _paper_scenario(job: Job) -> bool:
     """True for a job of the paper's scenario (``scenario=paper``, 20 s): the paper's rows are
     shown only beside runs of its experiment, never beside ``scenario=short`` (7 s)."""
-    name = _get(job.config, "scenario.name", None) or job.overrides.get("scenario") or "paper"
+    name = dotted_get(job.config, "scenario.name", None) or job.overrides.get("scenario") or "paper"
     return str(name) == "paper"
 
 
 def _paper_plant(job: Job) -> bool:
     """True for a job on the AIAUV (``plant.name`` aiauv or a variant ``aiauv_*``, or no plant
     name): the paper's rows describe the paper's vehicle, not the UVMS or the space plant."""
-    name = str(_get(job.config, "plant.name", "aiauv") or "aiauv")
+    name = str(dotted_get(job.config, "plant.name", "aiauv") or "aiauv")
     return name == "aiauv" or name.startswith("aiauv_")
 
 
 def warning_notes(jobs: list[Job], root: Path | None = None) -> list[str]:
     """``- law (job): warning: ...`` per warning of each job (the notes under table2.md)."""
     out = []
-    for j in sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num)):
+    for j in sorted(jobs, key=lambda j: (law_rank(j.controller), j.num)):
         where = os.path.relpath(j.dir, root) if root is not None else str(j.dir)
         for w in j.metrics.get("warnings") or ():
             out.append(f"- {j.controller} ({where}): warning: {w}")
@@ -354,13 +172,6 @@ def _latex(df: pd.DataFrame) -> str:
     return _tabulate(df, "latex_booktabs")
 
 
-# ---------------------------------------------------------------------------- files
-def _write_text(path: Path, text: str) -> None:
-    from benchmarks.run import write_atomic
-
-    write_atomic(path, text.encode("utf-8"))
-
-
 #: the figure functions' public names, now in :mod:`benchmarks.sweep.figures` (still read here)
 _FIGURE_NAMES = ("FIG1_PANELS", "FIGURE_FILES", "write_figures", "draw_ahead", "plan_ahead",
                  "prepare_figures")
@@ -396,7 +207,7 @@ def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCach
     if not jobs:
         raise FileNotFoundError(f"{root}: no job dirs (no .hydra/config.yaml below it)")
     df = build_table(jobs, root=root)
-    _write_text(root / "table2.csv", df.to_csv(index=False))
+    write_text(root / "table2.csv", df.to_csv(index=False))
     md = _markdown(df)
     notes = [f"- {r.controller} ({r.job}): {r.status}: {r.message}"
              for r in df.itertuples() if r.source == "vmsctl" and r.status != "ok"]
@@ -404,9 +215,9 @@ def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCach
     header = ("Steady-state end-effector pose error two-norms (position in cm, std in mm; "
               "orientation: vector part of the error quaternion) and energy proxies; "
               "`paper` rows: Dyrhaug et al. (2023), Table 2.\n\n")
-    _write_text(root / "table2.md", header + md + "\n" + ("\n" + "\n".join(notes) + "\n"
+    write_text(root / "table2.md", header + md + "\n" + ("\n" + "\n".join(notes) + "\n"
                                                           if notes else ""))
-    _write_text(root / "table2.tex", f"% generated by benchmarks.sweep.aggregate from {root}\n"
+    write_text(root / "table2.tex", f"% generated by benchmarks.aggregate from {root}\n"
                 + _latex(df) + "\n")
     if figures:
         from benchmarks.sweep.figures import write_figures
@@ -455,7 +266,7 @@ class AggregateCallback(Callback):
             return
         from benchmarks.sweep.worker import AggregationWorker
 
-        self._worker = AggregationWorker.start(self.figures)
+        self._worker = AggregationWorker.start(self.figures, write_aggregate)
         jobs = expected_jobs(config) if self._worker is not None else None
         self._last_job = None if jobs is None else jobs - 1
 

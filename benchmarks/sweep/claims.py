@@ -140,7 +140,7 @@ _PAPER_COLUMN = {"pos_mean_cm": 0, "ori_mean": 3}  # in benchmarks.sweep.aggrega
 def paper_ratios(claim: Claim) -> str:
     """The claim's ratios on the paper's own Table 2 (position and orientation means; the
     paper gives no energy numbers): e.g. ``smc/standard 0.0449, ...``; "" where none."""
-    from benchmarks.sweep.aggregate import PAPER_TABLE2
+    from benchmarks.sweep.jobs import PAPER_TABLE2
 
     out = []
     for c in claim.comparisons:
@@ -410,7 +410,7 @@ def write_claims(directory: str | Path, jobs=None, quiet: bool = True) -> pd.Dat
     """claims.csv and claims.md in ``directory`` (its job dirs, or ``jobs`` already read);
     the table. FileNotFoundError for a missing dir or one without job dirs."""
     from benchmarks.run import write_atomic
-    from benchmarks.sweep.aggregate import load_jobs
+    from benchmarks.sweep.jobs import load_jobs
 
     root = Path(directory)
     if not root.is_dir():
@@ -470,7 +470,7 @@ def after_study(directory: str | Path, kind: str, figures: bool = True, jobs=Non
     claims are the paper's point, not a grid's). The line to print; errors as
     :func:`after_sweep`."""
     from benchmarks.sweep import stats
-    from benchmarks.sweep.aggregate import load_jobs
+    from benchmarks.sweep.jobs import load_jobs
 
     root = Path(directory)
     try:

@@ -22,18 +22,18 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from benchmarks.sweep.aggregate import (
-    _COLOURS,
-    _NOT_EXPERIMENT,
-    _STYLES,
+from benchmarks.sweep.jobs import (
+    COLOURS,
+    NOT_EXPERIMENT,
+    STYLES,
     FileCache,
     Job,
-    _get,
-    _law_rank,
-    _read,
     display_value,
+    dotted_get,
     experiment_keys,
+    law_rank,
     load_jobs,
+    read_cached,
     swept_keys,
 )
 
@@ -44,7 +44,7 @@ __all__ = ["FIG1_PANELS", "FIGURE_FILES", "write_figures", "draw_ahead", "plan_a
            "prepare_figures"]
 
 
-def _save_fig(fig, path: Path, bbox=None) -> None:
+def save_fig(fig, path: Path, bbox=None) -> None:
     """``fig`` into ``path`` (PNG at 150 dpi, or PDF), cropped to its tight bbox, or to
     ``bbox`` where its layout was planned ahead (:func:`benchmarks.sweep.figure_layout.save`: the
     same bytes)."""
@@ -71,7 +71,7 @@ def _common_overrides(jobs: list[Job]) -> str:
 
 def _labels(jobs: list[Job]) -> dict[Path, str]:
     keys = [k for k in swept_keys(jobs) if k not in ("controller", "controller.name")
-            and k not in _NOT_EXPERIMENT]
+            and k not in NOT_EXPERIMENT]
     per_law: dict[str, int] = {}
     for j in jobs:
         per_law[j.controller] = per_law.get(j.controller, 0) + 1
@@ -89,11 +89,11 @@ def _timeseries(jobs: list[Job], cache: FileCache | None = None) -> list[tuple[J
     import pandas as pd
 
     out = []
-    for j in sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num)):
+    for j in sorted(jobs, key=lambda j: (law_rank(j.controller), j.num)):
         f = j.dir / "timeseries.csv.gz"
         if f.is_file():
             try:
-                df = _read(cache, f, pd.read_csv, fresh=False)  # plotting does not modify it
+                df = read_cached(cache, f, pd.read_csv, fresh=False)  # plotting does not modify it
             except (pd.errors.EmptyDataError, OSError):
                 continue
             if len(df) and "t" in df:
@@ -108,7 +108,7 @@ def _style(jobs_ts, labels):
     for k, (j, _) in enumerate(jobs_ts):
         i = seen.get(j.controller, 0)
         seen[j.controller] = i + 1
-        out[j.dir] = (_COLOURS.get(j.controller, f"C{4 + k % 6}"), _STYLES[i % len(_STYLES)],
+        out[j.dir] = (COLOURS.get(j.controller, f"C{4 + k % 6}"), STYLES[i % len(STYLES)],
                       labels[j.dir])
     return out
 
@@ -207,7 +207,7 @@ _PANELS_RECT = panels_rect
 
 
 def _transient(jobs: list[Job]) -> float | None:
-    ts = {_get(j.config, "scenario.transient") for j in jobs}
+    ts = {dotted_get(j.config, "scenario.transient") for j in jobs}
     ts.discard(None)
     return float(ts.pop()) if len(ts) == 1 else None
 
@@ -272,7 +272,7 @@ def _energy_fig(jobs: list[Job], labels, sub: str, layout=True):
     its ``tight_layout()``."""
     import matplotlib.pyplot as plt
 
-    ordered = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
+    ordered = sorted(jobs, key=lambda j: (law_rank(j.controller), j.num))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     names = [labels[j.dir] for j in ordered]
     for ax, key, unit in ((axes[0], "energy_thrusters", "N^2 s"),
@@ -281,7 +281,7 @@ def _energy_fig(jobs: list[Job], labels, sub: str, layout=True):
         vals = [float(v) if isinstance(v, int | float) and math.isfinite(v) else 0.0
                 for v in vals]
         ax.bar(range(len(vals)), vals,
-               color=[_COLOURS.get(j.controller, "C7") for j in ordered])
+               color=[COLOURS.get(j.controller, "C7") for j in ordered])
         ax.set_xticks(range(len(vals)), names, rotation=30, ha="right")
         ax.set_ylabel(f"{key.replace('_', ' ')} ({unit})")
         ax.grid(True, axis="y", alpha=0.3)
@@ -429,7 +429,7 @@ def plan_ahead(root: str | Path, pending: str | Path, cache: FileCache | None = 
     columns = list(dict.fromkeys(c for _, df in jobs_ts for c in df.columns))
     empty = pd.DataFrame({c: pd.Series(dtype=float) for c in columns})
     jobs_ts.append((job, empty))
-    jobs_ts.sort(key=lambda p: (_law_rank(p[0].controller), p[0].num))
+    jobs_ts.sort(key=lambda p: (law_rank(p[0].controller), p[0].num))
     inputs = _figure_inputs(jobs, jobs_ts=jobs_ts)
     for name, (files, rect) in _FIGURES.items():
         fig = _build(name, *inputs)
@@ -480,15 +480,15 @@ def _child_wrote(pid: int, paths) -> bool:
 
 def _save_serially(saves: list) -> None:
     for fig, path, bbox in saves:
-        _save_fig(fig, path, bbox)
+        save_fig(fig, path, bbox)
 
 
 def _save_figs(saves: list) -> None:
-    """Save each ``(figure, path, crop box or None)`` of ``saves`` (:func:`_save_fig`); the
+    """Save each ``(figure, path, crop box or None)`` of ``saves`` (:func:`save_fig`); the
     PDFs in a forked child process while this one writes the PNGs (the two formats draw the
     same figure independently, so on two cores the figures take about the PNGs' time instead
     of the sum). The files are the ones
-    :func:`_save_fig` writes one by one. Where ``os.fork`` is missing (or unsafe: macOS, other
+    :func:`save_fig` writes one by one. Where ``os.fork`` is missing (or unsafe: macOS, other
     threads running), or the child fails, this process writes them itself."""
     pdfs = [(f, p, b) for f, p, b in saves if p.suffix == ".pdf"]
     pid = -1

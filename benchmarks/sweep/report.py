@@ -124,7 +124,7 @@ def _figures(root: Path) -> list[Path]:
 def _jobs(root: Path, kind: str) -> list:
     if kind == "tune":
         return []
-    from benchmarks.sweep.aggregate import load_jobs
+    from benchmarks.sweep.jobs import load_jobs
 
     return load_jobs(root)
 
@@ -373,7 +373,7 @@ def render(rep: Report) -> str:
     n_ok = sum(1 for j in rep.jobs if j.metrics.get("status") == "ok")
     sub = (f"{H.esc(str(rep.root))} &middot; {len(rep.jobs)} jobs, {n_ok} ok"
            if rep.jobs else H.esc(str(rep.root)))
-    footer = (f"<p>Written by benchmarks.sweep.report (vmsctl); rewrite it with "
+    footer = (f"<p>Written by benchmarks.report (vmsctl); rewrite it with "
               f"<code>{H.esc(rep.provenance['regenerate'])}</code>.</p>")
     return H.page(f"vmsctl: {_TITLES.get(rep.kind, rep.kind)} {rep.root.name}", sub, sections,
                   footer)

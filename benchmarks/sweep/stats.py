@@ -108,7 +108,7 @@ def runs_frame(jobs) -> pd.DataFrame:
     """One row per job (:class:`benchmarks.sweep.aggregate.Job`): ``law``, ``plant``, ``seed``,
     ``status``, ``job``, every swept override key (its value as a string) and every numeric
     metric of its metrics.json (NaN where a metric is missing or the run is not ``ok``)."""
-    from benchmarks.sweep.aggregate import swept_keys
+    from benchmarks.sweep.jobs import swept_keys
 
     keys = [k for k in swept_keys(jobs) if k not in _LAW_KEYS]
     rows = []
@@ -129,7 +129,7 @@ def runs_frame(jobs) -> pd.DataFrame:
 def group_keys(frame: pd.DataFrame, jobs=None) -> list[str]:
     """The columns of ``frame`` (from :func:`runs_frame`) that group the runs besides the law:
     the swept override keys other than the seed keys (:data:`SEED_KEYS`)."""
-    from benchmarks.sweep.aggregate import swept_keys
+    from benchmarks.sweep.jobs import swept_keys
 
     swept = swept_keys(jobs) if jobs is not None else []
     return [k for k in swept if k in frame.columns and k not in _LAW_KEYS
@@ -296,7 +296,7 @@ def write_stats(directory: str | Path, figures: bool = True, quiet: bool = True,
     its job dirs (or ``jobs`` already read); return the two tables. FileNotFoundError for a
     missing dir or no job dirs."""
     from benchmarks.run import write_atomic
-    from benchmarks.sweep.aggregate import load_jobs
+    from benchmarks.sweep.jobs import load_jobs
 
     root = Path(directory)
     if not root.is_dir():

@@ -46,8 +46,8 @@ import sys
 import time
 from pathlib import Path
 
-from benchmarks.sweep import aggregate as agg
 from benchmarks.sweep import figures as figs
+from benchmarks.sweep.jobs import FileCache, load_job
 
 __all__ = ["AggregationWorker", "ENV", "TIMEOUT_S", "TRACE_ENV", "PLAN_NICE", "PLAN_NICE_ENV",
            "PLAN_WAIT_ENV"]
@@ -82,9 +82,13 @@ class AggregationWorker:
 
     # ------------------------------------------------------------------ parent side
     @classmethod
-    def start(cls, figures: bool = True) -> AggregationWorker | None:
-        """Fork the worker (``figures``: it imports matplotlib too); None where it cannot
-        start (the caller aggregates itself)."""
+    def start(cls, figures: bool = True, write=None) -> AggregationWorker | None:
+        """Fork the worker (``figures``: it imports matplotlib too) that aggregates with
+        ``write`` (the caller's :func:`benchmarks.sweep.aggregate.write_aggregate`, passed in so
+        that this module imports no module above it); None where it cannot start (the caller
+        aggregates itself)."""
+        if write is None:
+            return None
         if os.environ.get(ENV, "1").strip().lower() in ("0", "false", "no", "off"):
             return None
         if not figs._can_fork():
@@ -105,7 +109,7 @@ class AggregationWorker:
             os.close(res_r)
             code = 1
             try:
-                code = _serve(cmd_r, res_w, parent, figures)
+                code = _serve(cmd_r, res_w, parent, figures, write)
             finally:
                 os._exit(code)
         os.close(cmd_r)
@@ -208,11 +212,11 @@ class AggregationWorker:
 
 # ---------------------------------------------------------------------------- worker side
 def _serve(commands: int, results: int, parent: int,
-           figures: bool = True) -> int:  # pragma: no cover - a child
+           figures: bool = True, write=None) -> int:  # pragma: no cover - a child
     """The worker's loop: warm up, prefetch each finished job, aggregate on request. Ends when
     it has answered, or when the parent is gone (end of the pipe, or a new parent)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's; it stops us
-    cache = agg.FileCache()
+    cache = FileCache()
     planner = None
     try:
         c0 = _cpu()
@@ -241,7 +245,7 @@ def _serve(commands: int, results: int, parent: int,
                     ahead, planned = planner.result(_env_number(PLAN_WAIT_ENV, 0.0)) if planner \
                         else ({}, "none asked")
                     t0, c0 = time.perf_counter(), _cpu()
-                    _, text = agg.write_aggregate(msg["dir"], msg["figures"], cache,
+                    _, text = write(msg["dir"], msg["figures"], cache,
                                                   parallel=True, ahead=ahead)
                     _write_all(results, b"ok\n" + text.encode("utf-8"))
                     if os.environ.get(TRACE_ENV):
@@ -280,11 +284,11 @@ def _warm_up(figures: bool = True) -> None:  # pragma: no cover - a child
         figs.prepare_figures()
 
 
-def _prefetch(cache: agg.FileCache, job_dir: Path) -> None:  # pragma: no cover - a child
+def _prefetch(cache: FileCache, job_dir: Path) -> None:  # pragma: no cover - a child
     """Read one finished job's files into ``cache`` (a failure here is only a lost head
     start: the end reads again, and reports what the serial path would)."""
     try:
-        job = agg.load_job(job_dir, 0, cache)
+        job = load_job(job_dir, 0, cache)
         figs._timeseries([job], cache)
     except (OSError, ValueError, KeyError, TypeError):  # unreadable now: read (and reported)
         return  # again at the end
@@ -300,7 +304,7 @@ class _Planner:  # pragma: no cover - in the worker
         self.pid, self._fd, self._t0 = pid, fd, time.perf_counter()
 
     @classmethod
-    def start(cls, cache: agg.FileCache, root: Path, job_dir: Path) -> _Planner | None:
+    def start(cls, cache: FileCache, root: Path, job_dir: Path) -> _Planner | None:
         if not figs._can_fork():
             return None
         r, w = os.pipe()

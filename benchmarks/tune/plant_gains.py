@@ -66,6 +66,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.doctor import recorded_verdict  # noqa: F401 - the tool's verdicts, read here too
+
 __all__ = ["MARGIN", "SATURATION_FLOOR", "LAWS", "start_gains", "start_state", "with_set",
            "sliding_floor", "raise_for_run_margins", "AUTHORITY_FRACTION", "start_utilization",
            "scaled_gains", "authority_cap", "judge", "recorded_verdict",
@@ -90,6 +92,7 @@ _BUDGET = {"energy_budget": 1.0, "saturation_budget": 1.0,
 _KEEP = ("status", "message", "pos_mean_cm", "pos_max_cm", "ori_mean", "ori_max",
          "initial_pos_cm", "energy_thrusters", "energy_joints", "saturated_fraction_thrusters",
          "saturated_fraction_joints", "cause", "wall_time")
+
 
 
 def _compose(overrides: list[str]) -> dict:
@@ -217,16 +220,6 @@ def authority_cap(container: dict, gains: dict, ks_floor=None, rho: float = AUTH
     sigma = _r4(math.exp(a))
     return rec | {"sigma": sigma, "gains": scaled_gains(gains, sigma, ks_floor),
                   "utilization": [_r4(v) for v in ub], "why": None}
-
-
-def recorded_verdict(plant: str, law: str, out_dir: Path = OUT_DIR) -> str | None:
-    """The verdict the procedure recorded for ``law`` on ``plant``
-    (``benchmarks/plant_gains/<plant>.json``), or None where there is no record."""
-    try:
-        rec = json.loads((Path(out_dir) / f"{plant}.json").read_text())
-        return str(rec["laws"][law]["verdict"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
 
 
 def _run(container: dict) -> dict:
@@ -445,7 +438,7 @@ def main(argv: list[str] | None = None) -> int:
         if not a.no_write:
             cap = "" if rho is None else f" --authority-cap {rho}"
             write_gain_set(law, name, r["gains"],
-                           f"benchmarks.tune.plant_gains plant={plant} scenario={scenario}{cap} "
+                           f"benchmarks.plant_gains plant={plant} scenario={scenario}{cap} "
                            f"(benchmarks/plant_gains/{name}.json): {r['verdict'][:70]}")
     print(f"-> {out}")
     return 0

@@ -48,7 +48,7 @@ _SCORE_COLS = ("objective", "error", "feasible", "violation", "energy_ratio_thru
 
 def trials_frame(study) -> pd.DataFrame:
     """One row per trial of ``study`` (see the module docstring)."""
-    from benchmarks.tune.study import SCALE
+    from benchmarks.tune.objective import SCALE
 
     rows = []
     for tr in study.get_trials(deepcopy=False):
@@ -101,7 +101,7 @@ def _override_key(tok: str) -> str:
 
 def reproduce_command(exp_overrides: list[str], gains: dict, name: str = "tuned") -> str:
     """The ``benchmarks.run`` command of the same experiment with ``gains`` as gain set."""
-    from benchmarks.tune.study import GAINS
+    from benchmarks.tune.objective import GAINS
 
     keep = [o for o in exp_overrides if _override_key(o) not in
             (*(f"controller.{g}" for g in GAINS), "controller.gain_set")
@@ -143,7 +143,13 @@ def _plain(x):
 def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, identity) -> dict:
     import optuna
 
-    from benchmarks.tune.study import _set_of, budget_overrides, feasibility_text, score, set_gains
+    from benchmarks.tune.objective import (
+        budget_overrides,
+        feasibility_text,
+        score,
+        set_gains,
+        set_of,
+    )
 
     law = container["controller"]["name"]
     gains = {g: _plain(best[g]) for g in set_gains(container["controller"])}
@@ -166,11 +172,11 @@ def _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, iden
         "trial": int(best["number"]),
         "searched": {k: _plain(best[k]) for k in t.space},  # the trial's parameters
         "paper_gains": {"gain_set": container["controller"]["gain_set"],
-                        "gains": _set_of(container["controller"]),
+                        "gains": set_of(container["controller"]),
                         "objective": ps["objective"], "error": ps["error"],
                         "feasible": ps["feasible"], "metrics": _metric_subset(paper)},
         "reference": {"law": t.reference, "gain_set": t.reference_gain_set,
-                      "gains": _set_of(ref_container["controller"]),
+                      "gains": set_of(ref_container["controller"]),
                       "metrics": _metric_subset(ref)},
         "budgets": {"rule": "override" if budget_overrides(t) else "fairness",
                     "energy": t.energy_budget, "saturation": t.saturation_budget,
@@ -207,7 +213,7 @@ def _plots(df: pd.DataFrame, out: Path, t, ref: dict, paper: dict, best) -> None
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
-    from benchmarks.tune.study import score
+    from benchmarks.tune.objective import score
 
     done = df[df["state"] == "COMPLETE"].sort_values("number")
     law = t.study_name or out.name
@@ -300,9 +306,9 @@ def brun_fig(fig, path: Path) -> None:
 def write_outputs(out: Path, t, container, exp_over, ref_container, ref, paper, identity,
                   wall: float) -> str:
     """Write trials.csv, best.yaml and the plots into ``out``; return a summary line."""
-    from benchmarks.tune.study import _open_study
+    from benchmarks.tune.objective import open_study
 
-    study = _open_study(t, out, identity)
+    study = open_study(t, out, identity)
     df = trials_frame(study)
     brun.write_atomic(out / "trials.csv", df.to_csv(index=False).encode())
     best = best_row(df)
@@ -311,7 +317,7 @@ def write_outputs(out: Path, t, container, exp_over, ref_container, ref, paper, 
         return f"[tune {law}] no COMPLETE trial yet -> {out}"
     doc = _best_yaml(best, df, t, container, exp_over, ref_container, ref, paper, identity)
     text = (f"# best gains of {law} on {doc['plant']} ({doc['scenario']['name']}), "
-            f"benchmarks.tune.study; reproduce:\n#   {doc['reproduce']}\n")
+            f"benchmarks.tune; reproduce:\n#   {doc['reproduce']}\n")
     text += yaml.safe_dump(doc, sort_keys=False, width=100)
     brun.write_atomic(out / "best.yaml", text.encode())
     if t.plots:
@@ -407,7 +413,7 @@ def main(argv: list[str] | None = None) -> int:
     missing = [str(p) for p in files if not p.is_file()]
     if not dirs or missing:
         print(f"vmsctl: error: ConfigError: DIR={' '.join(missing) or None} is invalid: "
-              "expected study directories holding a best.yaml (benchmarks.tune.study's tune.dir)",
+              "expected study directories holding a best.yaml (benchmarks.tune's tune.dir)",
               file=sys.stderr)
         return 2
     print(summary_markdown(files))

@@ -77,7 +77,7 @@ def gain_set_block(plant: str, law: str, best: dict) -> list[str]:
     feas = "feasible" if best["feasible"] else "INFEASIBLE (the least infeasible trial)"
     searched = ", ".join(f"{k}={v:.4g}" for k, v in (best.get("searched") or {}).items())
     paper = best["paper_gains"]
-    lines = [f"  tuned_{plant}:  # benchmarks.tune.shipped at {str(prov.get('commit'))[:12]}"
+    lines = [f"  tuned_{plant}:  # benchmarks.tune_shipped at {str(prov.get('commit'))[:12]}"
              f" (dirty: {prov.get('dirty')}): {plant}, scenario={best['scenario']['name']}, "
              f"{best['study']['n_trials']} trials, seed {best['study']['seed']}, "
              f"{best['budgets'].get('rule', 'override')} rule: {feas}",

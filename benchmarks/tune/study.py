@@ -89,9 +89,7 @@ import os
 import socket
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from omegaconf import OmegaConf
@@ -99,6 +97,21 @@ from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
 import benchmarks  # registers the config schemas
 from benchmarks import run as brun
+from benchmarks.tune.objective import (  # noqa: F401 - the study's names, read from here too
+    FAIRNESS,
+    GAINS,
+    LAW_GAINS,
+    SCALE,
+    TuneConf,
+    budget_overrides,
+    code_difference,
+    feasibility_text,
+    law_gains,
+    open_study,
+    score,
+    set_gains,
+    set_of,
+)
 from vmsctl import provenance
 from vmsctl.errors import ConfigError, VmsctlError
 
@@ -106,120 +119,15 @@ __all__ = ["TuneConf", "main", "score", "compose_experiment", "load_tune_conf", 
            "LAW_GAINS", "TUNE_CONF_DIR", "law_gains", "set_gains", "resolve_gains"]
 
 TUNE_CONF_DIR = benchmarks.CONF_DIR / "tune"
-#: the gains of a gain set (vmsctl.config.ControllerConf): the paper's K'_p, K'_d, K'_s, the
-#: super-twisting k1, k2, k3 (gsta/sta) and TPIK's velocity-loop k_i and DLS damping
-GAINS = ("kp", "kd", "ks", "k1", "k2", "k3", "ki", "dls_damping")
-#: gains each law uses, the ones a search space may name ((12), (13), OSC have no sliding term;
-#: STA has k3 = 0; TPIK's kp is its kinematic gain, kd its velocity-loop k_v); a law not listed
-#: (a user's) may use kp, kd, ks. Each also as ``<gain>_scale``: a factor on the composed
-#: config's value (scalar or one entry per task), e.g. ``kd_scale`` on the per-task K'_d
-#: vectors of the UVMS and space plants (the lambda_rate sets), which keeps their shape.
-LAW_GAINS = {"standard": ("kp", "kd"), "hydrodynamic": ("kp", "kd"),
-             "smc": ("kp", "kd", "ks"), "csma": ("kp", "kd", "ks"),
-             "sta": ("kp", "kd", "k1", "k2"), "gsta": ("kp", "kd", "k1", "k2", "k3"),
-             "osc": ("kp", "kd"), "osc_successive": ("kp", "kd"),
-             "tpik": ("kp", "kd", "ki", "dls_damping")}
-_DEFAULT_LAW_GAINS = ("kp", "kd", "ks")
-SCALE = "_scale"  # suffix of a searched factor on a gain (see LAW_GAINS)
 #: metrics a trial keeps (metrics.json names); the objective uses the first two
 _RUN_METRICS = ("pos_mean_cm", "ori_mean", "pos_max_cm", "pos_std_mm", "ori_max", "ori_std",
                 "energy_thrusters", "energy_joints", "saturated_fraction_thrusters",
                 "saturated_fraction_joints", "peak_thrusters", "peak_joints",
                 "chattering_thrusters", "chattering_joints", "active_set_switches", "wall_time")
 _HOST = socket.gethostname()
-#: the fairness rule the baselines were specified with (the same energy budget as the
-#: reference law, no more saturation than it, up to a floor of 0.5 % of the actuator-samples:
-#: one of ten thrusters at its limit for 1 s of a 20 s run), as TuneConf's budget defaults
-FAIRNESS = {"energy_budget": 1.0, "saturation_budget": 1.0, "saturation_floor": 0.0,
-            "saturation_margin": 0.005}
-
-
-@dataclass
-class TuneConf:
-    """The ``tune.*`` keys (schema; defaults here, the space per law in conf/tune/<law>.yaml)."""
-
-    n_trials: int = 40  # COMPLETE trials the study reaches (a resumed study continues to it)
-    n_jobs: int = 1  # worker processes sharing the storage
-    seed: int = 0  # TPE seed (see the module docstring: what it makes reproducible)
-    dir: str | None = None  # default studies/<plant>-<law>-<scenario>
-    storage: str | None = None  # an Optuna storage URL; default the journal file in dir
-    study_name: str | None = None  # default <plant>-<law>-<scenario>
-    space: dict = field(default_factory=dict)  # gain -> [low, high], log-uniform
-    # plant name -> its space (replaces `space` on that plant; conf/tune/<law>.yaml)
-    plant_space: dict = field(default_factory=dict)
-    reference: str = "standard"  # the reference law (same plant and conditions)
-    reference_gain_set: str | None = None  # default: the plant's (plant.gain_set)
-    # feasibility (module docstring; defaults: the fairness rule, FAIRNESS): energy proxy <=
-    # energy_budget x reference's, saturated fraction <= saturation_budget x max(ref,
-    # saturation_floor) + saturation_margin (thrusters, joints each)
-    energy_budget: float = 1.0
-    saturation_budget: float = 1.0
-    saturation_floor: float = 0.0
-    saturation_margin: float = 0.005
-    pos_weight: float = 0.5  # w of the error (module docstring)
-    penalty: float = 10.0
-    startup_trials: int = 10  # random trials before TPE's model
-    batch_size: int = 2  # trials asked together, told back in trial order (reproducible)
-    plots: bool = True
-    reap_after: float | None = None  # s: a RUNNING trial older than this is lost (any host)
-    worker_offset: int = 0  # added to the worker indices (one per Slurm array task)
-    enqueue_paper: bool = True  # a new study's first trial: the composed config's gains
 
 
 # ---------------------------------------------------------------------------- objective
-def score(metrics: dict, ref: dict, t: TuneConf | dict) -> dict:
-    """The objective of one run's ``metrics`` against the reference's ``ref`` (module
-    docstring): ``objective, error, feasible, violation`` and the ratios it used."""
-    t = t if isinstance(t, dict) else dataclasses.asdict(t)
-    penalty = float(t["penalty"])
-    out: dict[str, Any] = {}
-    w = float(t["pos_weight"])
-
-    def num(d, k):
-        v = d.get(k)
-        return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else math.nan
-
-    err = (w * num(metrics, "pos_mean_cm") / num(ref, "pos_mean_cm")
-           + (1.0 - w) * num(metrics, "ori_mean") / num(ref, "ori_mean"))
-    violation = 0.0
-    for g in ("thrusters", "joints"):
-        r = num(metrics, f"energy_{g}") / num(ref, f"energy_{g}")
-        limit = float(t["saturation_budget"]) * max(num(ref, f"saturated_fraction_{g}"),
-                                                    float(t["saturation_floor"])) + float(
-            t.get("saturation_margin", 0.0))
-        s = num(metrics, f"saturated_fraction_{g}")
-        out[f"energy_ratio_{g}"] = r
-        out[f"saturation_limit_{g}"] = limit
-        over = (max(0.0, s / limit - 1.0) if limit > 0 else (0.0 if s <= 0 else 1.0 + s))
-        violation += max(0.0, r / float(t["energy_budget"]) - 1.0) + over
-    ok_run = metrics.get("status") == "ok" and math.isfinite(err) and math.isfinite(violation)
-    feasible = ok_run and violation == 0.0
-    if not ok_run:
-        objective = 10.0 * penalty
-    elif feasible:
-        objective = err
-    else:
-        objective = err + penalty * (1.0 + violation)
-    out.update(objective=objective, error=err, feasible=bool(feasible), violation=violation)
-    return out
-
-
-def budget_overrides(t: TuneConf) -> dict:
-    """The budget keys of ``t`` that differ from the fairness rule (:data:`FAIRNESS`), with
-    their values ({} under the rule as written)."""
-    return {k: getattr(t, k) for k, v in FAIRNESS.items() if getattr(t, k) != v}
-
-
-def feasibility_text(t: TuneConf) -> str:
-    """The feasibility rule of ``t`` in words (the start line, best.yaml)."""
-    if not budget_overrides(t):
-        return (f"the fairness rule: energy_<g> <= ref and saturated_fraction_<g> <= ref + "
-                f"{t.saturation_margin:g} for g = thrusters, joints")
-    over = ", ".join(f"tune.{k}={v:g} (rule: {FAIRNESS[k]:g})"
-                     for k, v in budget_overrides(t).items())
-    return (f"an OVERRIDE of the fairness rule ({over}): energy_<g> <= {t.energy_budget:g} x "
-            f"ref and saturated_fraction_<g> <= {t.saturation_budget:g} x max(ref, "
-            f"{t.saturation_floor:g}) + {t.saturation_margin:g} for g = thrusters, joints")
 
 
 # ---------------------------------------------------------------------------- config
@@ -309,11 +217,11 @@ def load_tune_conf(law: str, overrides: list[str], plant: str | None = None) -> 
         value = OmegaConf.select(node, key, default=None)
         if isinstance(exc, ConfigKeyError):  # a key TuneConf lacks: the run CLI's message
             msg = brun.unknown_key_message(f"tune.{key}", value, TuneConf, "tune")
-            raise ConfigError(f"tune.{key}", value, "a key of benchmarks.tune.study.TuneConf",
+            raise ConfigError(f"tune.{key}", value, "a key of benchmarks.tune.TuneConf",
                               message=msg.split(": ", 1)[1]) from None
         fields = [f.name for f in dataclasses.fields(TuneConf)]
         raise ConfigError(f"tune.{key}", value,
-                          f"a key of benchmarks.tune.study.TuneConf (one of {', '.join(fields)}) "
+                          f"a key of benchmarks.tune.TuneConf (one of {', '.join(fields)}) "
                           f"with a value of its type ({brun._one_line(exc.msg)})") from None
     _check_tune(obj, law)
     return obj
@@ -361,18 +269,6 @@ def _check_tune(t: TuneConf, law: str) -> None:
 
 
 # ---------------------------------------------------------------------------- gains
-def law_gains(law: str) -> tuple[str, ...]:
-    """The gains of ``law`` a search space may name (:data:`LAW_GAINS`)."""
-    return LAW_GAINS.get(law, _DEFAULT_LAW_GAINS)
-
-
-def set_gains(ctrl: dict) -> tuple[str, ...]:
-    """The keys of a gain set of the composed controller ``ctrl``: those of its selected gain
-    set (in :data:`GAINS` order), else kp, kd, ks and the law's."""
-    chosen = (ctrl.get("gain_sets") or {}).get(ctrl.get("gain_set"))
-    keys = set(chosen) if isinstance(chosen, dict) else {*_DEFAULT_LAW_GAINS,
-                                                         *law_gains(ctrl["name"])}
-    return tuple(g for g in GAINS if g in keys)
 
 
 def _scaled(value, factor: float):
@@ -437,21 +333,6 @@ def run_metrics(container: dict) -> dict:
     return out
 
 
-def code_difference(old: dict | None, new: dict) -> str:
-    """What differs between two :func:`benchmarks.run.code_identity` records, in words ("" if
-    nothing; a record without them is "no code identity recorded (older code)")."""
-    if not isinstance(old, dict):
-        return "no code identity recorded (written by older code)"
-    out = []
-    for key, what in (("code_sha256", "code"), ("mjcf_sha256", "plant MJCF")):
-        if old.get(key) != new.get(key):
-            out.append(f"{what} hash {str(old.get(key))[:12]} != {str(new.get(key))[:12]}")
-    if old.get("versions") != new.get("versions"):
-        out.append("library versions "
-                   + provenance.versions_difference(old.get("versions"), new["versions"]))
-    return "; ".join(out)
-
-
 def _cached_run(path: Path, container: dict, label: str) -> dict:
     """Metrics of ``container``, cached in ``path`` under its config hash and the code that
     ran it (:func:`benchmarks.run.code_identity`: code and MJCF hashes, library versions); a
@@ -469,17 +350,12 @@ def _cached_run(path: Path, container: dict, label: str) -> dict:
         except (OSError, ValueError, KeyError):
             pass
     print(f"[tune] running {label} once ({container['controller']['name']}, gains "
-          f"{_gains_text(_set_of(container['controller']))}) -> {path}", flush=True)
+          f"{_gains_text(set_of(container['controller']))}) -> {path}", flush=True)
     m = run_metrics(dict(container, quiet=True))
     brun.write_json_atomic(path, {"config_sha256": chash, "code": code, "label": label,
-                                  "gains": _set_of(container["controller"]),
+                                  "gains": set_of(container["controller"]),
                                   "metrics": m, "config": container})
     return m
-
-
-def _set_of(ctrl: dict) -> dict:
-    """The composed controller's gains as a gain set."""
-    return {g: ctrl[g] for g in set_gains(ctrl)}
 
 
 def _gains_text(gains: dict) -> str:
@@ -493,16 +369,6 @@ def _gains_text(gains: dict) -> str:
 
 
 # ---------------------------------------------------------------------------- study
-def _storage(t: TuneConf, out_dir: Path):
-    import optuna
-    from optuna.storages.journal import JournalFileBackend
-
-    if t.storage:
-        s = str(t.storage)
-        if s.endswith((".journal", ".log")) and "://" not in s:
-            return optuna.storages.JournalStorage(JournalFileBackend(s))
-        return s
-    return optuna.storages.JournalStorage(JournalFileBackend(str(out_dir / "study.journal")))
 
 
 def study_identity(container: dict, t: TuneConf) -> str:
@@ -515,40 +381,6 @@ def study_identity(container: dict, t: TuneConf) -> str:
     text = provenance.canonical_json({"experiment": provenance.experiment_config(container),
                                       "tune": provenance._jsonable(keep)})
     return hashlib.sha256(text.encode()).hexdigest()
-
-
-def _open_study(t: TuneConf, out_dir: Path, identity: str, code: dict | None = None):
-    """The study of ``t`` (created where new); refused (ConfigError) where the storage holds
-    a study of another configuration (``identity``), of other code (``code``,
-    :func:`benchmarks.run.code_identity`: a resume must not mix trials of old and new code)
-    or made with another ``tune.batch_size`` (the trial sequence depends on it). ``code``
-    None (the report) skips the code and batch checks."""
-    import optuna
-
-    study = optuna.create_study(study_name=t.study_name, storage=_storage(t, out_dir),
-                                direction="minimize", load_if_exists=True)
-    attrs = study.user_attrs
-    old = attrs.get("identity")
-    where = "a dir (or tune.storage/tune.study_name) without a study of"
-    if old is not None and old != identity:
-        raise ConfigError("tune.dir", str(out_dir),
-                          f"{where} another configuration (its identity {old[:12]} != "
-                          f"{identity[:12]}: the experiment, space, budgets or objective differ)")
-    if code is not None and old is not None:
-        why = code_difference(attrs.get("code"), code)
-        if why:
-            raise ConfigError("tune.dir", str(out_dir), f"{where} other code ({why}): a resumed "
-                              "study would mix trials of old and new code; use a new tune.dir")
-        if attrs.get("batch_size", t.batch_size) != t.batch_size:
-            raise ConfigError("tune.batch_size", t.batch_size,
-                              f"{attrs['batch_size']}, the batch size the study in {out_dir} "
-                              "was made with (its trial sequence depends on it)")
-    if code is not None and "code" not in attrs:  # before the identity: a command that
-        study.set_user_attr("code", code)  # sees the identity sees the code too
-        study.set_user_attr("batch_size", t.batch_size)
-    if old is None:
-        study.set_user_attr("identity", identity)
-    return study
 
 
 @contextlib.contextmanager
@@ -639,7 +471,7 @@ def _enqueue_start(t: TuneConf, out: Path, identity: str, ctrl: dict, law: str) 
     inside = all(isinstance(v, (int, float)) and lo <= v <= hi
                  for v, (lo, hi) in zip(start.values(), t.space.values(), strict=True))
     with _locked(out / ".tune.lock"):
-        study = _open_study(t, out, identity)
+        study = open_study(t, out, identity)
         if study.get_trials(deepcopy=False):
             return
         if not inside:
@@ -689,7 +521,7 @@ def study_loop(container: dict, t: TuneConf, ref: dict, law: str, out: Path, ide
     results back in trial order, until the study holds ``tune.n_trials`` COMPLETE trials;
     returns how many trials this command ran. Telling in trial order after the whole batch
     makes the sequence of trials independent of ``tune.n_jobs`` and of the workers' timing."""
-    study = _open_study(t, out, identity, code)
+    study = open_study(t, out, identity, code)
     done = 0
     while batch := _ask_batch(study, t, law, out / ".tune.lock"):
         runs = [with_gains(container, resolve_gains(container["controller"], g))
@@ -699,7 +531,7 @@ def study_loop(container: dict, t: TuneConf, ref: dict, law: str, out: Path, ide
             s = score(m, ref, t)
             trial.set_user_attr("metrics", m)
             trial.set_user_attr("score", provenance._jsonable(s))
-            trial.set_user_attr("gains", _set_of(ran["controller"]))
+            trial.set_user_attr("gains", set_of(ran["controller"]))
             try:
                 study.tell(trial, s["objective"])
             except ValueError as exc:  # reaped meanwhile (tune.reap_after too short)
@@ -793,7 +625,7 @@ def main(argv: list[str] | None = None) -> int:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     if any(a in ("-m", "--multirun") for a in argv):
         print("vmsctl: error: ConfigError: -m is invalid here: expected overrides of one "
-              "experiment (benchmarks.tune.study runs its own study; set tune.n_jobs for workers)",
+              "experiment (benchmarks.tune runs its own study; set tune.n_jobs for workers)",
               file=sys.stderr)
         return 2
     try:
@@ -801,7 +633,7 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(t.dir)
         identity, code = study_identity(container, t), brun.code_identity(container)
         out.mkdir(parents=True, exist_ok=True)
-        _open_study(t, out, identity, code)
+        open_study(t, out, identity, code)
     except (VmsctlError, brun._BuildError) as exc:
         cause = exc.__cause__ if isinstance(exc, brun._BuildError) else exc
         print(f"vmsctl: error: {brun.error_message(cause)}", file=sys.stderr, flush=True)

@@ -38,12 +38,12 @@ def check_display(environ=None) -> None:
     env = os.environ if environ is None else environ
     gl = env.get("MUJOCO_GL", "").strip().lower()
     if gl not in ("", "glfw"):
-        raise ReplayError(f"benchmarks.viz.replay needs MuJoCo's GLFW backend for its window, but "
+        raise ReplayError(f"benchmarks.replay needs MuJoCo's GLFW backend for its window, but "
                           f"MUJOCO_GL={gl!r}; unset it (or use python -m benchmarks.render "
                           "RUN_DIR for a video)")
     if sys.platform.startswith("linux") and not (env.get("DISPLAY") or
                                                  env.get("WAYLAND_DISPLAY")):
-        raise ReplayError("benchmarks.viz.replay needs a display (neither DISPLAY nor "
+        raise ReplayError("benchmarks.replay needs a display (neither DISPLAY nor "
                           "WAYLAND_DISPLAY is set); headless, make a video instead: "
                           "python -m benchmarks.render RUN_DIR")
 

@@ -519,7 +519,7 @@ class _FastPath:
         if status != K.OK or not self.fast_alloc:
             alloc = self.ctl.allocator(self.view(out, "B", (self.nv, self.nu)),
                                        self.view(out, "tau"))
-        return _FastOutput(self, out, ranks, alloc)
+        return FastOutput(self, out, ranks, alloc)
 
     def buffer_law_inputs(self, out: np.ndarray) -> LawInputs:
         """:class:`LawInputs` of the last evaluation (``out`` its output; the rest computed by
@@ -551,7 +551,7 @@ class _FastPath:
             alloc = self.ctl.allocator(self.view(out, "B", (self.nv, self.nu)), tau)
         elif not K.lsq_clip(self.actfp, out, self.olay, self.ws, self.wlay):
             K.lstsq_clip(self.actfp, out, self.olay)
-        return _FastOutput(self, out, ranks, alloc)
+        return FastOutput(self, out, ranks, alloc)
 
     def decomposition(self, out: np.ndarray, ranks: np.ndarray) -> Decomposition:
         """The full Decomposition at the evaluated state (its ranks), on demand."""
@@ -606,7 +606,7 @@ class _FastAllocation(Allocation):
         self._fp, self._out = fp, out
 
 
-class _FastOutput(ControlOutput):
+class FastOutput(ControlOutput):
     """A :class:`ControlOutput` over the fused kernel's output buffer (views made on access;
     the decomposition is computed on first access)."""
 

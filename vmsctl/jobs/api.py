@@ -210,7 +210,7 @@ def _choices(o) -> list[tuple[str, object]]:
         return [(f"{key}={n}", n) for n in names]
     if not o.is_discrete_sweep():
         raise ConfigError(o.key_or_group, o.input_line, "a choice, range or glob sweep "
-                          "(an interval is for an optimising sweeper, e.g. benchmarks.tune.study)")
+                          "(an interval is for an optimising sweeper, e.g. benchmarks.tune)")
     return list(zip((f"{key}={s}" for s in o.sweep_string_iterator()), o.sweep_iterator(),
                     strict=True))
 

@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import typing
-from pathlib import Path
 
 from hydra.errors import (
     ConfigCompositionException,
@@ -40,6 +39,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
 
 from vmsctl.config import (
+    CONF_DIR,
     ControllerConf,
     DisturbanceConf,
     ExperimentConf,
@@ -56,8 +56,6 @@ __all__ = ["CONF_DIR", "GROUP_SCHEMAS", "COMPOSE_ERRORS", "BuildError", "registe
            "validate_container", "build_experiment", "error_message", "one_line",
            "schema_config", "unknown_key_message"]
 
-#: the harness's Hydra configs (``config.yaml`` and one folder per config group)
-CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 #: group -> schema dataclass; each group's yaml files start with ``defaults: [schema_<group>]``.
 GROUP_SCHEMAS = {
@@ -352,7 +350,7 @@ def _check_gain_set(cfg: DictConfig) -> None:
                "plant.tuned_gain_set is null: no tuned sets for this plant")
         raise ConfigError("controller.gain_set", gain_set,
                           f"a gain set this law has on plant {plant!r}: one of {have} ({why}; "
-                          "benchmarks.tune.study makes one)")
+                          "benchmarks.tune makes one)")
 
 
 def resolve_config(cfg: DictConfig) -> dict:

@@ -144,7 +144,7 @@ def _override_values(overrides: typing.Sequence[str], key: str) -> list[str]:
 
 def _yaml_options() -> set[str]:
     """The options of the controller config group that are yaml files in ``conf/controller``."""
-    from vmsctl.jobs.compose import CONF_DIR
+    from vmsctl.config import CONF_DIR
 
     return {p.stem for p in (CONF_DIR / "controller").glob("*.yaml")}
 

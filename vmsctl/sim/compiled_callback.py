@@ -9,7 +9,7 @@ cached on disk. Per stage
 it applies the disturbance, rebuilds M from MuJoCo's sparse inertia (``mj_fullM``'s result,
 bit for bit), runs :func:`vmsctl.kernels.fused_evaluate` and writes ``ctrl``; at the first
 stage of a step it copies the output to the buffer the recorder reads. This is the same
-computation as the Python callback of :class:`vmsctl.sim.loop._ClosedLoop` (held equal by
+computation as the Python callback of :class:`vmsctl.sim.loop.ClosedLoop` (held equal by
 ``tests/test_fast_path.py``) without the per-stage Python calls.
 
 How the C callback finds its arrays: :data:`_SLOT` (one per process, its address compiled
@@ -87,7 +87,7 @@ class _Forwarder:
         self.ctypes = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(addr)
 
 
-def _cfunc():
+def control_cfunc():
     """The process's MuJoCo callback (:class:`_Forwarder`), built once."""
     global _CFUNC
     if _CFUNC is None:
@@ -108,7 +108,7 @@ def supported(data: mujoco.MjData) -> bool:
         if ok:
             prev = mujoco.get_mjcb_control()
             try:
-                mujoco.set_mjcb_control(_cfunc().ctypes)
+                mujoco.set_mjcb_control(control_cfunc().ctypes)
             except (TypeError, ValueError):
                 ok = False
             finally:
@@ -218,9 +218,9 @@ class CompiledCallback:
         ctx = K.context(arrays, head=(int(d._address), time_offset(d)))
         self.arrays = arrays
         self.ctx = np.array(ctx, dtype=np.int64)
-        from vmsctl.control.controller import _FastOutput
+        from vmsctl.control.controller import FastOutput
 
-        self._last = _FastOutput(fp, arrays["last_out"], arrays["last_ranks"], None)
+        self._last = FastOutput(fp, arrays["last_out"], arrays["last_ranks"], None)
         self._last_err = fp.view(arrays["last_out"], "error")
         self.state = st
         self.nv, self.nu = nv, nu
@@ -283,7 +283,7 @@ class CompiledCallback:
     def installed(self):
         """MuJoCo's control callback is the compiled one for a ``with`` block (restored after,
         also on error)."""
-        fn = _cfunc()
+        fn = control_cfunc()
         prev = mujoco.get_mjcb_control()
         _SLOT[1] = self.ctx.size
         _SLOT[0] = self.ctx.ctypes.data

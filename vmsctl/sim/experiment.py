@@ -12,7 +12,7 @@ body-fixed f follows the base through the stages. With ``sim.compiled=true`` (de
 callback is compiled code wherever the fused kernel covers the configuration
 (:mod:`vmsctl.sim.compiled_callback`: no Python per stage); otherwise, and with
 ``sim.compiled=false``, it
-is the Python method :meth:`vmsctl.sim.loop._ClosedLoop.__call__`. Both compute the same thing;
+is the Python method :meth:`vmsctl.sim.loop.ClosedLoop.__call__`. Both compute the same thing;
 metrics.json records which ran (``callback``). The callback is process-global: it is
 installed for one run and always removed (also on error); it never calls ``mj_forward`` or
 ``mj_step``. The recorder samples at step starts (= previous step ends) from the stage-1
@@ -46,7 +46,7 @@ from vmsctl.plants.plant import Plant
 from vmsctl.sim.disturbances import make_disturbance
 
 # the loop's names, re-exported: vmsctl.sim.experiment stays the module users import them from
-from vmsctl.sim.loop import RunResult, _ClosedLoop, control_callback  # noqa: F401
+from vmsctl.sim.loop import ClosedLoop, RunResult, control_callback  # noqa: F401
 from vmsctl.sim.recorder import compute_metrics  # noqa: F401
 from vmsctl.sim.scenario import ScenarioSpec, build_stack
 from vmsctl.sim.uncertainty import (
@@ -195,7 +195,7 @@ class Experiment:
 
     # ------------------------------------------------------------------ running
     def run(self) -> RunResult:
-        return _ClosedLoop(self).run()
+        return ClosedLoop(self).run()
 
 
 def run_experiment(cfg) -> RunResult:

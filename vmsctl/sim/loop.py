@@ -1,5 +1,5 @@
 """The closed loop of one run (:meth:`vmsctl.sim.experiment.Experiment.run`): MuJoCo's control
-callback (the Python one, :meth:`_ClosedLoop.__call__`, or the compiled one of
+callback (the Python one, :meth:`ClosedLoop.__call__`, or the compiled one of
 :mod:`vmsctl.sim.compiled_callback`), the stepping loops and what a run gives (:class:`RunResult`).
 
 Two loops, the same records: the per-step loop (one ``mj_step`` per step from Python, the
@@ -19,7 +19,7 @@ import sys
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -39,12 +39,9 @@ from vmsctl.sim.health import (
     lost_message,
     tracking_warnings,
 )
-from vmsctl.sim.recorder import _Diagnostics, _recorded_site_tasks, _RowColumns, compute_metrics
+from vmsctl.sim.recorder import RowColumns, RunDiagnostics, compute_metrics, recorded_site_tasks
 from vmsctl.sim.recording import FrameRecorder
 from vmsctl.sim.timeseries import TimeSeries
-
-if TYPE_CHECKING:
-    from vmsctl.sim.experiment import Experiment
 
 __all__ = ["RunResult", "control_callback", "CHUNKED", "SNAPSHOT_STEPS"]
 
@@ -122,10 +119,10 @@ def _saturation_metrics(metrics: dict, t, u, ee_pos, plant) -> None:
         metrics["cause"] = cause
 
 
-class _ClosedLoop:
+class ClosedLoop:
     """The stepping loop, the callback and the recorder of one run."""
 
-    def __init__(self, exp: Experiment):
+    def __init__(self, exp: Any):  # a vmsctl.sim.experiment.Experiment (it imports this module)
         self.exp = exp
         self.cfg = exp.cfg
         self.m, self.d = exp.model, exp.data
@@ -177,8 +174,8 @@ class _ClosedLoop:
         ee_i = names.index("ee_pose") if "ee_pose" in names else None
         # a position-only end-effector task gives the position metrics (orientation NaN)
         eep_i = names.index("ee_position") if ee_i is None and "ee_position" in names else None
-        rec_tasks = _recorded_site_tasks(names)
-        diag = _Diagnostics(exp) if c.warnings.enabled else None
+        rec_tasks = recorded_site_tasks(names)
+        diag = RunDiagnostics(exp) if c.warnings.enabled else None
         unmodelled = UnmodelledMonitor(m, c.sim.integrator)  # vmsctl.plants.known_model
         joint_idx = [i for i, t in enumerate(exp.stack.tasks) if isinstance(t, JointTask)]
         # full-rate arrays (metrics) and decimated rows (time series)
@@ -268,10 +265,10 @@ class _ClosedLoop:
 
         k_start = 0
         if chunked:
-            colrec = _RowColumns(self, cb.fp, (n_steps - 1) // rec_every + 1)
+            colrec = RowColumns(self, cb.fp, (n_steps - 1) // rec_every + 1)
             last_buf = cb.arrays["last_out"]
 
-            def sample_chunk(k, err, out):  # sample() with the row as arrays (_RowColumns)
+            def sample_chunk(k, err, out):  # sample() with the row as arrays (RowColumns)
                 colrec.add(k, err, last_buf, out.ranks)
                 limits.sample(k, k * dt, qpos_v)
                 if diag is not None:
@@ -485,7 +482,7 @@ class _ClosedLoop:
         t_arr[:snap_k] = np.arange(snap_k) * dt  # k dt, as the per-step loop writes it
         return snap_k
 
-    def _vector_columns(self) -> dict[str, list[str]]:
+    def vector_columns(self) -> dict[str, list[str]]:
         """Column names of the recorded vectors: s per task row (``s_<task>[_<k>]``), tau per
         MuJoCo dof (``tau_<joint>[_<k>]``), a saturation flag per actuator (``sat_<name>``)."""
         if getattr(self, "_cols", None) is None:
@@ -527,7 +524,7 @@ class _ClosedLoop:
             row["tau_norm"] = math.hypot(*tau)
             row["residual_norm"] = math.hypot(*alloc.residual.tolist())
             row["n_saturated"] = int(sum(sat))
-            cols = self._vector_columns()
+            cols = self.vector_columns()
             row.update(zip(cols["s"], s_vec, strict=True))
             row.update(zip(cols["tau"], tau, strict=True))
             row.update(zip(cols["sat"], map(bool, sat), strict=True))

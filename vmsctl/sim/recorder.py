@@ -1,13 +1,13 @@
 """What the closed loop records besides its per-step arrays (:mod:`vmsctl.sim.loop`): the chunked
-loop's time-series columns (:class:`_RowColumns`), the sliding-condition margin and the
-boundary-layer bandwidth (:class:`_Diagnostics`, :mod:`vmsctl.sim.diagnostics`), and the run's
+loop's time-series columns (:class:`RowColumns`), the sliding-condition margin and the
+boundary-layer bandwidth (:class:`RunDiagnostics`, :mod:`vmsctl.sim.diagnostics`), and the run's
 metrics from the recorded arrays (:func:`compute_metrics`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,14 +19,12 @@ from vmsctl.sim.diagnostics import boundary_layer_bandwidth, task_margins
 if TYPE_CHECKING:
     import mujoco
 
-    from vmsctl.sim.experiment import Experiment
-    from vmsctl.sim.loop import _ClosedLoop
-
-__all__ = ["compute_metrics", "boundary_layer_eps"]
+__all__ = ["compute_metrics", "boundary_layer_eps", "RowColumns", "RunDiagnostics",
+           "recorded_site_tasks"]
 
 
-class _RowColumns:
-    """The chunked loop's time series: at each recorded step the arrays :meth:`_ClosedLoop._row`
+class RowColumns:
+    """The chunked loop's time series: at each recorded step the arrays :meth:`ClosedLoop._row`
     reads (x~, the ranks, s, tau, the residual and the saturation flags of the stage-1 output
     buffer; u is the loop's) copied into preallocated rows, and at the end the same columns
     computed column by column with the same operations on the same values (``math.hypot``
@@ -35,7 +33,7 @@ class _RowColumns:
 
     _PARTS = ("s", "tau", "residual", "saturated")
 
-    def __init__(self, loop: _ClosedLoop, fp, n_rows: int):
+    def __init__(self, loop: Any, fp, n_rows: int):  # loop: a vmsctl.sim.loop.ClosedLoop
         self.loop = loop
         sl, o = {}, 0
         for name in self._PARTS:
@@ -60,7 +58,7 @@ class _RowColumns:
         self.n = j + 1
 
     def columns(self, dt, u_arr, offs, rec_tasks, joint_idx, thr, mot) -> dict[str, list]:
-        """name -> values, in the key order of :meth:`_ClosedLoop._row`."""
+        """name -> values, in the key order of :meth:`ClosedLoop._row`."""
         n = self.n
         ks, err, rk, out = self.k[:n], self.err[:n], self.ranks[:n], self.out[:n]
         u = u_arr[ks]
@@ -85,7 +83,7 @@ class _RowColumns:
         cols["tau_norm"] = [math.hypot(*r) for r in tau.tolist()]
         cols["residual_norm"] = [math.hypot(*r) for r in res.tolist()]
         cols["n_saturated"] = sat.sum(axis=1).tolist()
-        vc = self.loop._vector_columns()
+        vc = self.loop.vector_columns()
         for names, arr in ((vc["s"], s), (vc["tau"], tau), (vc["sat"], sat)):
             for j, name in enumerate(names):
                 cols[name] = arr[:, j].tolist()
@@ -100,14 +98,14 @@ class _RowColumns:
         return cols
 
 
-class _Diagnostics:
+class RunDiagnostics:
     """The sliding-condition margin (at the recorder's sample points) and the boundary-layer
     bandwidth (at the first sample) of :mod:`vmsctl.sim.diagnostics`, for laws with a sliding
     term (K'_s != 0 in a law that uses it: a K'_s given to a law without one, e.g. OSC, TPIK or
     the super-twisting laws, means nothing there); nothing for the others, so their per-step
     cost is unchanged."""
 
-    def __init__(self, exp: Experiment):
+    def __init__(self, exp: Any):  # a vmsctl.sim.experiment.Experiment
         self.exp = exp
         ctl = exp.controller
         self.active = bool(np.any(ctl.Ks)) and getattr(ctl.law, "uses_ks", True)
@@ -169,7 +167,7 @@ class _Diagnostics:
             self.margin_t[lower] = t
 
     def saved(self):
-        """What :meth:`sample` changes (for a replay: vmsctl.sim.loop._ClosedLoop)."""
+        """What :meth:`sample` changes (for a replay: vmsctl.sim.loop.ClosedLoop)."""
         return self.margin.copy(), self.margin_t.copy(), self.bandwidth
 
     def restore(self, saved) -> None:
@@ -216,7 +214,7 @@ def boundary_layer_eps(law) -> float | None:
     return 1.0 / slope
 
 
-def _recorded_site_tasks(names: list[str]) -> list[tuple[str, int, bool]]:
+def recorded_site_tasks(names: list[str]) -> list[tuple[str, int, bool]]:
     """``(prefix, task index, is_pose)`` of the end-effector and base tasks the recorder writes
     as ``<prefix>_pos_err`` (and ``<prefix>_ori_err`` for a pose task): ``ee_pose`` or
     ``ee_position``, ``base_pose`` or ``base_position`` (the first of each in the stack)."""
