@@ -373,16 +373,10 @@ def main(argv: list[str] | None = None) -> int:
     from hydra import compose, initialize_config_dir
 
     import benchmarks
-    from benchmarks.run import (
-        _COMPOSE_ERRORS,
-        _BuildError,
-        _resolve,
-        build_experiment,
-        describe_hydra_error,
-        error_message,
-    )
+    from benchmarks.run import build_experiment, describe_hydra_error, error_message
     from vmsctl.errors import VmsctlError
     from vmsctl.jobs import user_laws
+    from vmsctl.jobs.compose import COMPOSE_ERRORS, BuildError, resolve_config
 
     argv = list(sys.argv[1:] if argv is None else argv)
     if any(a in ("-h", "--help") for a in argv):
@@ -398,16 +392,16 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with initialize_config_dir(str(benchmarks.CONF_DIR), version_base="1.3"):
             cfg = compose("config", overrides=[*argv, "quiet=true"])
-    except (*_COMPOSE_ERRORS, MissingConfigException) as exc:
+    except (*COMPOSE_ERRORS, MissingConfigException) as exc:
         print(f"vmsctl: error: {describe_hydra_error(exc, argv)}", file=sys.stderr)
         return 2
     try:
-        container = _resolve(cfg)
+        container = resolve_config(cfg)
         container.pop("hydra", None)
         container.pop("resume", None)
         exp = build_experiment(container)
-    except (VmsctlError, _BuildError) as exc:
-        bad = exc.__cause__ if isinstance(exc, _BuildError) else exc
+    except (VmsctlError, BuildError) as exc:
+        bad = exc.__cause__ if isinstance(exc, BuildError) else exc
         print(f"vmsctl: error: {error_message(bad)}", file=sys.stderr)
         return 2
     text, todo = report(exp)

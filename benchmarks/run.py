@@ -167,7 +167,8 @@ def existing_result(out_dir: Path, config_sha256: str,
     return m, ""
 
 
-def _fmt(x, spec: str) -> str:
+def format_number(x, spec: str) -> str:
+    """``x`` formatted by ``spec``; ``nan`` for a missing or non-finite number."""
     return "nan" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(
         x, spec)
 
@@ -175,7 +176,7 @@ def _fmt(x, spec: str) -> str:
 def summary_line(metrics: dict, out_dir: Path) -> str:
     """One line: law, status, Table 2's end-effector errors, energies, wall time, output dir."""
     def f(key: str, spec: str) -> str:
-        return _fmt(metrics.get(key), spec)
+        return format_number(metrics.get(key), spec)
 
     return (f"[{metrics.get('controller')}] {metrics.get('status')}: ee pos mean"
             f" {f('pos_mean_cm', '.3f')} / max {f('pos_max_cm', '.3f')} cm,"

@@ -409,8 +409,8 @@ def _markdown(df: pd.DataFrame) -> str:
 def write_claims(directory: str | Path, jobs=None, quiet: bool = True) -> pd.DataFrame:
     """claims.csv and claims.md in ``directory`` (its job dirs, or ``jobs`` already read);
     the table. FileNotFoundError for a missing dir or one without job dirs."""
-    from benchmarks.run import write_atomic
     from benchmarks.sweep.jobs import load_jobs
+    from vmsctl.jobs.jobfiles import write_atomic
 
     root = Path(directory)
     if not root.is_dir():

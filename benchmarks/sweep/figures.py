@@ -48,8 +48,8 @@ def save_fig(fig, path: Path, bbox=None) -> None:
     """``fig`` into ``path`` (PNG at 150 dpi, or PDF), cropped to its tight bbox, or to
     ``bbox`` where its layout was planned ahead (:func:`benchmarks.sweep.figure_layout.save`: the
     same bytes)."""
-    from benchmarks.run import write_atomic
     from benchmarks.sweep.figure_layout import save
+    from vmsctl.jobs.jobfiles import write_atomic
 
     buf = io.BytesIO()
     save(fig, buf, path.suffix.lstrip("."), bbox)

@@ -381,7 +381,7 @@ def render(rep: Report) -> str:
 
 def write_report(directory: str | Path, quiet: bool = True) -> Path:
     """Write ``directory/report.html`` (atomically); returns its path."""
-    from benchmarks.run import write_atomic
+    from vmsctl.jobs.jobfiles import write_atomic
 
     rep = collect(directory)
     out = rep.root / "report.html"

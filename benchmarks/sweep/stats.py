@@ -254,7 +254,7 @@ def write_figure(frame: pd.DataFrame, out: Path, by: list[str],
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from benchmarks.run import write_atomic
+    from vmsctl.jobs.jobfiles import write_atomic
 
     metrics = _present(frame, metrics)
     if not metrics:
@@ -295,8 +295,8 @@ def write_stats(directory: str | Path, figures: bool = True, quiet: bool = True,
     """Write stats.{csv,md}, pairwise.{csv,md} (and stats.{png,pdf}) into ``directory`` from
     its job dirs (or ``jobs`` already read); return the two tables. FileNotFoundError for a
     missing dir or no job dirs."""
-    from benchmarks.run import write_atomic
     from benchmarks.sweep.jobs import load_jobs
+    from vmsctl.jobs.jobfiles import write_atomic
 
     root = Path(directory)
     if not root.is_dir():

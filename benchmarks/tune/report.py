@@ -34,7 +34,9 @@ import pandas as pd
 import yaml
 
 from benchmarks import run as brun
+from benchmarks.run import format_number
 from vmsctl import provenance
+from vmsctl.jobs.compose import one_line
 
 __all__ = ["PROCESS_COLUMNS", "trials_frame", "best_row", "write_outputs", "pareto_front",
            "reproduce_command", "summary_rows", "summary_markdown", "main"]
@@ -324,7 +326,7 @@ def write_outputs(out: Path, t, container, exp_over, ref_container, ref, paper, 
         _plots(df, out, dataclasses.replace(t), ref, paper, best)
     n_ok = int((df["state"] == "COMPLETE").sum())
     return (f"[tune {law}] {n_ok} complete trials ({len(df)} in the study), best trial "
-            f"{int(best['number'])}: {brun._one_line(brun._fmt(best['objective'], '.4g'))} "
+            f"{int(best['number'])}: {one_line(format_number(best['objective'], '.4g'))} "
             f"({'feasible' if best['feasible'] else 'INFEASIBLE'}), gains "
             f"{doc['gain_sets']['tuned']}; paper's gains: {doc['paper_gains']['objective']:.4g}"
             f" ({'feasible' if doc['paper_gains']['feasible'] else 'infeasible'}); "

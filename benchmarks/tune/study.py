@@ -114,6 +114,7 @@ from benchmarks.tune.objective import (  # noqa: F401 - the study's names, read 
 )
 from vmsctl import provenance
 from vmsctl.errors import ConfigError, VmsctlError
+from vmsctl.jobs import compose
 
 __all__ = ["TuneConf", "main", "score", "compose_experiment", "load_tune_conf", "GAINS",
            "LAW_GAINS", "TUNE_CONF_DIR", "law_gains", "set_gains", "resolve_gains"]
@@ -153,9 +154,9 @@ def compose_experiment(overrides: list[str]) -> dict:
     with initialize_config_dir(config_dir=str(benchmarks.CONF_DIR), version_base="1.3",
                                job_name="tune"):
         cfg = compose(config_name="config", overrides=list(overrides))
-    container = brun._resolve(cfg)
+    container = compose.resolve_config(cfg)
     container.pop("resume", None)
-    brun._validate(container)
+    compose.validate_container(container)
     return container
 
 
@@ -208,7 +209,7 @@ def load_tune_conf(law: str, overrides: list[str], plant: str | None = None) -> 
             raise
         except Exception as exc:  # Hydra's parser / OmegaConf
             raise ConfigError(tok.split("=", 1)[0], tok.partition("=")[2],
-                              f"key=value in Hydra's override grammar ({brun._one_line(exc)})"
+                              f"key=value in Hydra's override grammar ({compose.one_line(exc)})"
                               ) from None
     try:
         obj = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TuneConf), node))
@@ -222,7 +223,7 @@ def load_tune_conf(law: str, overrides: list[str], plant: str | None = None) -> 
         fields = [f.name for f in dataclasses.fields(TuneConf)]
         raise ConfigError(f"tune.{key}", value,
                           f"a key of benchmarks.tune.TuneConf (one of {', '.join(fields)}) "
-                          f"with a value of its type ({brun._one_line(exc.msg)})") from None
+                          f"with a value of its type ({compose.one_line(exc.msg)})") from None
     _check_tune(obj, law)
     return obj
 
@@ -318,7 +319,7 @@ def run_metrics(container: dict) -> dict:
         res = brun.build_experiment(container).run()
         m, status, message = res.metrics, res.status, res.message
     except Exception as exc:  # noqa: BLE001 - a trial that raises is a result
-        cause = exc.__cause__ if isinstance(exc, brun._BuildError) else exc
+        cause = exc.__cause__ if isinstance(exc, compose.BuildError) else exc
         m, status, message = {}, "failed", brun.error_message(cause)
     out = {k: provenance._jsonable(m.get(k)) for k in _RUN_METRICS}
     for k, v in m.items():  # every other scalar metric of the run (e.g. pos_rate), lists joined
@@ -634,11 +635,11 @@ def main(argv: list[str] | None = None) -> int:
         identity, code = study_identity(container, t), brun.code_identity(container)
         out.mkdir(parents=True, exist_ok=True)
         open_study(t, out, identity, code)
-    except (VmsctlError, brun._BuildError) as exc:
-        cause = exc.__cause__ if isinstance(exc, brun._BuildError) else exc
+    except (VmsctlError, compose.BuildError) as exc:
+        cause = exc.__cause__ if isinstance(exc, compose.BuildError) else exc
         print(f"vmsctl: error: {brun.error_message(cause)}", file=sys.stderr, flush=True)
         return 2
-    except brun._COMPOSE_ERRORS as exc:
+    except compose.COMPOSE_ERRORS as exc:
         print(f"vmsctl: error: {brun.describe_hydra_error(exc, argv)}", file=sys.stderr,
               flush=True)
         return 2

@@ -38,9 +38,9 @@ import numpy as np
 from vmsctl import kernels as K
 from vmsctl.control.hierarchy import (
     Decomposition,
-    _block_masks,
     block_diagonal,
     block_gain,
+    block_masks,
     decompose,
     decomposition_rate,
 )
@@ -195,7 +195,7 @@ class HierarchicalController:
                                   dec.ranks, rule=self.gains.rank_rule,
                                   band=self.gains.rank_band)
         Jp, Jp_dot = dec.Jbar_pinv, rate.Jbar_pinv
-        lower = _block_masks(tuple(self.stack.dims))[0]
+        lower = block_masks(tuple(self.stack.dims))[0]
         T_dot = np.where(lower, Jd @ Jp + J @ Jp_dot, 0.0)
         y = np.linalg.solve(dec.T, xd)
         y_dot = np.linalg.solve(dec.T, self.stack.desired_acceleration(t) - T_dot @ y)

@@ -135,7 +135,7 @@ def block_slices(dims) -> list[slice]:
 
 
 @functools.lru_cache(maxsize=64)
-def _block_masks(dims: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def block_masks(dims: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(strictly-lower-block mask, identity, block-diagonal mask) for block sizes ``dims``."""
     ids = np.repeat(np.arange(len(dims)), dims)
     lower = ids[:, None] > ids[None, :]
@@ -149,7 +149,7 @@ def _block_masks(dims: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def block_diagonal(X: np.ndarray, dims) -> np.ndarray:
     """The block-diagonal part of X for task blocks of sizes ``dims``."""
-    return np.where(_block_masks(tuple(int(n) for n in dims))[2], X, 0.0)
+    return np.where(block_masks(tuple(int(n) for n in dims))[2], X, 0.0)
 
 
 def block_gain(value, dims, key: str = "gain") -> np.ndarray:
@@ -269,7 +269,7 @@ def decompose(
     Jbar = Jtr_t @ L.T
     Jbar_pinv = Linv_T @ Ainv_t
     # (10): T_ij = J_i Jbar_j^+ below the diagonal, I on it, 0 above; J = T Jbar holds exactly
-    lower, eye, _ = _block_masks(tuple(dims))
+    lower, eye, _ = block_masks(tuple(dims))
     T = np.where(lower, J @ Jbar_pinv, 0.0) + eye
     P_last = Linv_T @ Ptil @ L.T
     return Decomposition(dims, Jbar, Jbar_pinv, rk, svs, proj, T, Lam, P_last, Jbar_full)
