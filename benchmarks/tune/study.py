@@ -114,7 +114,7 @@ from benchmarks.tune.objective import (  # noqa: F401 - the study's names, read 
 )
 from vmsctl import provenance
 from vmsctl.errors import ConfigError, VmsctlError
-from vmsctl.jobs import compose
+from vmsctl.jobs import compose as jobs_compose
 
 __all__ = ["TuneConf", "main", "score", "compose_experiment", "load_tune_conf", "GAINS",
            "LAW_GAINS", "TUNE_CONF_DIR", "law_gains", "set_gains", "resolve_gains"]
@@ -154,9 +154,9 @@ def compose_experiment(overrides: list[str]) -> dict:
     with initialize_config_dir(config_dir=str(benchmarks.CONF_DIR), version_base="1.3",
                                job_name="tune"):
         cfg = compose(config_name="config", overrides=list(overrides))
-    container = compose.resolve_config(cfg)
+    container = jobs_compose.resolve_config(cfg)
     container.pop("resume", None)
-    compose.validate_container(container)
+    jobs_compose.validate_container(container)
     return container
 
 
@@ -209,7 +209,8 @@ def load_tune_conf(law: str, overrides: list[str], plant: str | None = None) -> 
             raise
         except Exception as exc:  # Hydra's parser / OmegaConf
             raise ConfigError(tok.split("=", 1)[0], tok.partition("=")[2],
-                              f"key=value in Hydra's override grammar ({compose.one_line(exc)})"
+                              "key=value in Hydra's override grammar "
+                              f"({jobs_compose.one_line(exc)})"
                               ) from None
     try:
         obj = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TuneConf), node))
@@ -223,7 +224,7 @@ def load_tune_conf(law: str, overrides: list[str], plant: str | None = None) -> 
         fields = [f.name for f in dataclasses.fields(TuneConf)]
         raise ConfigError(f"tune.{key}", value,
                           f"a key of benchmarks.tune.TuneConf (one of {', '.join(fields)}) "
-                          f"with a value of its type ({compose.one_line(exc.msg)})") from None
+                          f"with a value of its type ({jobs_compose.one_line(exc.msg)})") from None
     _check_tune(obj, law)
     return obj
 
@@ -319,7 +320,7 @@ def run_metrics(container: dict) -> dict:
         res = brun.build_experiment(container).run()
         m, status, message = res.metrics, res.status, res.message
     except Exception as exc:  # noqa: BLE001 - a trial that raises is a result
-        cause = exc.__cause__ if isinstance(exc, compose.BuildError) else exc
+        cause = exc.__cause__ if isinstance(exc, jobs_compose.BuildError) else exc
         m, status, message = {}, "failed", brun.error_message(cause)
     out = {k: provenance._jsonable(m.get(k)) for k in _RUN_METRICS}
     for k, v in m.items():  # every other scalar metric of the run (e.g. pos_rate), lists joined
@@ -635,11 +636,11 @@ def main(argv: list[str] | None = None) -> int:
         identity, code = study_identity(container, t), brun.code_identity(container)
         out.mkdir(parents=True, exist_ok=True)
         open_study(t, out, identity, code)
-    except (VmsctlError, compose.BuildError) as exc:
-        cause = exc.__cause__ if isinstance(exc, compose.BuildError) else exc
+    except (VmsctlError, jobs_compose.BuildError) as exc:
+        cause = exc.__cause__ if isinstance(exc, jobs_compose.BuildError) else exc
         print(f"vmsctl: error: {brun.error_message(cause)}", file=sys.stderr, flush=True)
         return 2
-    except compose.COMPOSE_ERRORS as exc:
+    except jobs_compose.COMPOSE_ERRORS as exc:
         print(f"vmsctl: error: {brun.describe_hydra_error(exc, argv)}", file=sys.stderr,
               flush=True)
         return 2
