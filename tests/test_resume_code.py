@@ -43,13 +43,13 @@ def test_code_hash_sees_a_source_edit_and_ignores_caches(tmp_path):
     (src / "vmsctl" / "__pycache__" / "laws.cpython.pyc").write_bytes(b"\0junk")
     (src / "README.md").write_text("docs are not code\n")
     assert provenance.code_hash.__wrapped__(src) == h0
-    laws = src / "vmsctl" / "laws.py"
+    laws = src / "vmsctl" / "control" / "laws" / "base.py"  # a module of a subpackage
     laws.write_text(laws.read_text() + "\n# an edited law\n")
     assert provenance.code_hash.__wrapped__(src) != h0
     # a file moved to another name is another code, even with the same bytes
     laws.write_text(laws.read_text().replace("\n# an edited law\n", ""))
     assert provenance.code_hash.__wrapped__(src) == h0
-    laws.rename(src / "vmsctl" / "laws2.py")
+    laws.rename(laws.with_name("base2.py"))
     assert provenance.code_hash.__wrapped__(src) != h0
 
 
