@@ -24,17 +24,17 @@ __all__ = ["SCENARIO_PLANT", "TUNED_DIR", "scenario_plant_warning", "tuned_set_w
 
 #: shipped scenario -> the plant (MJCF file) it was made for
 SCENARIO_PLANT = {
-    "paper": "mjcf/aiauv.xml", "short": "mjcf/aiauv.xml",
+    "paper": "mjcf/aiauv/aiauv.xml", "short": "mjcf/aiauv/aiauv.xml",
     "uvms": "mjcf/uvms/uvms.xml", "uvms_short": "mjcf/uvms/uvms.xml",
     "space": "mjcf/space/space.xml", "space_short": "mjcf/space/space.xml",
 }
-#: where the shipped tuned sets' studies are (benchmarks.tune.study's outputs, one dir per
-# plant-law)
+#: where the shipped tuned sets' studies are (benchmarks.tune's outputs, one dir per plant-law)
 TUNED_DIR = Path(__file__).resolve().parent / "tuned"
 
 
 def scenario_plant_warning(container: dict) -> str | None:
-    """``config: scenario=short was made for mjcf/aiauv.xml, not plant=uvms (...)`` or None."""
+    """``config: scenario=short was made for mjcf/aiauv/aiauv.xml, not plant=uvms (...)``, or
+    None."""
     scen = (container.get("scenario") or {}).get("name")
     plant = container.get("plant") or {}
     made_for = SCENARIO_PLANT.get(str(scen))

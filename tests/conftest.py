@@ -1,6 +1,6 @@
 """Shared fixtures: the two test plants and a seeded random-state helper.
 
-- ``aiauv``: the paper's snake AIAUV, ``mjcf/aiauv.xml`` at keyframe ``c_shape`` (nv = 14).
+- ``aiauv``: the paper's snake AIAUV, ``mjcf/aiauv/aiauv.xml`` at keyframe ``c_shape`` (nv = 14).
 - ``box_arm``: ``tests/models/box_arm.xml`` at keyframe ``home`` (nv = 9), a second
   floating-base VMS unlike the AIAUV (box vehicle, 3-hinge arm with z, y, x axes, off-centre
   COMs, a full inertia tensor, buoyancy via gravcomp), so the identities are checked on a model

@@ -16,7 +16,7 @@ from vmsctl.sim.recorder import boundary_layer_eps
 def test_a_scenario_of_another_plant_warns():
     c = compose_experiment(["plant=uvms", "scenario=short"])
     w = scenario_plant_warning(c)
-    assert w.startswith("config: scenario=short was made for mjcf/aiauv.xml, not plant=uvms")
+    assert w.startswith("config: scenario=short was made for mjcf/aiauv/aiauv.xml, not plant=uvms")
     assert "this plant's: scenario=uvms, scenario=uvms_short" in w
     for over in (["plant=uvms", "scenario=uvms_short"], ["scenario=short"],
                  ["plant=aiauv_linear", "scenario=paper"], ["plant=space", "scenario=space"]):

@@ -76,8 +76,8 @@ EXPECTED = {
         "sampled": {"timestep": 0.001, "integrator": "RK4", "control": "sampled"},
     },
     "plant": {
-        "aiauv": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": True},
-        "aiauv_linear": {"mjcf": "mjcf/aiauv.xml", "quadratic_drag": False},
+        "aiauv": {"mjcf": "mjcf/aiauv/aiauv.xml", "quadratic_drag": True},
+        "aiauv_linear": {"mjcf": "mjcf/aiauv/aiauv.xml", "quadratic_drag": False},
         "uvms": {"mjcf": "mjcf/uvms/uvms.xml", "keyframe": "work", "gain_set": "uvms"},
         "space": {"mjcf": "mjcf/space/space.xml", "keyframe": "work", "gain_set": "space"},
     },

@@ -211,7 +211,7 @@ def test_model_based_laws_converge_on_the_damped_arm(law):
 def test_unmodelled_terms_of_the_shipped_plants():
     """The AIAUV: the fluid's nonlinear part and its joint limits; the space plant: its joint
     limits only (no fluid); a frictionless, limitless, contact-free plant: nothing."""
-    aiauv = mujoco.MjModel.from_xml_path(str(PROJECT_ROOT / "mjcf" / "aiauv.xml"))
+    aiauv = mujoco.MjModel.from_xml_path(str(PROJECT_ROOT / "mjcf" / "aiauv" / "aiauv.xml"))
     kinds = [t.split(":", 1)[0] for t in unmodelled_terms(aiauv)]
     assert kinds == ["fluid (nonlinear)", "joint limit"]
     space = mujoco.MjModel.from_xml_path(str(PROJECT_ROOT / "mjcf" / "space" / "space.xml"))

@@ -1,7 +1,8 @@
-"""Tests of the plant: mjcf/aiauv.xml, its generator and the Plant handle (vmsctl/plants/plant.py).
+"""Tests of the plant: mjcf/aiauv/aiauv.xml, its generator and the Plant handle
+(vmsctl/plants/plant.py).
 
 Every test asserts a number with a stated tolerance; the documented values live in
-mjcf/README.md and are repeated here as module constants.
+mjcf/aiauv/README.md and are repeated here as module constants.
 """
 
 from __future__ import annotations
@@ -17,10 +18,10 @@ from vmsctl.errors import PlantError
 from vmsctl.plants.generators.aiauv import SnakeParams, snake_xml
 from vmsctl.plants.plant import DEFAULT_MJCF, Plant
 
-MJCF_DIR = Path(__file__).resolve().parent.parent / "mjcf"
+MJCF_DIR = Path(__file__).resolve().parent.parent / "mjcf" / "aiauv"
 PARAMS = SnakeParams()
 
-# Documented in mjcf/README.md ("Actuator map B(q)"). A regression pin: the number was copied
+# Documented in mjcf/aiauv/README.md ("Actuator map B(q)"). A regression pin: the number was copied
 # from the code's own output, nothing derives it independently; what is checked independently
 # is B itself (= MuJoCo's qfrc_actuator per unit command,
 # test_actuator_map_equals_applied_qfrc_actuator), and the pin then guards the geometry.
@@ -66,8 +67,8 @@ def warnings(d: mujoco.MjData) -> dict[str, int]:
 
 def test_committed_xml_matches_generator():
     assert DEFAULT_MJCF.read_text() == snake_xml(), (
-        "mjcf/aiauv.xml is stale: run "
-        "`python -m vmsctl.plants.generators.aiauv --out mjcf/aiauv.xml`"
+        "mjcf/aiauv/aiauv.xml is stale: run "
+        "`python -m vmsctl.plants.generators.aiauv --out mjcf/aiauv/aiauv.xml`"
     )
 
 
@@ -156,7 +157,7 @@ def test_static_roll_restoring_moment(plant: Plant):
     expected = -m_hull * 9.81 * PARAMS.cg_drop * math.sin(phi)
     roll_moment = (d.qfrc_passive - d.qfrc_bias)[3]
     assert roll_moment == pytest.approx(expected, rel=1e-9)
-    assert expected == pytest.approx(-9.621, abs=1e-3)  # documented in mjcf/README.md
+    assert expected == pytest.approx(-9.621, abs=1e-3)  # documented in mjcf/aiauv/README.md
 
 
 def test_straight_vehicle_rolled_20deg_returns_to_level():

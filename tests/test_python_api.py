@@ -141,7 +141,7 @@ def test_sweep_with_joblib_returns_a_frame_of_metrics(tmp_path):
 def test_load_plant_by_name_and_path():
     p = vmsctl.load_plant("uvms")
     assert p.model.nv == 10 and p.path.endswith("uvms.xml")
-    q = vmsctl.load_plant(str(ROOT / "mjcf" / "aiauv.xml"))
+    q = vmsctl.load_plant(str(ROOT / "mjcf" / "aiauv" / "aiauv.xml"))
     assert q.model.nv == 14
     with pytest.raises(vmsctl.ConfigError) as e:  # what plant.mjcf=... gives on the CLI
         vmsctl.load_plant(str(ROOT / "nosuch.xml"))

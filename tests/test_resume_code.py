@@ -115,7 +115,7 @@ def test_mjcf_hash_follows_includes_and_assets(tmp_path):
     obj.unlink()  # a missing asset is another model too (MuJoCo would not load it)
     assert provenance.mjcf_hash(cfg) not in (h0, None)
     # a model without other files keeps the hash of its bytes (what older results recorded)
-    xml = ROOT / "mjcf" / "aiauv.xml"
+    xml = ROOT / "mjcf" / "aiauv" / "aiauv.xml"
     assert provenance.mjcf_files(xml) == [(xml, True)]
     assert provenance.mjcf_hash({"plant": {"mjcf": str(xml)}}) == hashlib.sha256(
         xml.read_bytes()).hexdigest()
@@ -123,7 +123,7 @@ def test_mjcf_hash_follows_includes_and_assets(tmp_path):
 
 def test_a_result_of_other_library_versions_is_not_reused(tmp_path):
     # issue 27 item 3: a mujoco / numpy / numba upgrade re-runs the jobs
-    code = run_mod.code_identity({"plant": {"mjcf": "mjcf/aiauv.xml"}})
+    code = run_mod.code_identity({"plant": {"mjcf": "mjcf/aiauv/aiauv.xml"}})
     assert {"mujoco", "numpy", "scipy", "numba", "llvmlite", "hydra", "omegaconf",
             "python"} <= set(code["versions"])
     m = {"status": "ok", "provenance": {"config_sha256": "a" * 64, **code}}
@@ -137,8 +137,8 @@ def test_a_result_of_other_library_versions_is_not_reused(tmp_path):
 
 
 def test_mjcf_hash_is_the_plant_file(tmp_path):
-    xml = (ROOT / "mjcf" / "aiauv.xml").read_bytes()
-    h = provenance.mjcf_hash({"plant": {"mjcf": "mjcf/aiauv.xml"}})
+    xml = (ROOT / "mjcf" / "aiauv" / "aiauv.xml").read_bytes()
+    h = provenance.mjcf_hash({"plant": {"mjcf": "mjcf/aiauv/aiauv.xml"}})
     f = tmp_path / "p.xml"
     f.write_bytes(xml)
     assert provenance.mjcf_hash({"plant": {"mjcf": str(f)}}) == h

@@ -37,7 +37,7 @@ def test_arm_reach_is_the_jointed_chain_length():
         expect += float(np.linalg.norm(m.body_pos[mujoco.mj_name2id(m, 1, name)]))
     assert health.arm_reach(m, site) == pytest.approx(expect, rel=1e-12)
     assert 0.5 < expect < 0.6
-    aiauv = mujoco.MjModel.from_xml_path("mjcf/aiauv.xml")
+    aiauv = mujoco.MjModel.from_xml_path("mjcf/aiauv/aiauv.xml")
     assert health.arm_reach(aiauv, mujoco.mj_name2id(aiauv, 6, "ee")) == pytest.approx(4.5)
 
 

@@ -154,7 +154,7 @@ class SimConf:
 @dataclass
 class PlantConf:
     name: str = "aiauv"
-    mjcf: str = "mjcf/aiauv.xml"  # relative paths: to the current dir, then the project root
+    mjcf: str = "mjcf/aiauv/aiauv.xml"  # relative paths: to the current dir, then the project root
     ee_site: str = "ee"
     base_site: str = "base"
     keyframe: str | None = "c_shape"  # null: start from the model's qpos0

@@ -3,7 +3,7 @@
 
 - :func:`render_model`: the run's model with a water-coloured sky and two shadowless lights
   added where the model brings no lights of its own (shadows and the big skybox of
-  ``mjcf/scene.xml`` cost about 10x the render time under Mesa's software EGL);
+  ``mjcf/aiauv/scene.xml`` cost about 10x the render time under Mesa's software EGL);
 - :func:`auto_camera`: one fixed free camera that frames every body and the reference over the
   whole run (or several runs, for a synchronised grid): the bounding sphere of the geoms'
   bounding spheres and the reference points, fitted into the narrower field of view;

@@ -1,10 +1,10 @@
-# The AIAUV of mjcf/aiauv.xml (documented in mjcf/README.md), with MuJoCo's quadratic fluid drag.
+# The AIAUV of mjcf/aiauv/aiauv.xml (documented in mjcf/aiauv/README.md), with MuJoCo's quadratic fluid drag.
 defaults:
   - schema_plant
   - _self_
 
 name: aiauv
-mjcf: mjcf/aiauv.xml  # relative: to the working dir, then the project root
+mjcf: mjcf/aiauv/aiauv.xml  # relative: to the working dir, then the project root
 ee_site: ee
 base_site: base
 keyframe: c_shape

@@ -24,7 +24,7 @@ from vmsctl.errors import PlantError
 
 __all__ = ["Plant", "DEFAULT_MJCF"]
 
-DEFAULT_MJCF = Path(__file__).resolve().parents[2] / "mjcf" / "aiauv.xml"
+DEFAULT_MJCF = Path(__file__).resolve().parents[2] / "mjcf" / "aiauv" / "aiauv.xml"
 
 
 @dataclass
@@ -178,7 +178,7 @@ class Plant:
 
         Read from MuJoCo's actuator moments (sparse ``data.actuator_moment``, filled by
         ``mj_transmission`` in ``mj_fwdPosition``); assumes unit-gain force actuators
-        (``gainprm[0] = 1``, no bias), as the thrusters and motors of ``mjcf/aiauv.xml`` are.
+        (``gainprm[0] = 1``, no bias), as the thrusters and motors of ``mjcf/aiauv/aiauv.xml`` are.
         """
         m = self.model
         moment = np.zeros((m.nu, m.nv))

@@ -90,6 +90,10 @@ def to_conf(cfg) -> ExperimentConf:
                           f"the type in vmsctl.config.ExperimentConf ({msg})") from None
 
 
+#: the shipped models' paths before each got its folder (mjcf/<plant>/) -> their paths now
+MOVED_MJCF = {"mjcf/aiauv.xml": "mjcf/aiauv/aiauv.xml", "mjcf/scene.xml": "mjcf/aiauv/scene.xml"}
+
+
 def resolve_mjcf(path: str) -> str:
     """An MJCF path: as given if it exists (absolute or relative to the cwd), else relative to
     the project root; raise ConfigError naming ``plant.mjcf`` if neither exists."""
@@ -99,6 +103,9 @@ def resolve_mjcf(path: str) -> str:
     q = PROJECT_ROOT / path
     if not p.is_absolute() and q.is_file():
         return str(q)
+    moved = MOVED_MJCF.get(Path(path).as_posix())
+    if moved is not None:
+        raise ConfigError("plant.mjcf", path, f"{moved} (the model's folder since issue 25)")
     raise ConfigError("plant.mjcf", path, "an existing MJCF file (absolute, or relative to the "
                       f"working directory or to {PROJECT_ROOT})")
 

@@ -1,9 +1,10 @@
-"""Draw the thruster layout of mjcf/aiauv.xml at keyframe c_shape (top and side view).
+"""Draw the thruster layout of mjcf/aiauv/aiauv.xml at keyframe c_shape (top and side view).
 
 Every position and axis is read from MuJoCo (``site_xpos``, ``site_xmat``, ``geom_xpos``,
 ``geom_xmat``) after ``mj_forward`` at the keyframe, so the picture is the model, not a sketch.
 
-    python mjcf/plot_layout.py [--model mjcf/aiauv.xml] [--out mjcf/thruster_layout.png]
+    python mjcf/aiauv/plot_layout.py [--model mjcf/aiauv/aiauv.xml] [--out
+    mjcf/aiauv/thruster_layout.png]
 """
 
 from __future__ import annotations
