@@ -1,6 +1,6 @@
 """User laws at every entry point (issue 29.3): a small law package, built here as a wheel and
 installed with pip into a folder of this test (``pip install --target``, put on PYTHONPATH;
-removed with tmp_path), declares the entry point group ``vmsctl.control.laws``; its
+removed with tmp_path), declares the entry point group ``vmsctl.laws``; its
 second module registers a law on import (``+controller.module=...``). Both laws run through
 ``benchmarks.run``, ``benchmarks.doctor``, ``benchmarks.tune.study`` and :func:`vmsctl.run`; an
 unknown law's error says how to register one."""
@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 TINY = ["scenario.duration=0.3", "scenario.transient=0.1"]
 
 ENTRY_POINTS = """\
-[vmsctl.control.laws]
+[vmsctl.laws]
 tanh_ep = vmsctl_testlaws.laws:TanhEntryPointLaw
 """
 
@@ -151,7 +151,7 @@ def test_unknown_law_says_how_to_register_one(law_pkg, tmp_path):
     assert r.returncode == 2
     line = r.stderr.strip().splitlines()[-1]
     assert line.startswith("vmsctl: error: ConfigError: controller=nosuch_law is invalid")
-    assert "+controller.module=MODULE" in line and "'vmsctl.control.laws'" in line
+    assert "+controller.module=MODULE" in line and "'vmsctl.laws'" in line
     r = _run(["-m", "benchmarks.run", "+controller.module=vmsctl_testlaws.nosuch", *TINY,
               f"hydra.run.dir={tmp_path}"], law_pkg)
     assert r.returncode == 2
@@ -181,7 +181,7 @@ def test_a_broken_entry_point_warns_and_the_others_load(tmp_path, capsys, monkey
     dist.mkdir()
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-laws\nVersion: 0.1\n")
     (dist / "entry_points.txt").write_text(textwrap.dedent("""\
-        [vmsctl.control.laws]
+        [vmsctl.laws]
         broken = broken_laws_nowhere:Law
         """))
     monkeypatch.syspath_prepend(str(tmp_path))

@@ -277,7 +277,7 @@ def schema_config() -> DictConfig:
 def validate_container(container: dict) -> DictConfig:
     """Raise ConfigError for what Hydra lets through: keys added with ``+`` that the schema does
     not know, and a law name not registered in :data:`vmsctl.control.laws.LAWS` (after importing the
-    modules of ``+controller.module=...`` and the ``vmsctl.control.laws`` entry points:
+    modules of ``+controller.module=...`` and the ``vmsctl.laws`` entry points:
     :func:`vmsctl.jobs.user_laws.load_for`, which also takes ``controller.module`` out of the
     copy validated). Returns the container merged onto the schema (a structured config of
     :class:`ExperimentConf`, which :func:`vmsctl.sim.experiment.to_conf` converts without

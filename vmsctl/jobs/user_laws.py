@@ -10,7 +10,7 @@ script of one's own:
 - ``+controller.module=my_pkg.my_laws``: the module is imported (from ``sys.path``: the working
   directory under ``python -m``, or an installed package) before the config is composed and again
   in every job (a launcher's worker process too), so its ``register_law`` calls run there;
-- an installed package declaring the entry point group ``vmsctl.control.laws``
+- an installed package declaring the entry point group ``vmsctl.laws``
 (``[project.entry-points.
   "vmsctl.control.laws"]`` in its pyproject.toml): ``my_law = "my_pkg.my_laws:MyLaw"`` (a law class,
   registered under the entry point's name) or ``my_pkg = "my_pkg.my_laws"`` (a module that
@@ -38,7 +38,7 @@ __all__ = ["ENTRY_POINT_GROUP", "HOW_TO_REGISTER", "MODULE_KEY", "import_law_mod
            "load_entry_points", "load_for", "prepare", "law_modules", "entry_point_errors"]
 
 #: the entry point group an installed package declares its laws in
-ENTRY_POINT_GROUP = "vmsctl.control.laws"
+ENTRY_POINT_GROUP = "vmsctl.laws"
 #: the override naming the user's law module(s)
 MODULE_KEY = "controller.module"
 #: the hint every unknown-law error ends with
