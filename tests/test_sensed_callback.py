@@ -1,5 +1,5 @@
-"""The compiled callback with the controller's own model and sensing (vmsctl.sensed_callback,
-vmsctl.kernels.sensing) against the Python callback (vmsctl.uncertainty.SensedController).
+"""The compiled callback with the controller's own model and sensing (vmsctl.sim.sensed_callback,
+vmsctl.kernels.sensing) against the Python callback (vmsctl.sim.uncertainty.SensedController).
 
 The Monte Carlo configuration (``experiment=montecarlo``: ``model_error=random``,
 ``sensing=noisy``, the paper's disturbance) for every law of Table 1 and the baselines, on a
@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from vmsctl.compose import compose
-from vmsctl.simulate import Experiment
+from vmsctl.jobs.compose import compose
+from vmsctl.sim.experiment import Experiment
 
 VOLATILE = {"wall_time", "rtf", "first_step_s", "callback"}
 LAWS = ("standard", "hydrodynamic", "smc", "csma", "sta", "gsta", "osc", "osc_successive",

@@ -2,7 +2,7 @@
 (the sweep's process, or one of its joblib workers) mid-study, then the same command again:
 every seed x law is in the results exactly once (job dirs, the results dataset, the study's
 tables), no job that had finished runs again (its files untouched, its skip line printed),
-and the sweep prints its progress lines (benchmarks.progress)."""
+and the sweep prints its progress lines (benchmarks.sweep.progress)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 from cli_env import warnings_env
 
-from vmsctl.results_db import results
+from vmsctl.jobs.results_db import results
 
 ROOT = Path(__file__).resolve().parent.parent
 LAWS, SEEDS = ("standard", "csma"), range(4)

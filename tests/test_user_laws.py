@@ -2,7 +2,7 @@
 installed with pip into a folder of this test (``pip install --target``, put on PYTHONPATH;
 removed with tmp_path), declares the entry point group ``vmsctl.laws``; its
 second module registers a law on import (``+controller.module=...``). Both laws run through
-``benchmarks.run``, ``benchmarks.doctor``, ``benchmarks.tune`` and :func:`vmsctl.run`; an
+``benchmarks.run``, ``benchmarks.doctor``, ``benchmarks.tune.study`` and :func:`vmsctl.run`; an
 unknown law's error says how to register one."""
 
 from __future__ import annotations
@@ -175,7 +175,7 @@ def test_user_laws_through_vmsctl_run(law_pkg, monkeypatch):
 def test_a_broken_entry_point_warns_and_the_others_load(tmp_path, capsys, monkeypatch):
     """A package whose entry point does not import is reported (stderr, entry_point_errors),
     never silently dropped."""
-    from vmsctl import user_laws
+    from vmsctl.jobs import user_laws
 
     dist = tmp_path / "broken_laws-0.1.dist-info"
     dist.mkdir()

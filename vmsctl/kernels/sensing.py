@@ -1,18 +1,18 @@
 """What the controller knows and sees, inside the compiled callback: its own MjData (the
-perturbed model of ``model_error.kind=random``, noisy and delayed sensing; vmsctl.uncertainty).
+perturbed model of ``model_error.kind=random``, noisy and delayed sensing; vmsctl.sim.uncertainty).
 
-The Python path (:class:`vmsctl.uncertainty.SensedController`) evaluates the controller on
+The Python path (:class:`vmsctl.sim.uncertainty.SensedController`) evaluates the controller on
 its own MjData, kept in sync with the plant's at every evaluation. The compiled stage
 (:func:`~.callback.cb_stage`) does the same when the callback state's ``CB_SENSED`` holds the
 address of a *sensed context*: an int64 array ``[SC_* head, then (address, n0, n1) per array
-of SENSED]`` (built by vmsctl.sensed_callback):
+of SENSED]`` (built by vmsctl.sim.sensed_callback):
 
 - before each evaluation, :func:`measure`: the plant's q and zeta into the controller's
   MjData, plus step k's noise (q's in the tangent space by MuJoCo's ``mj_integratePos``,
   zeta's added), then MuJoCo's position and velocity stages on the controller's model and
   data, C functions called through their addresses (``fns``, ``SC_INTEGRATE``): SensedController
   calls ``mj_fwdPosition`` and ``mj_comVel``; ``fns`` is those two or the parts of
-  ``mj_fwdPosition`` that compute what the fused evaluation reads (vmsctl.sensed_callback
+  ``mj_fwdPosition`` that compute what the fused evaluation reads (vmsctl.sim.sensed_callback
   checks that they give the same numbers), so the controller reads the same numbers;
 - at a step's (or sample's) evaluation, :func:`delay`: the output enters a ring of
   ``delay + 1`` slots and the one computed ``delay`` updates earlier (before that, the first)
