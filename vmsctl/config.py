@@ -20,11 +20,33 @@ docs/disturbances-and-gains.md); users add their own under ``controller.gain_set
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
+
+def _shipped_dir(name: str) -> Path:
+    """The folder ``name`` (``conf``, ``mjcf``) at the project root of a checkout, else the copy
+    an installed wheel carries as package data (``vmsctl/<name>``, importlib.resources)."""
+    checkout = Path(__file__).resolve().parent.parent / name
+    if checkout.is_dir() and (Path(__file__).resolve().parent.parent / "pyproject.toml").is_file():
+        return checkout
+    return Path(str(resources.files("vmsctl").joinpath(name)))
+
+
 #: the harness's Hydra configs (``config.yaml`` and one folder per config group)
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+CONF_DIR = _shipped_dir("conf")
+#: the shipped models (``mjcf/<plant>/``); config paths ``mjcf/...`` name files in it
+MJCF_DIR = _shipped_dir("mjcf")
+
+
+def shipped_mjcf(path: str) -> Path | None:
+    """The shipped model a relative ``plant.mjcf`` path ``mjcf/<rest>`` names (in the checkout
+    or the installed package), or None for any other path."""
+    parts = Path(path).parts
+    if Path(path).is_absolute() or len(parts) < 2 or parts[0] != "mjcf":
+        return None
+    return MJCF_DIR.joinpath(*parts[1:])
 
 __all__ = [
     "ControllerConf",

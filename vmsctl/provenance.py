@@ -119,6 +119,10 @@ def _mjcf_path(cfg_container: dict) -> Path | None:
     p = Path(path).expanduser()
     if not p.is_file() and not p.is_absolute():
         p = PROJECT_ROOT / path
+        if not p.is_file():  # an installed package's shipped model (vmsctl.config.MJCF_DIR)
+            from vmsctl.config import shipped_mjcf
+
+            p = shipped_mjcf(path) or p
     return p
 
 

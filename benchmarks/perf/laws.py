@@ -28,9 +28,9 @@ def _conf(law: str, duration: float) -> dict:
     from omegaconf import OmegaConf
 
     import benchmarks  # noqa: F401  (schemas)
-    from vmsctl.sim.experiment import PROJECT_ROOT
+    from vmsctl.config import CONF_DIR
 
-    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base=None):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base=None):
         cfg = compose("config", overrides=[f"controller={law}", "quiet=true",
                                            f"scenario.duration={duration}",
                                            f"scenario.transient={duration / 2}"])

@@ -15,16 +15,16 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from vmsctl.config import MJCF_DIR
 from vmsctl.errors import PlantError
 
 __all__ = ["Plant", "DEFAULT_MJCF"]
 
-DEFAULT_MJCF = Path(__file__).resolve().parents[2] / "mjcf" / "aiauv" / "aiauv.xml"
+DEFAULT_MJCF = MJCF_DIR / "aiauv" / "aiauv.xml"
 
 
 @dataclass

@@ -36,7 +36,7 @@ import mujoco
 import numpy as np
 
 from vmsctl import fallbacks
-from vmsctl.config import ExperimentConf
+from vmsctl.config import ExperimentConf, shipped_mjcf
 from vmsctl.control.controller import Gains, ModelError
 from vmsctl.control.laws import make_law
 from vmsctl.errors import ConfigError
@@ -103,6 +103,9 @@ def resolve_mjcf(path: str) -> str:
     q = PROJECT_ROOT / path
     if not p.is_absolute() and q.is_file():
         return str(q)
+    shipped = shipped_mjcf(path)  # mjcf/<plant>/... of an installed package
+    if shipped is not None and shipped.is_file():
+        return str(shipped)
     moved = MOVED_MJCF.get(Path(path).as_posix())
     if moved is not None:
         raise ConfigError("plant.mjcf", path, f"{moved} (the model's folder since issue 25)")
