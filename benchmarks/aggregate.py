@@ -46,6 +46,7 @@ from typing import TYPE_CHECKING, Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+from benchmarks.gain_verdicts import gain_set_label
 from vmsctl.diagnostics import warning_tags
 
 if TYPE_CHECKING:  # pandas is imported where tables are built: every job imports this
@@ -261,7 +262,8 @@ def build_table(jobs: list[Job], with_paper: bool = True,
     law ran the paper's experiment (the AIAUV, ``scenario=paper``); ``job`` is the job dir,
     relative to ``root`` if given."""
     extra = [k for k in experiment_keys(jobs) if k not in _COVERED]
-    columns = [*TABLE_COLUMNS[:5], *extra, *TABLE_COLUMNS[5:], "warnings", "job", "message"]
+    columns = [*TABLE_COLUMNS[:5], *extra, *TABLE_COLUMNS[5:], "gain_set", "warnings", "job",
+               "message"]
     ours = sorted(jobs, key=lambda j: (_law_rank(j.controller), j.num))
     rows: list[dict] = []
     laws = []
@@ -278,6 +280,7 @@ def build_table(jobs: list[Job], with_paper: bool = True,
                 "job": os.path.relpath(j.dir, root) if root is not None else str(j.dir),
                 "message": j.metrics.get("message", "") or "",
                 "warnings": warning_tags(j.metrics.get("warnings")),
+                "gain_set": gain_set_label(j.config),  # "(infeasible)": its verdict record
             }
             for k in extra:
                 row[k] = display_value(j.overrides.get(k, ""))
@@ -289,7 +292,8 @@ def build_table(jobs: list[Job], with_paper: bool = True,
                 _paper_plant(j) and _paper_scenario(j) for j in ours if j.controller == law):
             row = {"source": "paper", "controller": law, "equation": _equation(law),
                    "model_error": "paper", "disturbance": "paper", "status": "reported",
-                   "job": "", "message": "Dyrhaug et al. (2023), Table 2", "warnings": ""}
+                   "job": "", "message": "Dyrhaug et al. (2023), Table 2", "warnings": "",
+                   "gain_set": "paper"}
             row.update({k: "" for k in extra})
             row.update(zip(METRIC_COLUMNS[:6], PAPER_TABLE2[law], strict=True))
             row.update(energy_thrusters=math.nan, energy_joints=math.nan, pos_rate=math.nan)

@@ -425,7 +425,13 @@ def write_claims(directory: str | Path, jobs=None, quiet: bool = True) -> pd.Dat
             f"sweep: {counts.get(HOLDS, 0)} hold, {counts.get(FAILS, 0)} fail, "
             f"{counts.get(NOT_EVALUATED, 0)} not evaluated. Ratios are law_a / law_b of the "
             "metric; thresholds and rules: docs/claims.md (benchmarks/claims.py).\n\n")
-    write_atomic(root / "claims.md", (head + _markdown(df) + "\n").encode())
+    from benchmarks.gain_verdicts import infeasible_lines
+
+    bad = infeasible_lines(jobs)
+    tail = ("\nGain sets that do not meet their conditions (benchmarks.plant_gains; Table 2's "
+            "`gain_set` column marks them `(infeasible)`):\n\n" + "\n".join(bad) + "\n"
+            if bad else "")
+    write_atomic(root / "claims.md", (head + _markdown(df) + "\n" + tail).encode())
     if not quiet:
         print(_markdown(df[["id", "plant", *df.columns[3:-4], "holds", "numbers", "cause"]]))
         print(f"wrote {root}/claims.{{csv,md}}")

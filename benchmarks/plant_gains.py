@@ -20,6 +20,17 @@ authority of DoF i, :mod:`vmsctl.authority`):
    (D_i + deficit_i) / D_i, D_i its largest |Jbar_i^+T f| at the start; a task inactive at
    the start, D_i = 0, gets (1 + MARGIN) deficit_i added) and the run repeated, at most
    ``--iterations`` times (default 1) (:func:`raise_for_run_margins`).
+2c. **The sliding term within the authority (SMC, CSMA).** The K_s term Jbar^T K_s sgn(s)
+   takes its full size whenever s != 0, whatever the error: where the step-2 K'_s can ask a
+   DoF for more than its whole authority (:data:`SLIDING_AUTHORITY` = 1) at the start, over
+   every sign of s (:func:`sliding_utilization`), the K'_s term alone saturates that actuator
+   through the whole run, the steady state included. There K'_s is set to its sliding floor,
+   the least the proof's condition allows, direction by direction (:func:`ks_at_floor`;
+   directions the disturbance does not reach at the start keep the step-1 value). Measured on
+   the space plant (docs/space-scenario.md): the lambda_rate K'_s asks the base thrusters for
+   up to ~70x their authority (6480 N against 100 N); the floor is 12.8 N. On the UVMS the
+   rule does not bind (at most 0.555 of base pitch's authority): its sets are unchanged.
+   Recorded per law as ``ks_rule``.
 2b. **Authority cap** (``--authority-cap RHO``; off by default, see below). The command the
    law gives at the start (tau(0) of the controller's own
    terms, its model and model error included, :func:`start_utilization`) may take at most
@@ -66,8 +77,10 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["MARGIN", "SATURATION_FLOOR", "LAWS", "start_gains", "start_state", "with_set",
-           "sliding_floor", "raise_for_run_margins", "AUTHORITY_FRACTION", "start_utilization",
+           "sliding_floor", "raise_for_run_margins", "AUTHORITY_FRACTION",
+           "SLIDING_AUTHORITY", "start_utilization",
            "scaled_gains", "authority_cap", "judge", "recorded_verdict",
+           "sliding_utilization", "ks_at_floor",
            "write_gain_set", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -78,6 +91,9 @@ MARGIN = 0.25
 SATURATION_FLOOR = 0.01
 #: the fraction rho of each DoF's authority the command at the start may take (step 2b)
 AUTHORITY_FRACTION = 0.5
+#: step 2c: the largest share of a DoF's authority the sliding term alone may ask (above it,
+#: Jbar^T K_s sgn(s) saturates that actuator whenever s != 0)
+SLIDING_AUTHORITY = 1.0
 #: the smallest gain scaling the cap searches (below it the set is infeasible)
 SIGMA_MIN = 1e-3
 #: the laws the procedure sets gains for
@@ -166,6 +182,41 @@ def start_utilization(container: dict, gains: dict) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(a > 0, np.abs(tau) / np.where(a > 0, a, 1.0),
                         np.where(np.abs(tau) > 0, math.inf, 0.0))
+
+
+def sliding_utilization(container: dict, gains: dict) -> np.ndarray:
+    """Step 2c's measure: per DoF, the largest command the sliding term Jbar^T K_s sgn(s) of
+    (14) / (16) can give at the start state, over every sign of s (sum_k |(Jbar^T K_s)_ik|,
+    in the paper's coordinates), against the DoF's authority a_i. Unlike
+    :func:`start_utilization` it does not depend on the start error: SMC's sgn(s) takes this
+    size whenever s != 0, so a DoF above 1 is saturated by the K_s term alone through the
+    whole run (the steady state included)."""
+    from benchmarks.run import build_experiment
+    from vmsctl.authority import dof_authority
+
+    exp = build_experiment(copy.deepcopy(with_set(container, gains, False)))
+    x, _, _ = exp.controller.law_inputs(exp.data, 0.0)
+    cols = np.asarray(x.Jbar, dtype=float).T @ np.asarray(exp.controller.Ks, dtype=float)
+    cols[:3] = exp.plant.base_rotation(exp.data).T @ cols[:3]
+    worst = np.abs(cols).sum(axis=1)
+    a = dof_authority(exp.plant, exp.data)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(a > 0, worst / np.where(a > 0, a, 1.0),
+                        np.where(worst > 0, math.inf, 0.0))
+
+
+def ks_at_floor(ks_start: list, floor: list) -> list:
+    """Step 2c's K'_s: each direction at its sliding floor where the floor is positive (the
+    least K'_s the proof's condition allows), the start value where the disturbance does not
+    reach the direction at the start (floor 0: a task inactive there; step 2's run correction
+    raises it if the run needs it)."""
+    out = []
+    for k, f in zip(ks_start, floor, strict=True):
+        kv = np.atleast_1d(np.asarray(k, dtype=float))
+        fv = np.atleast_1d(np.asarray(f, dtype=float))
+        v = np.where(fv > 0, fv, kv)
+        out.append([_r4(a) for a in v] if np.ndim(k) else _r4(v[0]))
+    return out
 
 
 def _scale(v, sigma: float, floor=None):
@@ -319,7 +370,7 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
     """Steps 1-4 for every law of :data:`LAWS`: the record written to the JSON file."""
     base = [f"plant={plant}", f"scenario={scenario}", *extra]
     cont = {law: _compose([*base, f"controller={law}"]) for law in LAWS}
-    gains, start, cap, floors = {}, {}, {}, {}
+    gains, start, cap, floors, ks_rule = {}, {}, {}, {}, {}
     for law in LAWS:
         g = start_gains(cont[law], law)
         if law in SLIDING:
@@ -327,6 +378,14 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
             floors[law] = sliding_floor(mg, [np.zeros_like(np.asarray(k, dtype=float)).tolist()
                                              for k in g["ks"]])
             g = dict(g, ks=sliding_floor(mg, g["ks"]))
+            ks_rule[law] = {"utilization_lambda_rate": [
+                _r4(v) for v in sliding_utilization(cont[law], g)]}
+            if max(ks_rule[law]["utilization_lambda_rate"]) > SLIDING_AUTHORITY:
+                g = dict(g, ks=ks_at_floor(g["ks"], floors[law]))
+                ks_rule[law] |= {"rule": "floor", "utilization": [
+                    _r4(v) for v in sliding_utilization(cont[law], g)]}
+            else:
+                ks_rule[law]["rule"] = "lambda_rate"
         if rho is None:  # measured, not applied
             cap[law] = {"rho": None, "utilization_uncapped": [
                 _r4(v) for v in start_utilization(cont[law], g)], "why": None, "gains": g}
@@ -368,7 +427,7 @@ def procedure(plant: str, scenario: str, extra: list[str], jobs: int,
                               f"(> {cap[law]['rho']})")
         laws[law] = {"gains": gains[law], "verdict": "feasible" if not why else
                      "infeasible: " + "; ".join(why), "reasons": why,
-                     "start_margins": start.get(law),
+                     "start_margins": start.get(law), "ks_rule": ks_rule.get(law),
                      "authority_cap": {k: v for k, v in cap[law].items() if k != "gains"},
                      "at_f": _keep(res[(law, False)]),
                      "at_f0": _keep(res[(law, True)])}

@@ -91,7 +91,7 @@ METRICS = (*ERROR_METRICS, *ENERGY_METRICS)
 #: ``benchmarks.aggregate.METRIC_COLUMNS``
 OPTIONAL_METRICS = RATE_METRICS
 #: columns never used as match keys by default (``job`` and ``message`` are per-run text)
-NON_KEY_COLUMNS = ("source", "equation", "status", "job", "message", "warnings")
+NON_KEY_COLUMNS = ("source", "equation", "status", "job", "message", "warnings", "gain_set")
 #: the value of ``source`` that marks our rows
 OURS = "vmsctl"
 

@@ -124,6 +124,9 @@ class ScenarioConf:
     ee_period: float = 10.0  # s
     tasks: list[str] = field(default_factory=lambda: ["ee_pose", "base_pose", "joints"])
     allow_underdetermined: bool = False  # allow m < d (Assumption 4 off)
+    # how the ee's sinusoid starts: moving (the paper's: full speed at t = 0) | rest (at a
+    # turning point, x_d_dot(0) = 0; vmsctl.scenario.ee_reference)
+    ee_start: str = "moving"
     # the disturbance.scale this scenario sizes f with (absolute: the paper's f = 1; the
     # UVMS and space scenarios: authority, vmsctl.authority)
     disturbance_scale: str = "absolute"

@@ -291,11 +291,11 @@ def assemble_law_inputs(dec: Decomposition, Jp, Jp_dot, M, C, D, g, v, v_r, vr_d
 
 
 def _ref_params(ref, n: int):
-    """(kind, [x0 (n), a (n), w]) for the references the fused path knows, else None."""
+    """(kind, [x0 (n), a (n), w, phase]) for the references the fused path knows, else None."""
     if type(ref) is Constant and ref.x0.shape == (n,):
-        return K.REF_CONST, np.concatenate([ref.x0, np.zeros(n), [0.0]])
+        return K.REF_CONST, np.concatenate([ref.x0, np.zeros(n), [0.0, 0.0]])
     if type(ref) is Sinusoid and ref.x0.shape == (n,):
-        return K.REF_SIN, np.concatenate([ref.x0, ref.a, [ref.w]])
+        return K.REF_SIN, np.concatenate([ref.x0, ref.a, [ref.w, ref.phase]])
     return None
 
 

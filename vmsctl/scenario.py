@@ -6,6 +6,9 @@ that initial state:
 
 - end-effector position: x_d(t) = p_ee(0) - offset + a sin(2 pi t / period) e_x,
   a = 0.2 m, period = 10 s (the project's choice, docs/implementation.md: the paper gives none);
+  ``ee_start="rest"`` starts the same motion at rest at a turning point instead of mid-stroke:
+  x_d(t) = p_ee(0) - offset + a (1 - cos(2 pi t / period)) e_x, so x_d(0) and the initial error
+  are the same and x_d_dot(0) = 0 (the space plant's scenario, docs/space-scenario.md);
 - base position: x_d = p_base(0) - offset;
 - orientations: the initial ones (error quaternion's vector part);
 - joints: the initial angles.
@@ -16,6 +19,7 @@ axis, end effector and base alike (a rigid translation, so the references stay c
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import mujoco
@@ -26,9 +30,11 @@ from .plant import Plant
 from .references import Constant, Sinusoid
 from .tasks import JointTask, SitePoseTask, SitePositionTask, Task, TaskStack
 
-__all__ = ["ScenarioSpec", "build_stack", "TASK_KINDS"]
+__all__ = ["ScenarioSpec", "build_stack", "TASK_KINDS", "EE_STARTS", "ee_reference"]
 
 TASK_KINDS = ("ee_pose", "base_pose", "joints", "ee_position", "base_position")
+#: how the end effector's sinusoid starts (``scenario.ee_start``)
+EE_STARTS = ("moving", "rest")
 
 
 @dataclass
@@ -40,12 +46,24 @@ class ScenarioSpec:
     ee_period: float = 10.0
     tasks: list[str] = field(default_factory=lambda: ["ee_pose", "base_pose", "joints"])
     allow_underdetermined: bool = False
+    ee_start: str = "moving"  # moving: the paper's sin (full speed at t = 0); rest: 1 - cos
 
 
 def _site_quat(data: mujoco.MjData, site: int) -> np.ndarray:
     q = np.empty(4)
     mujoco.mju_mat2Quat(q, data.site_xmat[site])
     return q
+
+
+def ee_reference(p_start: np.ndarray, amp: np.ndarray, period: float, start: str) -> Sinusoid:
+    """The end effector's reference with x_d(0) = ``p_start``: ``moving`` (the paper's)
+    p_start + a sin(w t); ``rest``: p_start + a - a cos(w t) = (p_start + a) + a sin(w t - pi/2),
+    at rest at t = 0 with the same amplitude and period."""
+    if start == "moving":
+        return Sinusoid(p_start, amp, period)
+    if start == "rest":
+        return Sinusoid(p_start + amp, amp, period, phase=-math.pi / 2)
+    raise ConfigError("scenario.ee_start", start, f"one of {list(EE_STARTS)}")
 
 
 def build_stack(plant: Plant, data: mujoco.MjData, spec: ScenarioSpec) -> TaskStack:
@@ -61,7 +79,7 @@ def build_stack(plant: Plant, data: mujoco.MjData, spec: ScenarioSpec) -> TaskSt
     for kind in spec.tasks:
         if kind in ("ee_pose", "ee_position"):
             p0 = data.site_xpos[plant.ee_site] - off
-            ref = Sinusoid(p0, amp, spec.ee_period)
+            ref = ee_reference(p0, amp, spec.ee_period, spec.ee_start)
             if kind == "ee_pose":
                 tasks.append(SitePoseTask(plant.ee_site, ref, _site_quat(data, plant.ee_site),
                                           "ee_pose"))

@@ -128,7 +128,7 @@ class Experiment:
         sc = c.scenario
         self.spec = ScenarioSpec(sc.duration, sc.transient, list(sc.offset),
                                  list(sc.ee_amplitude), sc.ee_period, list(sc.tasks),
-                                 sc.allow_underdetermined)
+                                 sc.allow_underdetermined, sc.ee_start)
         self.stack = build_stack(self.plant, self.data, self.spec)
         cc = c.controller
         law = make_law(cc.name, eps=cc.eps, use_vr=cc.use_vr)

@@ -17,7 +17,7 @@ from .allocation import ALLOCATORS
 from .config import ExperimentConf
 from .errors import ConfigError
 from .laws import LAWS
-from .scenario import TASK_KINDS
+from .scenario import EE_STARTS, TASK_KINDS
 
 __all__ = ["validate", "INTEGRATORS", "CONTROL_MODES"]
 
@@ -139,6 +139,8 @@ def validate(c: ExperimentConf) -> None:
         raise ConfigError("scenario.duration", sc.duration,
                           f"at least one step of sim.timestep={s.timestep} s")
     _finite_positive("scenario.ee_period", sc.ee_period)
+    if sc.ee_start not in EE_STARTS:
+        raise ConfigError("scenario.ee_start", sc.ee_start, f"one of {list(EE_STARTS)}")
     for key in ("offset", "ee_amplitude"):
         v = getattr(sc, key)
         a = np.asarray(v, dtype=float) if isinstance(v, (list, tuple)) else np.array([])

@@ -22,12 +22,12 @@ REF_CONST, REF_SIN = 0, 1
 
 @jit
 def _ref_eval(kind, tfp, ti, t, out, o, n):
-    """x_d(t) into out[o:o+n]; tfp[ti] = [x0 (n), a (n), w]."""
+    """x_d(t) into out[o:o+n]; tfp[ti] = [x0 (n), a (n), w, phase]: x0 + a sin(w t + phase)."""
     if kind == REF_CONST:
         for j in range(n):
             out[o + j] = tfp[ti, j]
     else:
-        sw = np.sin(tfp[ti, 2 * n] * t)
+        sw = np.sin(tfp[ti, 2 * n] * t + tfp[ti, 2 * n + 1])
         for j in range(n):
             out[o + j] = tfp[ti, j] + tfp[ti, n + j] * sw
 
@@ -39,7 +39,7 @@ def _ref_vel(kind, tfp, ti, t, out, o, n):
             out[o + j] = 0.0
     else:
         w = tfp[ti, 2 * n]
-        cw = np.cos(w * t)
+        cw = np.cos(w * t + tfp[ti, 2 * n + 1])
         for j in range(n):
             out[o + j] = tfp[ti, n + j] * w * cw
 
@@ -51,7 +51,7 @@ def _ref_acc(kind, tfp, ti, t, out, o, n):
             out[o + j] = 0.0
     else:
         w = tfp[ti, 2 * n]
-        sw = np.sin(w * t)
+        sw = np.sin(w * t + tfp[ti, 2 * n + 1])
         for j in range(n):
             out[o + j] = -tfp[ti, n + j] * w * w * sw
 
@@ -166,7 +166,7 @@ def _stack_ws(tasks, tfp, m, nv, t, qpos, qvel, site_xpos, site_xmat, dof_parent
                 q2 *= ni
                 q3 *= ni
             # quat_d at tfp[ti, ko:ko+4], Rd (row-major) at tfp[ti, ko+4:ko+13]
-            ko = 7 if kind == TASK_POSE else 0
+            ko = 8 if kind == TASK_POSE else 0
             a0, a1 = tfp[ti, ko], -tfp[ti, ko + 1]
             a2, a3 = -tfp[ti, ko + 2], -tfp[ti, ko + 3]
             e0 = a0 * q0 - a1 * q1 - a2 * q2 - a3 * q3
