@@ -39,6 +39,7 @@ nav:
   - Plants: plants.md
   - Known model: known-model.md
   - Disturbances and plant gains: disturbances-and-gains.md
+  - The space scenario: space-scenario.md
   - Baselines:
       - baselines.md
       - Full comparison table: baselines/baselines.md

@@ -17,8 +17,9 @@ authority of DoF i, :mod:`vmsctl.authority`):
    |(Jbar_i^+T f)_k| (never lowered). One run at the scenario's f then gives the margin's
    minimum over the run (``sliding_margin_<task>``); where it is still negative, every
    direction of that task's floor is raised in proportion to the deficit (task i's floor x
-   (D_i + deficit_i) / D_i, D_i its largest |Jbar_i^+T f| at the start; a task inactive at
-   the start, D_i = 0, gets (1 + MARGIN) deficit_i added) and the run repeated, at most
+   (D_i + deficit_i) / D_i, D_i its largest |Jbar_i^+T f| at the start) and, at least, by
+   (1 + MARGIN) deficit_i added to its K'_s (the only raise of a task inactive at the start,
+   D_i = 0), and the run repeated, at most
    ``--iterations`` times (default 1) (:func:`raise_for_run_margins`).
 2c. **The sliding term within the authority (SMC, CSMA).** The K_s term Jbar^T K_s sgn(s)
    takes its full size whenever s != 0, whatever the error: where the step-2 K'_s can ask a
@@ -150,19 +151,26 @@ def sliding_floor(margins: list[dict], ks: list, scale=None) -> list:
 def raise_for_run_margins(margins: list[dict], ks: list, metrics: dict) -> tuple[list, bool]:
     """Step 2's correction from a run's minimum margins (``sliding_margin_<task>``): a task
     with margin v < 0 that the disturbance reaches at the start (D_i > 0) gets its floor
-    scaled by (D_i - v) / D_i (:func:`sliding_floor`); one it does not reach there (inactive
-    at the start, D_i = 0) gets (1 + MARGIN) |v| added to every direction. (new K'_s, whether
-    anything was raised)."""
+    scaled by (D_i - v) / D_i (:func:`sliding_floor`), and every direction of a task with
+    v < 0 at least (1 + MARGIN) |v| added to its K'_s (a task inactive at the start, D_i = 0,
+    only that). (new K'_s, whether anything was raised)."""
     scale, add = [], []
     for r in margins:
         v = metrics.get(f"sliding_margin_{r['task']}")
         neg = isinstance(v, float) and v < 0
         d = r["disturbance"]
         scale.append((d - v) / d if neg and d > 0 else 1.0)
-        add.append((1.0 + MARGIN) * -v if neg and not d > 0 else 0.0)
-    out = sliding_floor(margins, ks, scale)
-    out = [[_r4(a + add[i]) for a in k] if isinstance(k, list) else _r4(k + add[i])
-           for i, k in enumerate(out)]
+        add.append((1.0 + MARGIN) * -v if neg else 0.0)
+    prop = sliding_floor(margins, ks, scale)
+    # every direction of a task with a deficit also gets at least (1 + MARGIN) |v| added: the
+    # proportional raise alone hardly moves a direction whose start floor is small next to D_i
+    # (measured on the space plant: ee x, floor 0.50 against D_i 10.3, deficit 0.26)
+    out = []
+    for i, (k, p) in enumerate(zip(ks, prop, strict=True)):
+        kv = np.atleast_1d(np.asarray(k, dtype=float))
+        pv = np.atleast_1d(np.asarray(p, dtype=float))
+        v = np.maximum(pv, kv + add[i]) if add[i] else pv
+        out.append([_r4(a) for a in v] if isinstance(k, list) else _r4(v[0]))
     return out, any(s != 1.0 for s in scale) or any(add)
 
 

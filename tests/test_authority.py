@@ -195,7 +195,8 @@ def test_write_gain_set_replaces_only_its_block(tmp_path):
 
 def test_run_margin_correction():
     """A task the disturbance reaches at the start (D = 4) with run margin -2 gets its floor
-    x (4 + 2) / 4; one inactive at the start (D = 0) with margin -1 gets 1.25 added."""
+    x (4 + 2) / 4 and every direction at least 1.25 x 2 added; one inactive at the start
+    (D = 0) with margin -1 gets 1.25 added."""
     from benchmarks.plant_gains import MARGIN, raise_for_run_margins
 
     margins = [{"task": "ee", "Jf": np.array([4.0, 1.0]), "disturbance": 4.0},
@@ -205,7 +206,7 @@ def test_run_margin_correction():
                                        {"sliding_margin_ee": -2.0, "sliding_margin_j": -1.0,
                                         "sliding_margin_k": 0.3})
     assert raised
-    assert ks[0] == [pytest.approx((1 + MARGIN) * 4.0 * 1.5), 5.0]
+    assert ks[0] == [pytest.approx((1 + MARGIN) * 4.0 * 1.5), pytest.approx(5.0 + (1 + MARGIN) * 2)]
     assert ks[1] == pytest.approx(0.5 + (1 + MARGIN) * 1.0) and ks[2] == 0.7
     assert raise_for_run_margins(margins, [[5.0, 5.0], 0.5, 0.7], {}) == \
         ([[5.0, 5.0], 0.5, 0.7], False)

@@ -68,7 +68,8 @@ EXPECTED = {
         "short": {"duration": 7.0, "transient": 5.0, "ee_period": 10.0},
         "uvms": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.05, 0.0, 0.0]},
         "uvms_short": {"duration": 4.0, "transient": 3.0},
-        "space": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.2, 0.0, 0.0]},
+        "space": {"duration": 20.0, "transient": 5.0, "ee_amplitude": [0.03, 0.0, 0.0],
+                  "offset": [0.01, 0.01, 0.01], "ee_start": "rest"},
         "space_short": {"duration": 4.0, "transient": 3.0},
     },
     "sim": {

@@ -330,7 +330,8 @@ def test_aiauv_keeps_the_paper_gain_set():
 @pytest.mark.parametrize("plant", ["uvms", "space"])
 def test_plant_gain_sets_are_the_procedure_output(plant):
     """conf/controller/*.yaml's `uvms` / `space` sets are benchmarks.plant_gains' output:
-    lambda_rate_gains at the start, SMC's K'_s raised to (1 + MARGIN) |Jbar^+T f|."""
+    lambda_rate_gains at the start, SMC's K'_s raised to (1 + MARGIN) |Jbar^+T f| (step 2c:
+    at that floor where the lambda_rate K'_s alone exceeds the authority, the space plant)."""
     from benchmarks.doctor import lambda_rate_gains
     from vmsctl.simulate import Experiment
 
@@ -356,5 +357,9 @@ def test_plant_gain_sets_are_the_procedure_output(plant):
         rec = json.loads((ROOT / "benchmarks" / "plant_gains" / f"{plant}.json").read_text())
         assert rec["laws"]["smc"]["gains"]["ks"] == c["controller"]["ks"]
         _, _, mg = pg.start_state(pg.with_set(c, g, False))
-        for a, b in zip(c["controller"]["ks"], pg.sliding_floor(mg, g["ks"]), strict=True):
+        want = pg.sliding_floor(mg, g["ks"])
+        if (rec["laws"]["smc"].get("ks_rule") or {}).get("rule") == "floor":  # step 2c
+            zero = [np.zeros_like(np.asarray(k, dtype=float)).tolist() for k in g["ks"]]
+            want = pg.ks_at_floor(want, pg.sliding_floor(mg, zero))
+        for a, b in zip(c["controller"]["ks"], want, strict=True):
             assert np.all(np.asarray(a) >= np.asarray(b) * (1 - 1e-9))

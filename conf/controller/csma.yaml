@@ -29,10 +29,10 @@ gain_sets:
     kp: 3
     kd: [[6.35, 3.08, 3.9, 0.0329, 1.37, 0.345], [15.1, 14.9, 19, 2.99, 7.07, 6.77], 0.0125, 0.0437, 0.0165, 0.00823]
     ks: [[19.55, 5.811, 6.5, 0.1373, 2.28, 5.387], [29.47, 24.8, 31.6, 8.146, 11.8, 11.3], 0.0208, 0.0729, 0.0275, 0.0137]
-  space:  # benchmarks.plant_gains plant=space scenario=space_short (benchmarks/plant_gains/space.json): infeasible: energy_thrusters 1.18 x the reference's (> 1); saturated_f
+  space:  # benchmarks.plant_gains plant=space scenario=space_short (benchmarks/plant_gains/space.json): feasible
     kp: 3
     kd: [[138, 107, 104, 0.986, 63.3, 53], [3890, 3910, 3910, 0.216, 0.799, 0.0576], 2850, 1100, 64.7, 10100, 3.44, 0.247]
-    ks: [[230, 178, 174, 12.5, 106, 88.3], [6480, 6510, 6520, 0.359, 1.33, 0.096], 4760, 1830, 108, 16900, 5.73, 7.728]
+    ks: [[0.4831, 4.247, 1.56, 12.5, 11.05, 8.932], [12.8, 8.493, 13.92, 0.09014, 0.271, 0.01364], 5.805, 4.064, 108, 8.664, 5.73, 7.111]
   tuned_uvms:  # benchmarks.tune on uvms, scenario=uvms, 30 trials, seed 0: feasible
     # (error 0.41 vs the uvms gains' 0.707; (12) uvms = 1); trial 22: kp=18.3, kd_scale=0.3785, ks_scale=1.42
     # provenance: benchmarks/tuned/uvms-csma/best.yaml
