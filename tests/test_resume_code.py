@@ -43,13 +43,13 @@ def test_code_hash_sees_a_source_edit_and_ignores_caches(tmp_path):
     (src / "vmsctl" / "__pycache__" / "laws.cpython.pyc").write_bytes(b"\0junk")
     (src / "README.md").write_text("docs are not code\n")
     assert provenance.code_hash.__wrapped__(src) == h0
-    laws = src / "vmsctl" / "laws.py"
+    laws = src / "vmsctl" / "control" / "laws" / "base.py"  # a module of a subpackage
     laws.write_text(laws.read_text() + "\n# an edited law\n")
     assert provenance.code_hash.__wrapped__(src) != h0
     # a file moved to another name is another code, even with the same bytes
     laws.write_text(laws.read_text().replace("\n# an edited law\n", ""))
     assert provenance.code_hash.__wrapped__(src) == h0
-    laws.rename(src / "vmsctl" / "laws2.py")
+    laws.rename(laws.with_name("base2.py"))
     assert provenance.code_hash.__wrapped__(src) != h0
 
 
@@ -71,7 +71,7 @@ def test_code_hash_covers_the_whole_harness_and_the_launcher_plugin(tmp_path):
     src = _code_copy(tmp_path)
     h0 = provenance.code_hash.__wrapped__(src)
     assert h0 == provenance.code_hash()
-    for rel in ("benchmarks/aggregate.py", "benchmarks/tune.py",
+    for rel in ("benchmarks/sweep/aggregate.py", "benchmarks/tune/study.py",
                 "hydra_plugins/vmsctl_launcher/slurm_launcher.py"):
         f = src / rel
         text = f.read_text()
@@ -115,7 +115,7 @@ def test_mjcf_hash_follows_includes_and_assets(tmp_path):
     obj.unlink()  # a missing asset is another model too (MuJoCo would not load it)
     assert provenance.mjcf_hash(cfg) not in (h0, None)
     # a model without other files keeps the hash of its bytes (what older results recorded)
-    xml = ROOT / "mjcf" / "aiauv.xml"
+    xml = ROOT / "mjcf" / "aiauv" / "aiauv.xml"
     assert provenance.mjcf_files(xml) == [(xml, True)]
     assert provenance.mjcf_hash({"plant": {"mjcf": str(xml)}}) == hashlib.sha256(
         xml.read_bytes()).hexdigest()
@@ -123,7 +123,7 @@ def test_mjcf_hash_follows_includes_and_assets(tmp_path):
 
 def test_a_result_of_other_library_versions_is_not_reused(tmp_path):
     # issue 27 item 3: a mujoco / numpy / numba upgrade re-runs the jobs
-    code = run_mod.code_identity({"plant": {"mjcf": "mjcf/aiauv.xml"}})
+    code = run_mod.code_identity({"plant": {"mjcf": "mjcf/aiauv/aiauv.xml"}})
     assert {"mujoco", "numpy", "scipy", "numba", "llvmlite", "hydra", "omegaconf",
             "python"} <= set(code["versions"])
     m = {"status": "ok", "provenance": {"config_sha256": "a" * 64, **code}}
@@ -137,8 +137,8 @@ def test_a_result_of_other_library_versions_is_not_reused(tmp_path):
 
 
 def test_mjcf_hash_is_the_plant_file(tmp_path):
-    xml = (ROOT / "mjcf" / "aiauv.xml").read_bytes()
-    h = provenance.mjcf_hash({"plant": {"mjcf": "mjcf/aiauv.xml"}})
+    xml = (ROOT / "mjcf" / "aiauv" / "aiauv.xml").read_bytes()
+    h = provenance.mjcf_hash({"plant": {"mjcf": "mjcf/aiauv/aiauv.xml"}})
     f = tmp_path / "p.xml"
     f.write_bytes(xml)
     assert provenance.mjcf_hash({"plant": {"mjcf": str(f)}}) == h

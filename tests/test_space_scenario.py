@@ -1,7 +1,7 @@
 """The space plant's scenario (docs/space-scenario.md): the end effector's sinusoid started at
 rest (``scenario.ee_start=rest``), compiled and numpy alike; the sliding term's authority
-(benchmarks.plant_gains step 2c); the scenario check (benchmarks.scenario_check) and the gain
-set verdicts in the tables (benchmarks.gain_verdicts)."""
+(benchmarks.tune.plant_gains step 2c); the scenario check (benchmarks.tune.scenario_check) and
+the gain set verdicts in the tables (benchmarks.sweep.gain_verdicts)."""
 
 from __future__ import annotations
 
@@ -16,12 +16,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from vmsctl.allocation import Allocator
-from vmsctl.controller import Gains, HierarchicalController, ModelError
-from vmsctl.laws import make_law
-from vmsctl.plant import Plant
-from vmsctl.references import Sinusoid
-from vmsctl.scenario import ScenarioSpec, build_stack, ee_reference
+from vmsctl.control.controller import Gains, HierarchicalController, ModelError
+from vmsctl.control.laws import make_law
+from vmsctl.control.references import Sinusoid
+from vmsctl.plants.allocation import Allocator
+from vmsctl.plants.plant import Plant
+from vmsctl.sim.scenario import ScenarioSpec, build_stack, ee_reference
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -91,7 +91,7 @@ def test_ee_start_cli_error_is_one_line(tmp_path):
 
 
 def test_ks_at_floor_takes_the_floor_where_positive():
-    from benchmarks.plant_gains import ks_at_floor
+    from benchmarks.tune.plant_gains import ks_at_floor
 
     out = ks_at_floor([[230.0, 178.0, 12.5], 4760.0, 108.0], [[0.48, 4.2, 12.5], 5.8, 0.0])
     assert out == [[0.48, 4.2, 12.5], 5.8, 108.0]
@@ -100,8 +100,8 @@ def test_ks_at_floor_takes_the_floor_where_positive():
 def test_sliding_term_authority_on_the_space_plant():
     """Step 2c's measure: the lambda_rate K'_s of the space plant asks its base thrusters for
     tens of times their authority whatever the error; the shipped (floor) set at most 1."""
-    from benchmarks.plant_gains import SLIDING_AUTHORITY, sliding_utilization
-    from benchmarks.tune import compose_experiment
+    from benchmarks.tune.plant_gains import SLIDING_AUTHORITY, sliding_utilization
+    from benchmarks.tune.study import compose_experiment
 
     c = compose_experiment(["plant=space", "scenario=space_short", "controller=smc"])
     shipped = {k: c["controller"][k] for k in ("kp", "kd", "ks")}
@@ -121,7 +121,7 @@ def _job_dir(tmp_path: Path, sat_thr: list[int], t: list[float]) -> Path:
 
 
 def test_steady_saturation_counts_the_steady_state_only(tmp_path):
-    from benchmarks.scenario_check import steady_saturation
+    from benchmarks.tune.scenario_check import steady_saturation
 
     d = _job_dir(tmp_path, [1, 1, 1, 0, 1, 0], [0, 1, 2, 3, 4, 5])
     s = steady_saturation(d, 3.0, {"thrusters": ["a", "b"], "joints": ["m"]})
@@ -130,7 +130,7 @@ def test_steady_saturation_counts_the_steady_state_only(tmp_path):
 
 
 def test_scenario_check_verdicts(tmp_path):
-    from benchmarks import scenario_check as sc
+    from benchmarks.tune import scenario_check as sc
 
     d = _job_dir(tmp_path, [0, 0, 0, 0], [0, 1, 2, 3])
     job = SimpleNamespace(dir=d, controller="csma", overrides={}, config={
@@ -153,13 +153,13 @@ def test_scenario_check_verdicts(tmp_path):
 
 
 def test_scenario_check_missing_dir_is_exit_2(tmp_path):
-    from benchmarks.scenario_check import main
+    from benchmarks.tune.scenario_check import main
 
     assert main([str(tmp_path / "nope")]) == 2
 
 
 def test_gain_set_label_and_claims_lines(tmp_path):
-    from benchmarks.gain_verdicts import gain_set_label, infeasible_lines, set_verdict
+    from benchmarks.sweep.gain_verdicts import gain_set_label, infeasible_lines, set_verdict
 
     (tmp_path / "planet.json").write_text(json.dumps({"laws": {
         "smc": {"verdict": "infeasible: energy_thrusters 4.9 x the reference's (> 1)"},
