@@ -30,6 +30,8 @@ COMMANDS = {
     "benchmarks.report": "benchmarks.sweep.report",
     "benchmarks.results": "benchmarks.sweep.results",
     "benchmarks.robustness": "benchmarks.sweep.robustness",
+    "benchmarks.scenario_check": "benchmarks.tune.scenario_check",
+    "benchmarks.start_demand": "benchmarks.tune.start_demand",
     "benchmarks.stats": "benchmarks.sweep.stats",
     "benchmarks.tune_report": "benchmarks.tune.report",
     "benchmarks.tune_shipped": "benchmarks.tune.shipped",
