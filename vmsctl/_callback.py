@@ -36,20 +36,35 @@ from .kernels import callback as KC
 __all__ = ["CompiledCallback", "time_offset"]
 
 _SLOT = np.zeros(2, dtype=np.int64)  # [context address, context length]; 0 = inactive
-_CFUNC = None
-_STAGE = None
+_CFUNC: dict = {}
+_STAGE: dict = {}
 _TIME_OFFSET: int | None = None
+#: the stage variant of a run: (variant name of vmsctl.kernels.fused.VARIANTS, a
+#: super-twisting law's state, sampled mode); None: every variant (kernels.cb_stage)
+StageKey = tuple
 
 
-def _stage_cfunc():
-    """:func:`vmsctl.kernels.callback.cb_stage` as a C function, cached on disk like the kernels."""
-    global _STAGE
-    if _STAGE is None:
+def stage_key(fp, sampled: bool) -> StageKey:
+    """The stage variant a fast path needs (:func:`vmsctl.kernels.callback.make_stage`)."""
+    return (fp.variant(), bool(fp.sta), bool(sampled))
+
+
+def _stage_cfunc(key: StageKey | None = None):
+    """The stage function of ``key`` (:func:`vmsctl.kernels.callback.make_stage`) as a C
+    function, cached on disk like the kernels; compiled (announced) or loaded once per process
+    and variant."""
+    if key not in _STAGE:
         import numba
 
         sig = numba.types.void(numba.types.int64, numba.types.int64, numba.types.int64)
-        _STAGE = cached_cfunc(K.cb_stage, sig)
-    return _STAGE
+        if key is None:
+            fn, what = K.cb_stage, "stage:hierarchy"
+        else:
+            fn = KC.make_stage(KC.VARIANT_CODES.index(key[0]), key[1], key[2])
+            what = f"stage:{'sta' if key[1] else key[0]}"
+        with K.compiling.announcing("the controller kernels", what):
+            _STAGE[key] = cached_cfunc(fn, sig)
+    return _STAGE[key]
 
 
 class _Forwarder:
@@ -87,18 +102,17 @@ class _Forwarder:
         self.ctypes = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(addr)
 
 
-def _cfunc():
-    """The process's MuJoCo callback (:class:`_Forwarder`), built once."""
-    global _CFUNC
-    if _CFUNC is None:
-        _CFUNC = _Forwarder(int(_SLOT.ctypes.data), int(_stage_cfunc().address))
-    return _CFUNC
+def _cfunc(key: StageKey | None = None):
+    """The process's MuJoCo callback (:class:`_Forwarder`) of a stage variant, built once."""
+    if key not in _CFUNC:
+        _CFUNC[key] = _Forwarder(int(_SLOT.ctypes.data), int(_stage_cfunc(key).address))
+    return _CFUNC[key]
 
 
 _SUPPORTED: bool | None = None
 
 
-def supported(data: mujoco.MjData) -> bool:
+def supported(data: mujoco.MjData, key: StageKey | None = None) -> bool:
     """Whether this MuJoCo takes a C function pointer as ``mjcb_control`` and exposes what the
     context needs (``MjData._address``, the sparse inertia ``MjData.M``); probed once per
     process (MuJoCo 4.0 does). Without it the Python callback runs."""
@@ -108,7 +122,7 @@ def supported(data: mujoco.MjData) -> bool:
         if ok:
             prev = mujoco.get_mjcb_control()
             try:
-                mujoco.set_mjcb_control(_cfunc().ctypes)
+                mujoco.set_mjcb_control(_cfunc(key).ctypes)
             except (TypeError, ValueError):
                 ok = False
             finally:
@@ -188,12 +202,14 @@ class CompiledCallback:
             return None
         fp = controller._fast_path()
         form = disturbance.compiled_form()
-        if fp is None or not fp.fast_alloc or fp.py_law or form is None \
-                or not supported(data):
+        if fp is None or not fp.fast_alloc or fp.py_law or form is None:
+            return None
+        fp.prepare(data)  # binds the data, refreshes ip/fsc/gains from the controller
+        key = stage_key(fp, sampled)
+        if not supported(data, key):
             return None
         self = cls()
-        self.fp, self.data, self.model = fp, data, fp.model
-        fp.prepare(data)  # binds the data, refreshes ip/fsc/gains from the controller
+        self.fp, self.data, self.model, self.key = fp, data, fp.model, key
         dist, dsc = form
         nv, nu = fp.nv, fp.nu
         st = np.zeros(K.CB_NSTATE, dtype=np.int64)
@@ -283,7 +299,7 @@ class CompiledCallback:
     def installed(self):
         """MuJoCo's control callback is the compiled one for a ``with`` block (restored after,
         also on error)."""
-        fn = _cfunc()
+        fn = _cfunc(self.key)
         prev = mujoco.get_mjcb_control()
         _SLOT[1] = self.ctx.size
         _SLOT[0] = self.ctx.ctypes.data

@@ -462,11 +462,23 @@ class _FastPath:
                                    "ranks": self._ranks, "ws": self.ws, "olay": self.olay,
                                    "wlay": self.wlay}, upto="wlay")
         mujoco.mj_fullM(self.model, data, self.M0)
-        status = K.evaluate_context(self._ctx, t)
+        v = self.variant()
+        if v in _EVALUATED:
+            status = K.EVALUATE[v](self._ctx, t)
+        else:  # its first call in this process: compiled (announced) or loaded
+            with K.compiling.announcing("the controller kernels", f"evaluate:{v}"):
+                status = K.EVALUATE[v](self._ctx, t)
+            _EVALUATED.add(v)
         out, ranks = self._out.copy(), self._ranks.copy()  # the caller keeps them
         if status == K.ERR_M_NOT_PD:
             raise ValueError("the inertia matrix M is not symmetric positive definite")
         return out, ranks, status
+
+    def variant(self) -> str:
+        """The compiled variant this configuration runs (:func:`vmsctl.kernels.variant`: a
+        task-space baseline, the rank rule, a law in Python), from the records as they are."""
+        tsp = self.ws[self.wlay[K.W.tsp, 0]]
+        return K.variant(tsp != 0.0, self.fsc[8] != 0.0, bool(self.py_law))
 
     def view(self, out: np.ndarray, name: str, shape=None) -> np.ndarray:
         o, n = self.layout[name]
@@ -539,6 +551,10 @@ class _FastPath:
                                 self.view(out, "v_r"), self.view(out, "vr_dot"),
                                 self.view(out, "s"), ctl.Kd, ctl.Ks)
         return x, dec, ev
+
+
+#: the variants whose compiled evaluation this process has called (vmsctl.kernels.EVALUATE)
+_EVALUATED: set[str] = set()
 
 
 class _OutView:

@@ -394,10 +394,13 @@ def _decompose_compiled(J, dims, M, tol, ranks) -> Decomposition:
     dims_a = np.asarray(dims, dtype=np.int64)
     use = ranks is not None
     rk_in = np.asarray(ranks, dtype=np.int64) if use else np.zeros(len(dims), dtype=np.int64)
+    from .kernels import compiling
+
     try:
-        Jbar, Jp, rk, svs, proj, T, Lam, P_last, Jbar_full = decompose_kernel(
-            np.ascontiguousarray(J), dims_a, np.ascontiguousarray(M, dtype=float), float(tol),
-            rk_in, use)
+        with compiling.announcing("the decomposition kernel", "decompose_kernel"):
+            Jbar, Jp, rk, svs, proj, T, Lam, P_last, Jbar_full = decompose_kernel(
+                np.ascontiguousarray(J), dims_a, np.ascontiguousarray(M, dtype=float),
+                float(tol), rk_in, use)
     except np.linalg.LinAlgError as exc:
         raise ValueError("the inertia matrix M is not symmetric positive definite") from exc
     sv_list, o = [], 0

@@ -245,11 +245,13 @@ class _ClosedLoop:
         def progress():
             nonlocal next_progress
             if first_step[0] is None:
-                first_step[0] = (time.perf_counter(), d.time)
+                first_step[0] = (time.perf_counter(), d.time, K.compiling.seconds())
             if d.time >= next_progress and not c.quiet:
                 wall = time.perf_counter() - wall0
-                t1, s1 = first_step[0]  # the ETA from the steps after the first (compile out)
-                rate = (time.perf_counter() - t1) / (d.time - s1) if d.time > s1 else 0.0
+                t1, s1, c1 = first_step[0]  # the ETA from the steps after the first, any
+                # compile or cache load since left out (vmsctl.kernels.compiling)
+                busy = time.perf_counter() - t1 - (K.compiling.seconds() - c1)
+                rate = busy / (d.time - s1) if d.time > s1 else 0.0
                 eta = rate * (c.scenario.duration - d.time)
                 print(f"[{c.controller.name}] t={d.time:5.1f}/{c.scenario.duration:g} s  "
                       f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
@@ -384,7 +386,7 @@ class _ClosedLoop:
             message=message,
             sim_time=float(k_done * dt),
             wall_time=float(wall),
-            rtf=_rtf(k_done * dt, wall, first_step[0], wall0 + wall),
+            rtf=_rtf(k_done * dt, wall, first_step[0], wall0 + wall, K.compiling.seconds()),
             first_step_s=(float(first_step[0][0] - wall0) if first_step[0] is not None
                           else float("nan")),
             n_steps=int(k_done),
@@ -543,10 +545,12 @@ class _ClosedLoop:
         return row
 
 
-def _rtf(sim_time: float, wall: float, first, end: float) -> float:
+def _rtf(sim_time: float, wall: float, first, end: float, compiled_s: float = 0.0) -> float:
     """Simulated s per wall s after the first step (``first``: its end, (perf_counter, sim
-    time)), so that a compile or cache load at the first evaluation is not counted; the whole
-    run's ratio where there is no later step."""
+    time, :func:`vmsctl.kernels.compiling.seconds` then)), so that a compile or cache load at
+    the first evaluation is not counted, nor one later (``compiled_s``: that count at the
+    end); the whole run's ratio where there is no later step."""
     if first is not None and sim_time > first[1] and end > first[0]:
-        return float((sim_time - first[1]) / (end - first[0]))
+        busy = (end - first[0]) - max(0.0, compiled_s - first[2])
+        return float((sim_time - first[1]) / busy) if busy > 0 else float("nan")
     return float(sim_time / wall) if wall > 0 else float("nan")

@@ -54,6 +54,7 @@ def _invalidate_stale_cache() -> None:
 
 _invalidate_stale_cache()
 
+from . import compiling  # noqa: E402
 from .allocation import actuator_map, lsq_clip, lstsq_clip  # noqa: E402
 from .callback import (  # noqa: E402
     CB_CALLS,
@@ -80,7 +81,9 @@ from .fused import (  # noqa: E402
     IP,
     IP_PY_LAW,
     OK,
+    VARIANTS,
     fused_evaluate,
+    variant,
 )
 from .jacobians import _model_terms, jac_point, jacdot_point, joint_passive  # noqa: E402
 from .jit import HAVE_NUMBA  # noqa: E402
@@ -113,6 +116,7 @@ from .tasks import REF_CONST, REF_SIN, TASK_JOINT, TASK_ORI, TASK_POS, TASK_POSE
 
 if HAVE_NUMBA:
     from .callback import (  # noqa: E402, F401
+        EVALUATE,
         _cb_disturbance,
         _cb_full_m,
         _i2p,
@@ -142,4 +146,5 @@ __all__ = [
     "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS", "CB_ERR_M_NOT_PD",
     "CB_ERR_WRONG_DATA", "_model_terms", "joint_passive",
     "SLIDE_GSTA", "sta_advance", "sta_records", "CB_W_PENDING", "CB_W_CLAMPED",
+    "VARIANTS", "variant", "compiling", "EVALUATE",
 ]

@@ -30,7 +30,18 @@ from __future__ import annotations
 import numpy as np
 
 from .allocation import lstsq_clip
-from .fused import ALLOC_FALLBACK, ERR_M_NOT_PD, IP_SLIDE, fused_evaluate
+from .fused import (
+    ALLOC_FALLBACK,
+    ERR_M_NOT_PD,
+    IP_SLIDE,
+    VARIANTS,
+    fused_continuous,
+    fused_evaluate,
+    fused_hierarchy,
+    fused_python_law,
+    fused_python_law_continuous,
+    fused_taskspace,
+)
 from .jit import HAVE_NUMBA, jit, numba
 from .laws import SLIDE_GSTA, sta_advance
 from .layout import CB, Buffers, O, Params, State, Tables, view1
@@ -40,7 +51,7 @@ __all__ = ["CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB
            "CB_EE_ROW", "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS",
            "CB_ERR_M_NOT_PD", "CB_ERR_WRONG_DATA", "CB_W_PENDING", "CB_W_CLAMPED", "CB_CHUNKED",
            "CB_K", "CB_STOP", "CB_NPER", "CB_HOLD", "CB_NWARN0", "cb_stage",
-           "evaluate_context", "advance_pending"]
+           "evaluate_context", "advance_pending", "VARIANT_CODES", "make_stage", "EVALUATE"]
 
 # the callback's int64 state array
 CB_STAGE, CB_STATUS, CB_NEVAL, CB_CALLS, CB_SAMPLE_DUE, CB_MODE, CB_EE_ROW, CB_EE_KIND = range(8)
@@ -49,6 +60,8 @@ CB_W_PENDING, CB_W_CLAMPED = 8, 9  # the law state's update is due; steps clampe
 # MuJoCo's warning count at the run's start
 CB_CHUNKED, CB_K, CB_STOP, CB_NPER, CB_HOLD, CB_NWARN0 = range(10, 16)
 CB_NSTATE = 16
+#: the variants (vmsctl.kernels.fused.VARIANTS) by their code in make_stage / make_evaluate
+VARIANT_CODES = tuple(VARIANTS)
 # CB_EE_KIND: which end-effector norms the summary holds (none, pose: position and
 # orientation, position only); summary = [|x~_ee,pos|, |x~_ee,ori|, max_i |x~_i|] at stage 1
 CB_EE_NONE, CB_EE_POSE, CB_EE_POS = 0, 1, 2
@@ -131,22 +144,102 @@ if HAVE_NUMBA:
     def evaluate_context(c, t):
         """:func:`~.fused.fused_evaluate` on the records of a context (its arrays up to
         ``wlay``): how Python calls the fused evaluation, one int64 array to type at dispatch
-        instead of some forty arrays in records (about 1 us against 10-20 us)."""
-        buf = Buffers(_cf1(c, CB.out), _ci1(c, CB.ranks), _cf1(c, CB.ws), _ci2(c, CB.olay),
-                      _ci2(c, CB.wlay))
-        return fused_evaluate(_params(c), _tables(c), _state(c), t, buf)
+        instead of some forty arrays in records (about 1 us against 10-20 us). Every variant
+        is compiled with it: the controller calls :data:`EVALUATE`'s variant instead."""
+        return fused_evaluate(_params(c), _tables(c), _state(c), t, _buffers(c))
 
-    def cb_stage(ctx_addr, ctx_len, d_addr):
-        """One callback call (one RK4 stage); see the module docstring and vmsctl._callback,
-        which compiles this as a cached C function (``void(int64, int64, int64)``)."""
-        c = numba.carray(_i2p(ctx_addr), ctx_len, np.int64)
-        st = _ci1(c, CB.state)
-        if d_addr != c[0]:  # MuJoCo is stepping another MjData: leave it alone
-            st[CB_STATUS] = CB_ERR_WRONG_DATA
-            return
-        ctrl = _cf1(c, CB.ctrl)
-        chunked = st[CB_CHUNKED] != 0
-        if chunked:  # the step boundaries and the stop rule (docstring, "Chunked stepping")
+    @jit
+    def _buffers(c):
+        return Buffers(_cf1(c, CB.out), _ci1(c, CB.ranks), _cf1(c, CB.ws), _ci2(c, CB.olay),
+                       _ci2(c, CB.wlay))
+
+    def make_evaluate(code):
+        """:func:`evaluate_context` for the variant ``VARIANT_CODES[code]`` only."""
+
+        @jit
+        def evaluate(c, t):
+            par, tab, st, buf = _params(c), _tables(c), _state(c), _buffers(c)
+            if code == 0:
+                return fused_hierarchy(par, tab, st, t, buf)
+            if code == 1:
+                return fused_continuous(par, tab, st, t, buf)
+            if code == 2:
+                return fused_taskspace(par, tab, st, t, buf)
+            if code == 3:
+                return fused_python_law(par, tab, st, t, buf)
+            return fused_python_law_continuous(par, tab, st, t, buf)
+
+        return evaluate
+
+    #: variant name -> the compiled evaluation of that variant (compiled on its first call)
+    EVALUATE = {name: make_evaluate(i) for i, name in enumerate(VARIANT_CODES)}
+
+    def make_stage(code, sta, sampled):
+        """The stage function of :func:`cb_stage` for one variant (``VARIANT_CODES[code]``),
+        with the law state's update only where ``sta`` (a super-twisting law) and the
+        between-samples path only where ``sampled``: constants of the closure, so that numba
+        compiles only what the run uses (vmsctl._callback compiles it as a cached C
+        function, ``void(int64, int64, int64)``)."""
+
+        def stage(ctx_addr, ctx_len, d_addr):
+            c = numba.carray(_i2p(ctx_addr), ctx_len, np.int64)
+            st = _ci1(c, CB.state)
+            if d_addr != c[0]:  # MuJoCo is stepping another MjData: leave it alone
+                st[CB_STATUS] = CB_ERR_WRONG_DATA
+                return
+            ctrl = _cf1(c, CB.ctrl)
+            if not _cb_enter(c, st, ctrl):
+                return
+            t = numba.carray(_i2p(d_addr + c[1]), 1, np.float64)[0]
+            first = st[CB_STAGE] == 1
+            if sta:
+                if first and st[CB_W_PENDING] != 0:  # the step boundary: the law's state
+                    _cb_advance_state(c, st)
+            # the disturbance f of (3b), body-fixed base part: qfrc = [R f_lin, f_ang, f_joints]
+            _cb_disturbance(t, _cf2(c, CB.dist), _cf1(c, CB.dsc), _cf2(c, CB.xmat),
+                            _cf1(c, CB.qfrc_applied))
+            evaluate = st[CB_MODE] == 0 or (first and st[CB_SAMPLE_DUE] != 0)
+            if evaluate:
+                _cb_full_m(c)
+                par, tab, sv, buf = _params(c), _tables(c), _state(c), _buffers(c)
+                if code == 0:
+                    status = fused_hierarchy(par, tab, sv, t, buf)
+                elif code == 1:
+                    status = fused_continuous(par, tab, sv, t, buf)
+                elif code == 2:
+                    status = fused_taskspace(par, tab, sv, t, buf)
+                else:
+                    status = fused_evaluate(par, tab, sv, t, buf)
+                st[CB_NEVAL] += 1
+                if not _cb_output(c, st, ctrl, status, first):
+                    return
+            else:
+                if sampled:
+                    if first:  # sampled mode between samples: the task error for the recorder
+                        _cb_task_error(c, t)
+                        _cb_summary(st, _cf1(c, CB.err_buf), _cf1(c, CB.summary))
+                u_hold = _cf1(c, CB.u_hold)
+                for a in range(ctrl.shape[0]):
+                    ctrl[a] = u_hold[a]
+            if sta:
+                if first and _ci1(c, CB.ip)[IP_SLIDE] == SLIDE_GSTA:
+                    st[CB_W_PENDING] = 1  # this step's update, from last_out, at the next one
+            if first and st[CB_CHUNKED] != 0:
+                _cb_record(c, st[CB_K] - 1)
+
+        return stage
+
+    #: one callback call (one RK4 stage) of any variant (see the module docstring; it
+    #: compiles every variant): vmsctl._callback compiles a variant's :func:`make_stage`
+    cb_stage = make_stage(len(VARIANT_CODES), True, True)
+
+    @jit
+    def _cb_enter(c, st, ctrl):
+        """The call's bookkeeping before the evaluation: in chunked stepping the step
+        boundaries and the stop rule (docstring, "Chunked stepping"); the call and stage
+        counts; ctrl = 0 and False where the stage must not evaluate (stopped, or a failed
+        stage earlier)."""
+        if st[CB_CHUNKED] != 0:
             if st[CB_STOP] == 0:
                 if st[CB_STAGE] == st[CB_NPER]:
                     st[CB_STAGE] = 0
@@ -155,64 +248,43 @@ if HAVE_NUMBA:
             if st[CB_STOP] != 0:
                 for a in range(ctrl.shape[0]):
                     ctrl[a] = 0.0
-                return
-        t = numba.carray(_i2p(d_addr + c[1]), 1, np.float64)[0]
+                return False
         st[CB_CALLS] += 1
-        first = st[CB_STAGE] == 0
         st[CB_STAGE] += 1
         if st[CB_STATUS] != 0:
             for a in range(ctrl.shape[0]):
                 ctrl[a] = 0.0
-            return
-        if first and st[CB_W_PENDING] != 0:  # the step boundary: the law's state (docstring)
-            _cb_advance_state(c, st)
-        # the disturbance f of (3b), body-fixed base part: qfrc = [R f_lin, f_ang, f_joints]
-        _cb_disturbance(t, _cf2(c, CB.dist), _cf1(c, CB.dsc), _cf2(c, CB.xmat),
-                        _cf1(c, CB.qfrc_applied))
-        u_hold = _cf1(c, CB.u_hold)
-        out = _cf1(c, CB.out)
-        ol = _ci2(c, CB.olay)
-        ranks = _ci1(c, CB.ranks)
-        evaluate = st[CB_MODE] == 0 or (first and st[CB_SAMPLE_DUE] != 0)
-        if evaluate:
-            M0 = _cf2(c, CB.M0)
-            _cb_full_m(_cf1(c, CB.M), _cj1(c, CB.M_rownnz), _cj1(c, CB.M_rowadr),
-                       _cj1(c, CB.M_colind), M0)
-            tab = _tables(c)
-            buf = Buffers(out, ranks, _cf1(c, CB.ws), ol, _ci2(c, CB.wlay))
-            status = fused_evaluate(_params(c), tab, _state(c), t, buf)
-            st[CB_NEVAL] += 1
-            if status == ERR_M_NOT_PD:
-                st[CB_STATUS] = CB_ERR_M_NOT_PD
-                for a in range(ctrl.shape[0]):
-                    ctrl[a] = 0.0
-                return
-            if status == ALLOC_FALLBACK:
-                lstsq_clip(tab.actfp, out, ol)
-            u = view1(out, ol, O.u)
-            nu = ctrl.shape[0]
-            for a in range(nu):
-                ctrl[a] = u[a]
-            if first:
-                last = _cf1(c, CB.last_out)
-                for a in range(out.shape[0]):
-                    last[a] = out[a]
-                lr = _ci1(c, CB.last_ranks)
-                for a in range(ranks.shape[0]):
-                    lr[a] = ranks[a]
-                for a in range(nu):
-                    u_hold[a] = u[a]
-                _cb_summary(st, view1(out, ol, O.error), _cf1(c, CB.summary))
-        else:
-            if first:  # sampled mode between samples: the task error for the recorder
-                _cb_task_error(c, t)
-                _cb_summary(st, _cf1(c, CB.err_buf), _cf1(c, CB.summary))
+            return False
+        return True
+
+    @jit
+    def _cb_output(c, st, ctrl, status, first):
+        """After an evaluation: the status (M not positive definite: ctrl = 0, False), the
+        allocation fallback, ctrl = u and, at stage 1, the copies the recorder reads."""
+        out, ol, ranks = _cf1(c, CB.out), _ci2(c, CB.olay), _ci1(c, CB.ranks)
+        if status == ERR_M_NOT_PD:
+            st[CB_STATUS] = CB_ERR_M_NOT_PD
             for a in range(ctrl.shape[0]):
-                ctrl[a] = u_hold[a]
-        if first and _ci1(c, CB.ip)[IP_SLIDE] == SLIDE_GSTA:
-            st[CB_W_PENDING] = 1  # this step's update, from last_out, at the next boundary
-        if first and chunked:
-            _cb_record(c, st[CB_K] - 1)
+                ctrl[a] = 0.0
+            return False
+        if status == ALLOC_FALLBACK:
+            lstsq_clip(_cf2(c, CB.actfp), out, ol)
+        u = view1(out, ol, O.u)
+        nu = ctrl.shape[0]
+        for a in range(nu):
+            ctrl[a] = u[a]
+        if first:
+            last = _cf1(c, CB.last_out)
+            for a in range(out.shape[0]):
+                last[a] = out[a]
+            lr = _ci1(c, CB.last_ranks)
+            for a in range(ranks.shape[0]):
+                lr[a] = ranks[a]
+            u_hold = _cf1(c, CB.u_hold)
+            for a in range(nu):
+                u_hold[a] = u[a]
+            _cb_summary(st, view1(out, ol, O.error), _cf1(c, CB.summary))
+        return True
 
     @jit
     def _cb_begin_step(c, st):
@@ -332,8 +404,10 @@ if HAVE_NUMBA:
             qfrc[a] = f[a]
 
     @jit
-    def _cb_full_m(Ms, rownnz, rowadr, colind, M0):
-        """mj_fullM: the dense inertia from MuJoCo's sparse lower triangle (d.M, CSR)."""
+    def _cb_full_m(c):
+        """mj_fullM: the dense inertia M0 from MuJoCo's sparse lower triangle (d.M, CSR)."""
+        Ms, M0 = _cf1(c, CB.M), _cf2(c, CB.M0)
+        rownnz, rowadr, colind = _cj1(c, CB.M_rownnz), _cj1(c, CB.M_rowadr), _cj1(c, CB.M_colind)
         nv = M0.shape[0]
         for i in range(nv):
             for j in range(nv):
@@ -345,4 +419,3 @@ if HAVE_NUMBA:
                 v = Ms[adr + k]
                 M0[i, j] = v
                 M0[j, i] = v
-

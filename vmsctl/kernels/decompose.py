@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 
 from .jit import HAVE_NUMBA, jit, numba
-from .layout import W, view1, view2
+from .layout import O, W, view1, view2
 from .linalg import chol, gram_svd, inv_lower_T, retained, retained_scalar
 from .rates import block_rate
 from .weighted import RULE_HARD, weighted_block
 
-__all__ = ["decompose_kernel", "decompose_with_rates"]
+__all__ = ["decompose_kernel", "decompose_with_rates", "decompose_hard", "decompose_continuous"]
 
 
 def _decompose_py(J, dims, M, tol, ranks_in, use_ranks):
@@ -90,44 +90,140 @@ else:  # pragma: no cover
 
 
 @jit
-def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk, ws, wl):
+def decompose_with_rates(par, buf):
     """The recursion (7)-(8) as in :func:`vmsctl.hierarchy.decompose` and, along the flow,
-    its exact derivative as in :func:`vmsctl.hierarchy.decomposition_rate` (Jd = dJ/dt,
-    Md = dM/dt). Writes Jbar^+ (Jp, d x m) and its derivative Jpd, Jtr (the truncated Jbar in
-    y-coordinates, Jbar = Jtr L^T), proj = Jbar Jbar^+ and its derivative projd, Lambda
-    (block diagonal). False if M is not positive definite.
+    its exact derivative as in :func:`vmsctl.hierarchy.decomposition_rate`, under the rank
+    rule of ``par.fsc[8]`` (:data:`vmsctl.spectral.RULE_CODES`): :func:`decompose_hard` or
+    :func:`decompose_continuous`. A compiled caller that knows its rule calls that one (only
+    it is compiled then: vmsctl.kernels.fused). False if M is not positive definite.
 
-    L, L^{-T}, Jtr, proj, projd, Lam, svs (the weighted singular values) are the workspace
-    slots of those names (:data:`~.layout.WORK`; the workspace is created zeroed, and of the
-    block-diagonal proj, projd, Lam only the diagonal blocks are written); Uw (r nmax x
-    nmax): the blocks' left singular vectors, kept between calls as the next call's starting
-    basis where uval (r) is 1 (:func:`~.linalg.gram_svd`). Once d directions are retained,
-    P = 0 and the remaining tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped.
+    Reads from ``buf`` (:class:`~.layout.Buffers`) J and M_hat (output), Jd = dJ/dt and
+    Md = dM/dt (workspace); writes Jbar^+ (``Jbar_pinv``, d x m) and its derivative
+    (``Jp_dot``), the ranks, and in the workspace Jtr (the truncated Jbar in y-coordinates,
+    Jbar = Jtr L^T), proj = Jbar Jbar^+ and its derivative projd, Lambda (block diagonal),
+    svs (the weighted singular values), L and L^{-T}."""
+    if int(par.fsc[8]) == RULE_HARD:
+        return decompose_hard(par, buf)
+    return decompose_continuous(par, buf)
 
-    ``rule`` (:data:`vmsctl.spectral.RULE_CODES`), ``band``: the rank rule. Under a
-    continuous rule (damped/smooth; blocks of at most d rows) each block is
-    :func:`~.weighted.weighted_block` (every direction weighted by its activation, rates
-    with dh/ds * s_dot), nothing is skipped and every column of Jbar^+ is computed.
-    """
+
+@jit
+def decompose_hard(par, buf):
+    """:func:`decompose_with_rates` under the hard rank rule: each block's truncated SVD
+    (:func:`_block_svd`, cut at sv_tol), its quantities and rates (:func:`_hard_block`,
+    :func:`~.rates.block_rate`; one row: :func:`_hard_row`). Uw (r nmax x nmax): the blocks'
+    left singular vectors, kept between calls as the next call's starting basis where uval
+    (r) is 1 (:func:`~.linalg.gram_svd`). Once d directions are retained, P = 0 and the
+    remaining tasks have Jbar_i = 0 (rank 0, Corollary 9): they are skipped."""
+    active_col, order = _index_buffers(par.dims)
+    if not _begin(par, buf, active_col):
+        return False
+    ws, wl, rk = buf.ws, buf.wlay, buf.ranks
+    dims, offs, tol = par.dims, par.offs, par.fsc[3]
+    d = view2(ws, wl, W.L).shape[0]
+    svs, S = view1(ws, wl, W.svs), view1(ws, wl, W.Sv)
+    removed = 0
+    for i in range(dims.shape[0]):
+        n, o = dims[i], offs[i]
+        if removed >= d:  # P_{i-1} = 0: Jbar_i = 0
+            rk[i] = 0
+            for a in range(min(n, d)):
+                svs[o + a] = 0.0
+            continue
+        _block_inputs(ws, wl, o, n, removed)
+        if n == 1:
+            k = _hard_row(ws, wl, o, tol, active_col)
+            rk[i] = k
+            removed += k
+            continue
+        ns = _block_svd(ws, wl, i, n, o, order)
+        k = retained(S, ns, tol, False, 0)
+        rk[i] = k
+        if k == 0:
+            continue
+        for a in range(n):
+            active_col[o + a] = 1
+        _hard_block(ws, wl, n, k, o)
+        removed += k
+    _finish(buf, active_col)
+    return True
+
+
+@jit
+def decompose_continuous(par, buf):
+    """:func:`decompose_with_rates` under a continuous rank rule (damped/smooth, ``fsc[9]``
+    its band; blocks of at most d rows): each block is :func:`~.weighted.weighted_block`
+    (every direction weighted by its activation, rates with dh/ds * s_dot); nothing is
+    skipped and every column of Jbar^+ is computed."""
+    active_col, order = _index_buffers(par.dims)
+    if not _begin(par, buf, active_col):
+        return False
+    ws, wl, rk = buf.ws, buf.wlay, buf.ranks
+    dims, offs, tol = par.dims, par.offs, par.fsc[3]
+    rule, band = int(par.fsc[8]), par.fsc[9]
+    d = view2(ws, wl, W.L).shape[0]
+    svs, S = view1(ws, wl, W.svs), view1(ws, wl, W.Sv)
+    U, Vt, A = view2(ws, wl, W.U), view2(ws, wl, W.Vt), view2(ws, wl, W.A)
+    removed = 0
+    for i in range(dims.shape[0]):
+        n, o = dims[i], offs[i]
+        _block_inputs(ws, wl, o, n, removed)
+        if n == 1:  # one direction: u = 1, v = a / |a|
+            s = 0.0
+            for c in range(d):
+                s += A[0, c] * A[0, c]
+            sig = np.sqrt(s)
+            svs[o] = sig
+            rk[i] = retained_scalar(sig, tol, False, 0)
+            U[0, 0] = 1.0
+            S[0] = sig
+            for c in range(d):
+                Vt[0, c] = A[0, c] / sig if sig > 0.0 else 0.0
+            removed += weighted_block(ws, wl, 1, o, tol, rule, band)
+            active_col[o] = 1
+            continue
+        ns = _block_svd(ws, wl, i, n, o, order)
+        rk[i] = retained(S, ns, tol, False, 0)
+        removed += weighted_block(ws, wl, n, o, tol, rule, band)
+        for a in range(n):
+            active_col[o + a] = 1
+    _finish(buf, active_col)
+    return True
+
+
+@jit
+def _index_buffers(dims):
+    """(active_col (m), order (nmax)): the decomposition's two integer scratch vectors."""
+    m = 0
+    nmax = 1
+    for i in range(dims.shape[0]):
+        m += dims[i]
+        if dims[i] > nmax:
+            nmax = dims[i]
+    wi = np.empty(m + nmax, dtype=np.int64)
+    return wi[:m], wi[m:m + nmax]
+
+
+@jit
+def _begin(par, buf, active_col):
+    """What every block needs: the output slots zeroed (Jtr, svs; of the block-diagonal proj,
+    projd, Lam only the diagonal blocks are ever written, the entries off them keep the zeros
+    the workspace was created with), L (Cholesky of M_hat) and L^{-T}; JL = J L^{-T} and its
+    rate JLd = Jd L^{-T} + J (L^{-T})_dot; P~ = I, its rate 0; Ainv, Ainvd, active_col 0.
+    False if M_hat is not positive definite."""
+    out, ol, ws, wl = buf.out, buf.olay, buf.ws, buf.wlay
+    J, Mh = view2(out, ol, O.J), view2(out, ol, O.M)
+    Jd, Md = view2(ws, wl, W.Jd), view2(ws, wl, W.Md)
     m, d = J.shape
-    r = dims.shape[0]
-    L = view2(ws, wl, W.L)
-    LiT = view2(ws, wl, W.Linv_T)
-    Jtr = view2(ws, wl, W.Jtr)
-    proj = view2(ws, wl, W.proj)
-    projd = view2(ws, wl, W.projd)
-    Lam = view2(ws, wl, W.Lam)
-    svs = view1(ws, wl, W.svs)
-    Uw = view2(ws, wl, W.Uw)
-    uval = view1(ws, wl, W.uval)  # 1: Uw's block i is a valid warm start (ws starts zeroed)
+    L, LiT = view2(ws, wl, W.L), view2(ws, wl, W.Linv_T)
+    Jtr, svs = view2(ws, wl, W.Jtr), view1(ws, wl, W.svs)
+    proj, projd, Lam = view2(ws, wl, W.proj), view2(ws, wl, W.projd), view2(ws, wl, W.Lam)
     for a in range(m):
         svs[a] = 0.0
         for c in range(d):
             Jtr[a, c] = 0.0
-    # proj, projd, Lam are block diagonal: only their diagonal blocks are ever written (the
-    # entries off them keep the zeros the workspace was created with)
-    for i in range(r):
-        o, n = offs[i], dims[i]
+    for i in range(par.dims.shape[0]):
+        o, n = par.offs[i], par.dims[i]
         for a in range(n):
             for c in range(n):
                 proj[o + a, o + c] = 0.0
@@ -136,24 +232,8 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
     if not chol(Mh, L):
         return False
     inv_lower_T(L, LiT)
-    nmax = 1
-    for i in range(r):
-        if dims[i] > nmax:
-            nmax = dims[i]
     JL, JLd, JLt = view2(ws, wl, W.JL), view2(ws, wl, W.JLd), view2(ws, wl, W.JLt)
-    Ptil, Ptd, G = view2(ws, wl, W.Ptil), view2(ws, wl, W.Ptd), view2(ws, wl, W.Phi)
-    Wd, E1 = view2(ws, wl, W.Wd), view2(ws, wl, W.E1)
-    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
-    A, Ad, Xd = view2(ws, wl, W.A), view2(ws, wl, W.Ad), view2(ws, wl, W.Xd)
-    Vt, Vs = view2(ws, wl, W.Vt), view2(ws, wl, W.Vs)
-    Qd = view2(ws, wl, W.Qd)  # Q^T of block_rate (n x d)
-    U, US, Ucp = view2(ws, wl, W.U), view2(ws, wl, W.US), view2(ws, wl, W.Ucp)
-    Yw, Bw, Hw = view2(ws, wl, W.Yw), view2(ws, wl, W.Bw), view2(ws, wl, W.Hw)
-    S, SS, nrm = view1(ws, wl, W.Sv), view1(ws, wl, W.SS), view1(ws, wl, W.nrm)
-    pt = view1(ws, wl, W.pt)
-    wi = np.empty(m + nmax, dtype=np.int64)
-    active_col = wi[:m]
-    order = wi[m:m + nmax]
+    G, Wd, E1 = view2(ws, wl, W.Phi), view2(ws, wl, W.Wd), view2(ws, wl, W.E1)
     # JL = J L^{-T} (the larger products go to BLAS: several times faster than loops here)
     np.dot(J, LiT, JL)
     # the Cholesky factor's rate: G = L^{-1} Md L^{-T} = LiT^T Md LiT, L_dot = L Phi with
@@ -181,185 +261,208 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
     for i in range(m):
         for c in range(d):
             JLd[i, c] += JLt[i, c]
+    Ptil, Ptd = view2(ws, wl, W.Ptil), view2(ws, wl, W.Ptd)
     for a in range(d):
         for c in range(d):
             Ptil[a, c] = 0.0
             Ptd[a, c] = 0.0
         Ptil[a, a] = 1.0
+    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
     for c in range(d):
         for a in range(m):
             Ainv[c, a] = 0.0
             Ainvd[c, a] = 0.0
     for a in range(m):
         active_col[a] = 0
-    removed = 0
-    for i in range(r):
-        n = dims[i]
-        o = offs[i]
-        if removed >= d and rule == RULE_HARD:  # P_{i-1} = 0: Jbar_i = 0
-            rk[i] = 0
-            for a in range(min(n, d)):
-                svs[o + a] = 0.0
-            continue
-        # A = JL_s Ptil and Ad = JLd_s Ptil + JL_s Ptd
-        if removed == 0:
-            for a in range(n):
-                for c in range(d):
-                    A[a, c] = JL[o + a, c]
-                    Ad[a, c] = JLd[o + a, c]
-        elif n > 1:  # a block: BLAS (for one row the loops below are cheaper)
-            np.dot(JL[o:o + n], Ptil, A[:n])
-            np.dot(JLd[o:o + n], Ptil, Ad[:n])
-            np.dot(JL[o:o + n], Ptd, Xd[:n])
-            for a in range(n):
-                for c in range(d):
-                    Ad[a, c] += Xd[a, c]
-        else:
-            # row a of JL_s Ptil as axpys over Ptil's rows (same summation order per entry)
-            for a in range(n):
-                for c in range(d):
-                    A[a, c] = 0.0
-                    Ad[a, c] = 0.0
-                for k in range(d):
-                    jk = JL[o + a, k]
-                    jdk = JLd[o + a, k]
-                    for c in range(d):
-                        A[a, c] += jk * Ptil[k, c]
-                        Ad[a, c] += jdk * Ptil[k, c] + jk * Ptd[k, c]
-        if n == 1 and rule != RULE_HARD:  # one direction: u = 1, v = a / |a|
-            s = 0.0
+    return True
+
+
+@jit
+def _block_inputs(ws, wl, o, n, removed):
+    """Block i's A = JL_i P~ and Ad = JLd_i P~ + JL_i P~_dot (rows o..o+n): JL's rows
+    themselves while nothing is removed (P~ = I), BLAS for a block, axpys over P~'s rows for
+    one row (the same summation order per entry; cheaper than BLAS there)."""
+    JL, JLd = view2(ws, wl, W.JL), view2(ws, wl, W.JLd)
+    Ptil, Ptd = view2(ws, wl, W.Ptil), view2(ws, wl, W.Ptd)
+    A, Ad, Xd = view2(ws, wl, W.A), view2(ws, wl, W.Ad), view2(ws, wl, W.Xd)
+    d = JL.shape[1]
+    if removed == 0:
+        for a in range(n):
             for c in range(d):
-                s += A[0, c] * A[0, c]
-            sig = np.sqrt(s)
-            svs[o] = sig
-            rk[i] = retained_scalar(sig, tol, False, 0)
-            U[0, 0] = 1.0
-            S[0] = sig
+                A[a, c] = JL[o + a, c]
+                Ad[a, c] = JLd[o + a, c]
+    elif n > 1:  # a block: BLAS (for one row the loops below are cheaper)
+        np.dot(JL[o:o + n], Ptil, A[:n])
+        np.dot(JLd[o:o + n], Ptil, Ad[:n])
+        np.dot(JL[o:o + n], Ptd, Xd[:n])
+        for a in range(n):
             for c in range(d):
-                Vt[0, c] = A[0, c] / sig if sig > 0.0 else 0.0
-            removed += weighted_block(A, Ad, U, S, Vt, 1, d, o, tol, rule, band, Jtr, Ainv,
-                                      Ainvd, proj, projd, Lam, Ptil, Ptd, ws, wl)
-            active_col[o] = 1
-            continue
-        if n == 1:
-            s = 0.0
+                Ad[a, c] += Xd[a, c]
+    else:
+        # row a of JL_s Ptil as axpys over Ptil's rows (same summation order per entry)
+        for a in range(n):
             for c in range(d):
-                s += A[0, c] * A[0, c]
-            sig = np.sqrt(s)
-            svs[o] = sig
-            k = retained_scalar(sig, tol, False, 0)
-            rk[i] = k
-            if k == 1:
-                active_col[o] = 1
-                inv = 1.0 / sig
-                ad = 0.0
+                A[a, c] = 0.0
+                Ad[a, c] = 0.0
+            for k in range(d):
+                jk = JL[o + a, k]
+                jdk = JLd[o + a, k]
                 for c in range(d):
-                    vc = A[0, c] * inv
-                    Vt[0, c] = vc
-                    Ainv[c, o] = vc * inv
-                    ad += A[0, c] * Ad[0, c]
-                # X^+ = a^T / s^2: its rate a_dot^T / s^2 - 2 a^T (a . a_dot) / s^4; the
-                # projector a^T a / s^2: (a^T b + b^T a) / s^2, b = a_dot - (a . a_dot) a / s^2
-                i2 = inv * inv
-                c2 = ad * i2
-                for c in range(d):
-                    Ainvd[c, o] = (Ad[0, c] - 2.0 * c2 * A[0, c]) * i2
-                    pt[c] = Ad[0, c] - c2 * A[0, c]
-                proj[o, o] = 1.0
-                projd[o, o] = 0.0
-                for c in range(d):
-                    Jtr[o, c] = A[0, c]
-                Lam[o, o] = i2
-                for a in range(d):  # two loops: fewer arrays each (LLVM vectorises)
-                    va = Vt[0, a]
-                    for c in range(d):
-                        Ptil[a, c] -= va * Vt[0, c]
-                for a in range(d):
-                    xa = A[0, a] * i2
-                    pa = pt[a] * i2
-                    for c in range(d):
-                        Ptd[a, c] -= xa * pt[c] + pa * A[0, c]
-                removed += 1
-            continue
-        if n <= d:
-            Ui = Uw[i * nmax:(i + 1) * nmax]
-            gram_svd(A, n, d, Ui, S, Vt, Hw, nrm, Ucp, order, uval[i] == 1.0, Bw)
-            uval[i] = 1.0 if np.isfinite(S[0]) else 0.0  # a warm start for the next call
-            for a in range(n):
-                for j in range(n):
-                    U[a, j] = Ui[a, j]
-            ns = n
-        else:  # more rows than dofs: LAPACK (U square: the cut directions include U's
-            # n - d null directions, singular value 0)
-            Uf, Sf, Vtf = np.linalg.svd(A[:n].copy(), full_matrices=True)
-            ns = Sf.shape[0]
-            for a in range(n):
-                for j in range(n):
-                    U[a, j] = Uf[a, j]
+                    A[a, c] += jk * Ptil[k, c]
+                    Ad[a, c] += jdk * Ptil[k, c] + jk * Ptd[k, c]
+
+
+@jit
+def _hard_row(ws, wl, o, tol, active_col):
+    """A one-row block (row o, A's first row a) under the hard rule: its rank k (0 or 1);
+    for k = 1: X^+ = a^T / s^2 and its rate a_dot^T / s^2 - 2 a^T (a . a_dot) / s^4; the
+    projector a^T a / s^2 with rate (a^T b + b^T a) / s^2, b = a_dot - (a . a_dot) a / s^2;
+    P~ and its rate updated."""
+    A, Ad, Vt = view2(ws, wl, W.A), view2(ws, wl, W.Ad), view2(ws, wl, W.Vt)
+    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
+    proj, projd, Lam = view2(ws, wl, W.proj), view2(ws, wl, W.projd), view2(ws, wl, W.Lam)
+    Jtr, Ptil, Ptd = view2(ws, wl, W.Jtr), view2(ws, wl, W.Ptil), view2(ws, wl, W.Ptd)
+    svs, pt = view1(ws, wl, W.svs), view1(ws, wl, W.pt)
+    d = A.shape[1]
+    s = 0.0
+    for c in range(d):
+        s += A[0, c] * A[0, c]
+    sig = np.sqrt(s)
+    svs[o] = sig
+    k = retained_scalar(sig, tol, False, 0)
+    if k != 1:
+        return k
+    active_col[o] = 1
+    inv = 1.0 / sig
+    ad = 0.0
+    for c in range(d):
+        vc = A[0, c] * inv
+        Vt[0, c] = vc
+        Ainv[c, o] = vc * inv
+        ad += A[0, c] * Ad[0, c]
+    i2 = inv * inv
+    c2 = ad * i2
+    for c in range(d):
+        Ainvd[c, o] = (Ad[0, c] - 2.0 * c2 * A[0, c]) * i2
+        pt[c] = Ad[0, c] - c2 * A[0, c]
+    proj[o, o] = 1.0
+    projd[o, o] = 0.0
+    for c in range(d):
+        Jtr[o, c] = A[0, c]
+    Lam[o, o] = i2
+    for a in range(d):  # two loops: fewer arrays each (LLVM vectorises)
+        va = Vt[0, a]
+        for c in range(d):
+            Ptil[a, c] -= va * Vt[0, c]
+    for a in range(d):
+        xa = A[0, a] * i2
+        pa = pt[a] * i2
+        for c in range(d):
+            Ptd[a, c] -= xa * pt[c] + pa * A[0, c]
+    return k
+
+
+@jit
+def _block_svd(ws, wl, i, n, o, order):
+    """The SVD of block i's A (n rows) into U, S (``Sv``), Vt and its singular values into
+    svs[o..]; returns their number. n <= d: the Gram-matrix Jacobi SVD (:func:`~.linalg.
+    gram_svd`) warm-started from Uw's block i where uval[i] is 1 (kept for the next call);
+    more rows than dofs: LAPACK (U square: the cut directions include U's n - d null
+    directions, singular value 0)."""
+    A, U, Vt = view2(ws, wl, W.A), view2(ws, wl, W.U), view2(ws, wl, W.Vt)
+    S, svs = view1(ws, wl, W.Sv), view1(ws, wl, W.svs)
+    d = A.shape[1]
+    if n <= d:
+        Uw, uval = view2(ws, wl, W.Uw), view1(ws, wl, W.uval)
+        nmax = Uw.shape[1]
+        Ui = Uw[i * nmax:(i + 1) * nmax]
+        gram_svd(A, n, d, Ui, S, Vt, view2(ws, wl, W.Hw), view1(ws, wl, W.nrm),
+                 view2(ws, wl, W.Ucp), order, uval[i] == 1.0, view2(ws, wl, W.Bw))
+        uval[i] = 1.0 if np.isfinite(S[0]) else 0.0  # a warm start for the next call
+        for a in range(n):
             for j in range(n):
-                S[j] = Sf[j] if j < ns else 0.0
-            for j in range(ns):
-                for c in range(d):
-                    Vt[j, c] = Vtf[j, c]
+                U[a, j] = Ui[a, j]
+        ns = n
+    else:
+        Uf, Sf, Vtf = np.linalg.svd(A[:n].copy(), full_matrices=True)
+        ns = Sf.shape[0]
+        for a in range(n):
+            for j in range(n):
+                U[a, j] = Uf[a, j]
+        for j in range(n):
+            S[j] = Sf[j] if j < ns else 0.0
         for j in range(ns):
-            svs[o + j] = S[j]
-        k = retained(S, ns, tol, False, 0)
-        rk[i] = k
-        if rule != RULE_HARD:
-            removed += weighted_block(A, Ad, U, S, Vt, n, d, o, tol, rule, band, Jtr, Ainv,
-                                      Ainvd, proj, projd, Lam, Ptil, Ptd, ws, wl)
-            for a in range(n):
-                active_col[o + a] = 1
-            continue
-        if k == 0:
-            continue
+            for c in range(d):
+                Vt[j, c] = Vtf[j, c]
+    for j in range(ns):
+        svs[o + j] = S[j]
+    return ns
+
+
+@jit
+def _hard_block(ws, wl, n, k, o):
+    """A block of n > 1 rows at o with k > 0 directions retained: Ainv[:, s] = (Vk / Sk)
+    Uk^T, Jtr's rows U_k S_k V_k^T, proj = U_k U_k^T and Lam = U_k S_k^-2 U_k^T (its
+    diagonal block), their rates (:func:`~.rates.block_rate`), and P~ -= V_k V_k^T. The
+    factors Vt/S, U S and S^2 are formed once (the same roundings as forming them inside the
+    sums), the sums run in the same order."""
+    U, Vt, S = view2(ws, wl, W.U), view2(ws, wl, W.Vt), view1(ws, wl, W.Sv)
+    Vs, US, SS = view2(ws, wl, W.Vs), view2(ws, wl, W.US), view1(ws, wl, W.SS)
+    Ainv, Jtr, pt = view2(ws, wl, W.Ainv), view2(ws, wl, W.Jtr), view1(ws, wl, W.pt)
+    proj, Lam = view2(ws, wl, W.proj), view2(ws, wl, W.Lam)
+    Ptil, E1 = view2(ws, wl, W.Ptil), view2(ws, wl, W.E1)
+    d = Vt.shape[1]
+    for j in range(k):
+        sj = S[j]
+        SS[j] = sj * sj
+        for c in range(d):
+            Vs[j, c] = Vt[j, c] / sj
         for a in range(n):
-            active_col[o + a] = 1
-        # Ainv[:, s] = (Vk / Sk) Uk^T. The factors Vt/S, U S and S^2 are formed once (the
-        # same roundings as forming them inside the sums), the sums run in the same order.
+            US[a, j] = U[a, j] * sj
+    # (Ainv's sums over j row by row of Vs, d entries innermost: every entry's sum is the
+    # same terms added in the same order from 0.0; vectorised, about 30 % faster here)
+    for a in range(n):
+        for c in range(d):
+            pt[c] = 0.0
         for j in range(k):
-            sj = S[j]
-            SS[j] = sj * sj
+            uaj = U[a, j]
             for c in range(d):
-                Vs[j, c] = Vt[j, c] / sj
-            for a in range(n):
-                US[a, j] = U[a, j] * sj
-        # (Ainv's sums over j row by row of Vs, d entries innermost: every entry's sum is the
-        # same terms added in the same order from 0.0; vectorised, about 30 % faster here)
-        for a in range(n):
+                pt[c] += Vs[j, c] * uaj
+        for c in range(d):
+            Ainv[c, o + a] = pt[c]
+        for c in range(d):
+            Jtr[o + a, c] = 0.0
+        for j in range(k):
+            uaj = US[a, j]
             for c in range(d):
-                pt[c] = 0.0
+                Jtr[o + a, c] += uaj * Vt[j, c]
+        for b in range(a + 1):  # symmetric: U_aj U_bj == U_bj U_aj, entry (b, a) is (a, b)
+            s1 = 0.0
+            s2 = 0.0
             for j in range(k):
-                uaj = U[a, j]
-                for c in range(d):
-                    pt[c] += Vs[j, c] * uaj
-            for c in range(d):
-                Ainv[c, o + a] = pt[c]
-            for c in range(d):
-                Jtr[o + a, c] = 0.0
-            for j in range(k):
-                uaj = US[a, j]
-                for c in range(d):
-                    Jtr[o + a, c] += uaj * Vt[j, c]
-            for b in range(a + 1):  # symmetric: U_aj U_bj == U_bj U_aj, entry (b, a) is (a, b)
-                s1 = 0.0
-                s2 = 0.0
-                for j in range(k):
-                    uu = U[a, j] * U[b, j]
-                    s1 += uu / SS[j]
-                    s2 += uu
-                proj[o + a, o + b] = s2
-                Lam[o + a, o + b] = s1
-                proj[o + b, o + a] = s2
-                Lam[o + b, o + a] = s1
-        block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
-                    Xd, Qd, Yw, Bw, Hw, ws, wl)
-        np.dot(Vt[:k].T, Vt[:k], E1)  # V_k V_k^T
-        for a in range(d):
-            for c in range(d):
-                Ptil[a, c] -= E1[a, c]
-        removed += k
-    # Jbar^+ = L^{-T} Ainv and its rate Wd Ainv + LiT Ainvd (inactive columns exactly 0)
+                uu = U[a, j] * U[b, j]
+                s1 += uu / SS[j]
+                s2 += uu
+            proj[o + a, o + b] = s2
+            Lam[o + a, o + b] = s1
+            proj[o + b, o + a] = s2
+            Lam[o + b, o + a] = s1
+    block_rate(ws, wl, n, k, o)
+    np.dot(Vt[:k].T, Vt[:k], E1)  # V_k V_k^T
+    for a in range(d):
+        for c in range(d):
+            Ptil[a, c] -= E1[a, c]
+
+
+@jit
+def _finish(buf, active_col):
+    """Jbar^+ = L^{-T} Ainv and its rate Wd Ainv + LiT Ainvd into the output (inactive
+    columns exactly 0)."""
+    ws, wl = buf.ws, buf.wlay
+    Jp, Jpd = view2(buf.out, buf.olay, O.Jbar_pinv), view2(buf.out, buf.olay, O.Jp_dot)
+    LiT, Wd = view2(ws, wl, W.Linv_T), view2(ws, wl, W.Wd)
+    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
+    d, m = Jp.shape
     np.dot(LiT, Ainv, Jp)
     np.dot(Wd, Ainv, Jpd)
     np.dot(LiT, Ainvd, Ainv)  # Ainv is free now: LiT Ainvd
@@ -370,4 +473,3 @@ def decompose_with_rates(J, Jd, dims, offs, Mh, Md, tol, rule, band, Jp, Jpd, rk
                 Jpd[rr, col] = 0.0
             else:
                 Jpd[rr, col] += Ainv[rr, col]
-    return True

@@ -7,14 +7,13 @@ from __future__ import annotations
 import numpy as np
 
 from .jit import jit
-from .layout import W, view2, view_n
+from .layout import W, view1, view2, view_n
 
 __all__ = ["block_rate"]
 
 
 @jit
-def block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd, o,
-               Xd, Qd, Y, B, H, ws, wl):
+def block_rate(ws, wl, n, k, o):
     """The rates of one task block (n > 1, rank k > 0) at rows/columns o..o+n, as in
     :func:`vmsctl.hierarchy.decomposition_rate`: X = U_k S_k V_k^T (Jtr rows), X^+ (Ainv
     columns), Pi_U = X X^+ (proj block), Lambda_i = X^+T X^+ (Lam block).
@@ -23,6 +22,15 @@ def block_rate(A, Ad, U, S, Vt, n, d, k, Jtr, Ainv, Ainvd, proj, projd, Lam, Ptd
     Lambda_i (d x n); then X^+_dot = X^+ (Z^T (I - Pi_U) - Z - X Q) + Q,
     Pi_U_dot = (I - Pi_U) Z + its transpose, and Ptd -= E + E^T with E = X^+ (X_dot - Z X)
     (= X^+ X_dot (I - Pi_V))."""
+    A, Ad = view2(ws, wl, W.A), view2(ws, wl, W.Ad)
+    U, Vt = view2(ws, wl, W.U), view2(ws, wl, W.Vt)
+    S, Jtr = view1(ws, wl, W.Sv), view2(ws, wl, W.Jtr)
+    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
+    proj, projd = view2(ws, wl, W.proj), view2(ws, wl, W.projd)
+    Lam, Ptd = view2(ws, wl, W.Lam), view2(ws, wl, W.Ptd)
+    Xd, Qd, Y = view2(ws, wl, W.Xd), view2(ws, wl, W.Qd), view2(ws, wl, W.Yw)
+    B, H = view2(ws, wl, W.Bw), view2(ws, wl, W.Hw)
+    d = A.shape[1]
     # X_dot: Ad itself when nothing is cut
     if k == n:
         for a in range(n):

@@ -43,13 +43,19 @@ def _divided(fa, fb, xa, xb, slope):
 
 
 @jit
-def weighted_block(A, Ad, U, S, Vt, n, d, o, tol, rule, band, Jtr, Ainv, Ainvd, proj, projd,
-                   Lam, Ptil, Ptd, ws, wl):
+def weighted_block(ws, wl, n, o, tol, rule, band):
     """Block rows/columns o..o+n (n <= d) of Jtr, Ainv = X^+ = V diag(h/s) U^T and its rate
     Ainvd, proj = U diag(h) U^T and projd, Lam = U diag(h^2/s^2) U^T; P~ (Ptil) -= V diag(h)
     V^T and its rate (Ptd). U (n x n), S (n, descending), Vt (rows with s > 0) the block's
     SVD. Returns the number of directions with h > 0. Workspace: the slots hq, Pw, Cw, Ew,
     Hr, Zr (:data:`~.layout.WORK`), Ec."""
+    A, Ad = view2(ws, wl, W.A), view2(ws, wl, W.Ad)
+    U, Vt = view2(ws, wl, W.U), view2(ws, wl, W.Vt)
+    S, Jtr = view1(ws, wl, W.Sv), view2(ws, wl, W.Jtr)
+    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
+    proj, projd, Lam = view2(ws, wl, W.proj), view2(ws, wl, W.projd), view2(ws, wl, W.Lam)
+    Ptil, Ptd = view2(ws, wl, W.Ptil), view2(ws, wl, W.Ptd)
+    d = A.shape[1]
     hq = view1(ws, wl, W.hq)
     h, dh, g, q = hq[0:n], hq[n:2 * n], hq[2 * n:3 * n], hq[3 * n:4 * n]
     P = view2(ws, wl, W.Pw)  # U^T Ad V (n x p)
