@@ -27,10 +27,12 @@ Measures, in one run on this machine (one process, one core unless stated):
   README's tanh law, :class:`examples.my_controller.TanhSlidingLaw`): its Python ``torque``
   on the compiled hierarchy;
 - ``controller_eval_us_snake``: controller_eval_us for generated snakes with 8, 16, 32 joints;
-- ``numba_first_compile_s``: the compile time the first evaluation pays in a fresh checkout
-  (a subprocess with an empty numba cache; ``numba_first_compile`` per kernel: the fused
-  evaluation and the decomposition kernel); ``numba_cache_load_s``: the same from this
-  checkout's cache (what every new process pays).
+- ``numba_first_compile_s``: the compile time a fresh checkout's first Table 2 sweep pays
+  (seconds with numba's compiler lock held, its four jobs in one process with an empty numba
+  cache); ``numba_first_compile``: that sweep per job and one cold process per law (wall, CPU
+  and compile seconds, the load average; :mod:`benchmarks.perf_compile`);
+  ``numba_cache_load_s``: the first calls from this checkout's cache (what every new process
+  pays).
 
 - ``laws`` (``--laws a,b|all``; ``--laws-only`` for just these): one row per law,
   :mod:`benchmarks.perf_laws` (rtf_callback, eval_us, callback kind, meets_3x).
@@ -224,40 +226,47 @@ def snake_eval_us(n_joints: int) -> float:
         return controller_eval_us(path)
 
 
-_COMPILE_CODE = """
+_LOAD_CODE = """
 import json, time, numpy as np
 from benchmarks.perf import _conf
+from vmsctl._callback import CompiledCallback
 from vmsctl.simulate import Experiment
 from vmsctl.kernels import decompose_kernel
 e = Experiment(_conf())
 t0 = time.perf_counter()
-e.controller.evaluate(e.data)  # compiles the fused evaluation (and its helpers)
+e.controller.evaluate(e.data)  # the fused evaluation's variant (and its helpers)
 t1 = time.perf_counter()
 decompose_kernel(np.eye(2, 3), np.array([1, 1]), np.eye(3), 0.01, np.zeros(2, dtype=np.int64),
                  False)  # the compiled decomposition (law_inputs, ControlOutput.decomposition)
 t2 = time.perf_counter()
-from vmsctl._callback import _cfunc
-_cfunc()  # the compiled callback's stage function (cached) and the process's C callback
+cb = CompiledCallback.build(e.controller, e.disturbance, e.data, sampled=False)
+with cb.installed():  # the compiled callback's stage of this variant and the C callback
+    pass
 t3 = time.perf_counter()
 print(json.dumps({"fused_evaluate": t1 - t0, "decompose_kernel": t2 - t1,
                   "compiled_callback": t3 - t2}))
 """
 
 
-def numba_first_compile(cache: bool = False) -> dict:
-    """Seconds the first call of each compiled kernel costs; with ``cache=False`` in a fresh
-    (empty) numba cache, i.e. what a fresh checkout pays once; with ``cache=True`` from the
-    cache this checkout already has (the load time every new process pays)."""
-    env = dict(os.environ)
-    if not cache:
-        env["NUMBA_CACHE_DIR"] = tempfile.mkdtemp()
-    out = subprocess.run([sys.executable, "-c", _COMPILE_CODE], capture_output=True, text=True,
-                         env=env, check=True, cwd=ROOT)
+def numba_cache_load() -> dict:
+    """Seconds the first call of each compiled kernel costs from this checkout's cache (the
+    load every new process pays; a kernel missing from the cache is compiled into it)."""
+    out = subprocess.run([sys.executable, "-c", _LOAD_CODE], capture_output=True, text=True,
+                         check=True, cwd=ROOT)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def numba_first_compile(laws=("csma", "tanh_smc")) -> dict:
+    """The first compile of a fresh checkout, cold cache (:mod:`benchmarks.perf_compile`):
+    per law and for the Table 2 sweep."""
+    from benchmarks.perf_compile import report
+
+    return report(laws)
+
+
 def numba_first_compile_s() -> float:
-    return float(sum(numba_first_compile().values()))
+    """The Table 2 sweep's first compile: seconds with numba's compiler lock held."""
+    return float(numba_first_compile(laws=())["table2"]["total_compile_s"])
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -291,9 +300,9 @@ def main(argv: list[str] | None = None) -> dict:
     rep["rtf_repeats"] = RTF_REPEATS
     rep["controller_eval_us_snake"] = {str(n): snake_eval_us(n) for n in (8, 16, 32)}
     rep["numba_first_compile"] = numba_first_compile()
-    rep["numba_first_compile_s"] = float(sum(rep["numba_first_compile"].values()))
-    numba_first_compile(cache=True)  # fills this checkout's cache if an edit emptied it
-    rep["numba_cache_load_s"] = float(sum(numba_first_compile(cache=True).values()))
+    rep["numba_first_compile_s"] = rep["numba_first_compile"]["table2"]["total_compile_s"]
+    numba_cache_load()  # fills this checkout's cache if an edit emptied it
+    rep["numba_cache_load_s"] = float(sum(numba_cache_load().values()))
     if a.laws:
         rep["laws"] = _laws_report(a, write=False)["laws"]
     if a.cli:

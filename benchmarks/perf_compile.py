@@ -1,0 +1,105 @@
+"""What a fresh checkout's first run pays to compile the kernels (``numba_first_compile`` of
+``python -m benchmarks.perf``; also ``python -m benchmarks.perf_compile [--laws a,b]``).
+
+Each measurement is a subprocess with an empty numba cache (a temporary ``NUMBA_CACHE_DIR``)
+that runs short jobs (0.02 s of the short scenario, everything a job compiles: the compiled
+callback's stage of the law's variant, the decomposition kernel of a boundary-layer law's
+bandwidth, a law in Python's evaluation) and reports, per job, the wall and CPU seconds
+(``time.process_time``: less inflated than wall time when other processes share the cores)
+and the seconds numba held its compiler lock (:func:`vmsctl.kernels.compiling.seconds`):
+
+- ``per_law``: one cold process per law (the first run of that law alone);
+- ``table2``: one cold process running Table 2's four laws one after the other, as the basic
+  launcher runs a sweep (the first job compiles, the others load what it compiled).
+
+The law ``tanh_smc`` is the README's user law (examples/my_controller.py, CSMA's gains). The
+machine's load (``os.getloadavg``) is recorded before and after: on a shared machine, compare
+numbers of one report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+__all__ = ["TABLE2", "first_compile", "report", "main"]
+
+ROOT = Path(__file__).resolve().parent.parent
+TABLE2 = ("standard", "hydrodynamic", "smc", "csma")
+
+_CODE = """
+import json, sys, time
+sys.path.insert(0, {root!r})
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+import benchmarks  # noqa: F401 (schemas)
+from vmsctl.kernels import compiling
+from vmsctl.simulate import Experiment, PROJECT_ROOT
+
+rows = {{}}
+for law in {laws!r}:
+    over = ["quiet=true", "scenario=short", "scenario.duration=0.02", "scenario.transient=0.01"]
+    if law == "tanh_smc":
+        from examples.my_controller import register
+        register()
+        over += ["controller=csma", "controller.name=tanh_smc"]
+    else:
+        over += [f"controller={{law}}"]
+    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base=None):
+        cfg = OmegaConf.to_container(compose("config", overrides=over), resolve=True)
+    t0, c0, k0 = time.perf_counter(), time.process_time(), compiling.seconds()
+    r = Experiment(cfg).run()
+    rows[law] = dict(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0,
+                     compile_s=compiling.seconds() - k0, callback=r.metrics["callback"],
+                     status=r.status)
+print(json.dumps(rows))
+"""
+
+
+def first_compile(laws) -> dict:
+    """The jobs of ``laws`` run one after the other in one subprocess with an empty numba
+    cache: per law, {wall_s, cpu_s, compile_s, callback, status}."""
+    with tempfile.TemporaryDirectory(prefix="vmsctl-numba-") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(ROOT)}
+        code = _CODE.format(root=str(ROOT), laws=tuple(laws))
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             env=env, check=True, cwd=ROOT)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def report(laws=("csma", "tanh_smc"), table2: bool = True) -> dict:
+    """``per_law`` (one cold process each), ``table2`` (the sweep's four laws in one cold
+    process, ``total_*``: their sums) and the load average before and after."""
+    rep: dict = {"load_before": list(os.getloadavg()), "cpus": os.cpu_count()}
+    rep["per_law"] = {law: first_compile([law])[law] for law in laws}
+    if table2:
+        rows = first_compile(TABLE2)
+        rep["table2"] = {"jobs": rows, **{f"total_{k}": sum(r[k] for r in rows.values())
+                                          for k in ("wall_s", "cpu_s", "compile_s")}}
+    rep["load_after"] = list(os.getloadavg())
+    return rep
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--laws", default="csma,tanh_smc",
+                    help="comma-separated laws, one cold process each ('' for none)")
+    ap.add_argument("--table2", action=argparse.BooleanOptionalAction, default=True,
+                    help="also the Table 2 sweep's four laws in one cold process")
+    ap.add_argument("--out", help="write the JSON report here as well")
+    a = ap.parse_args(argv)
+    rep = report([x for x in a.laws.split(",") if x], a.table2)
+    text = json.dumps(rep, indent=2)
+    print(text)
+    if a.out:
+        Path(a.out).write_text(text + "\n")
+    return rep
+
+
+if __name__ == "__main__":
+    main()
