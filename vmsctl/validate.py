@@ -56,8 +56,20 @@ def _whole(key: str, value, minimum: int = 0) -> None:
 
 
 def validate(c: ExperimentConf) -> None:
-    """Raise ConfigError on the first invalid value of ``c`` (see module docstring)."""
-    cc = c.controller
+    """Raise ConfigError on the first invalid value of ``c`` (see module docstring): one
+    validator per config group, in this order."""
+    _validate_controller(c.controller)
+    _validate_model_error(c.model_error)
+    _validate_sim(c.sim)
+    _validate_scenario(c.scenario, c.sim)
+    _whole("seed", c.seed)
+    _whole("model_error.seed", c.model_error.seed)
+    _validate_sensing(c.sensing)
+    _validate_disturbance(c.disturbance)
+
+
+def _validate_controller(cc) -> None:
+    """``controller.*``: the law, its gain set and gains, the numerics and the options."""
     if cc.name not in LAWS:
         raise ConfigError("controller.name", cc.name, f"one of {sorted(LAWS)}")
     if cc.gain_sets and cc.gain_set not in cc.gain_sets:
@@ -85,7 +97,10 @@ def validate(c: ExperimentConf) -> None:
     if not (isinstance(cc.rank_band, int | float) and 0 < cc.rank_band < 1):
         raise ConfigError("controller.rank_band", cc.rank_band,
                           "a relative half-width in (0, 1) of the band around sv_tol")
-    me = c.model_error
+
+
+def _validate_model_error(me) -> None:
+    """``model_error.*`` (its seed: :func:`validate`)."""
     _finite_positive("model_error.inertia_scale", me.inertia_scale)
     _finite_positive("model_error.coriolis_scale", me.coriolis_scale)
     if me.kind not in MODEL_ERROR_KINDS:
@@ -100,7 +115,10 @@ def validate(c: ExperimentConf) -> None:
             and 0 <= me.static_spread < 1):
         raise ConfigError("model_error.static_spread", me.static_spread,
                           "a relative spread in [0, 1) of weight and buoyancy")
-    s = c.sim
+
+
+def _validate_sim(s) -> None:
+    """``sim.*``: step, integrator, control mode and rate, recording, bounds, video."""
     _finite_positive("sim.timestep", s.timestep)
     if s.integrator not in INTEGRATORS:
         raise ConfigError("sim.integrator", s.integrator, f"one of {list(INTEGRATORS)}")
@@ -128,7 +146,9 @@ def validate(c: ExperimentConf) -> None:
         raise ConfigError("sim.video_fps", s.video_fps, f"0 (off) or a frame rate of at most "
                           f"1/sim.timestep = {1.0 / s.timestep:g} frames/s")
 
-    sc = c.scenario
+
+def _validate_scenario(sc, s) -> None:
+    """``scenario.*`` (``s``: the sim group, for the step)."""
     _finite_positive("scenario.duration", sc.duration)
     _finite_positive("scenario.transient", sc.transient, allow_zero=True)
     if not sc.duration > sc.transient:
@@ -152,9 +172,10 @@ def validate(c: ExperimentConf) -> None:
         raise ConfigError("scenario.tasks", list(sc.tasks),
                           f"task kinds from {list(TASK_KINDS)} (unknown: "
                           f"{', '.join(repr(t) for t in unknown)})")
-    _whole("seed", c.seed)
-    _whole("model_error.seed", me.seed)
-    sn = c.sensing
+
+
+def _validate_sensing(sn) -> None:
+    """``sensing.*``: the noise levels, the delay, the seed."""
     for key in ("q_std", "zeta_std"):
         v = getattr(sn, key)
         what = ("a standard deviation >= 0, or a list of them (one per velocity coordinate: "
@@ -170,7 +191,8 @@ def validate(c: ExperimentConf) -> None:
     _whole("sensing.seed", sn.seed)
 
 
-    d = c.disturbance
+def _validate_disturbance(d) -> None:
+    """``disturbance.*``: the kind, its scale and the kind's own keys."""
     from .disturbances import DISTURBANCES
 
     if d.kind not in DISTURBANCES:
