@@ -113,6 +113,39 @@ def _vec(v) -> str:
     return " ".join(_f(float(x)) for x in v)
 
 
+def _snake_defaults(p: SnakeParams, w) -> None:
+    """The snake's ``<default>`` classes (hull, buoyancy, joint axes, thrusters, motors)."""
+    L, r = p.link_length, p.radius
+    w("  <default>")
+    w('    <default class="aiauv">')
+    w('      <geom contype="0" conaffinity="0" fluidshape="ellipsoid"/>')
+    w(f'      <joint type="hinge" range="-{_f(p.joint_range_deg)} {_f(p.joint_range_deg)}" '
+      f'armature="{_f(p.armature)}"/>')
+    w('      <site size="0.02" group="4"/>')
+    w('      <default class="hull">')
+    w(f'        <geom type="cylinder" size="{_f(r)} {_f(L / 2)}" zaxis="1 0 0" '
+      'rgba="0.95 0.75 0.1 1"/>')
+    w("      </default>")
+    w('      <default class="buoyancy">')
+    w(f'        <geom type="sphere" size="{_f(p.cb_radius)}" group="3" rgba="0 0.5 1 0.5"/>')
+    w("      </default>")
+    w('      <default class="zjoint">')
+    w('        <joint axis="0 0 1"/>')
+    w("      </default>")
+    w('      <default class="yjoint">')
+    w('        <joint axis="0 1 0"/>')
+    w("      </default>")
+    w('      <default class="thruster">')
+    w(f'        <general ctrlrange="-{_f(p.thrust_limit)} {_f(p.thrust_limit)}"/>')
+    w('        <site type="cylinder" size="0.03 0.02" rgba="0.2 0.2 0.2 1"/>')
+    w("      </default>")
+    w('      <default class="joint_motor">')
+    w(f'        <motor ctrlrange="-{_f(p.torque_limit)} {_f(p.torque_limit)}"/>')
+    w("      </default>")
+    w("    </default>")
+    w("  </default>")
+
+
 def snake_xml(p: SnakeParams | None = None, model_name: str = "aiauv") -> str:
     """Return the MJCF text of a snake AIAUV with parameters ``p``."""
     p = p or SnakeParams()
@@ -143,34 +176,7 @@ def snake_xml(p: SnakeParams | None = None, model_name: str = "aiauv") -> str:
     w('    <flag contact="disable"/>')
     w("  </option>")
     w("")
-    w("  <default>")
-    w('    <default class="aiauv">')
-    w('      <geom contype="0" conaffinity="0" fluidshape="ellipsoid"/>')
-    w(f'      <joint type="hinge" range="-{_f(p.joint_range_deg)} {_f(p.joint_range_deg)}" '
-      f'armature="{_f(p.armature)}"/>')
-    w('      <site size="0.02" group="4"/>')
-    w('      <default class="hull">')
-    w(f'        <geom type="cylinder" size="{_f(r)} {_f(L / 2)}" zaxis="1 0 0" '
-      'rgba="0.95 0.75 0.1 1"/>')
-    w("      </default>")
-    w('      <default class="buoyancy">')
-    w(f'        <geom type="sphere" size="{_f(p.cb_radius)}" group="3" rgba="0 0.5 1 0.5"/>')
-    w("      </default>")
-    w('      <default class="zjoint">')
-    w('        <joint axis="0 0 1"/>')
-    w("      </default>")
-    w('      <default class="yjoint">')
-    w('        <joint axis="0 1 0"/>')
-    w("      </default>")
-    w('      <default class="thruster">')
-    w(f'        <general ctrlrange="-{_f(p.thrust_limit)} {_f(p.thrust_limit)}"/>')
-    w('        <site type="cylinder" size="0.03 0.02" rgba="0.2 0.2 0.2 1"/>')
-    w("      </default>")
-    w('      <default class="joint_motor">')
-    w(f'        <motor ctrlrange="-{_f(p.torque_limit)} {_f(p.torque_limit)}"/>')
-    w("      </default>")
-    w("    </default>")
-    w("  </default>")
+    _snake_defaults(p, w)
     w("")
     w("  <worldbody>")
 
