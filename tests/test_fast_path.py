@@ -27,6 +27,8 @@ round-off-different factors (the Jacobi SVD vs LAPACK's).
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import mujoco
 import numpy as np
 import pytest
@@ -267,6 +269,10 @@ def _chain_tables(model):
             _last_dof)
 
 
+_Chain = namedtuple("_Chain", "dof_parent dof_quat dof_body")
+_Kinematics = namedtuple("_Kinematics", "cdof cdof_dot cvel subtree_com")
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_jacobians_equal_mujoco(vms: Plant, seed):
     m = vms.model
@@ -276,12 +282,13 @@ def test_jacobians_equal_mujoco(vms: Plant, seed):
     jp, jr, djp, djr = (np.zeros((3, nv)) for _ in range(4))
     ref = [np.zeros((3, nv)) for _ in range(4)]
     rng = np.random.default_rng(seed)
+    tab = _Chain(parent, quat, dbody)  # the Tables fields jacdot_point reads
+    st = _Kinematics(d.cdof, d.cdof_dot, d.cvel, d.subtree_com)
     for b in range(1, m.nbody):
         point = d.xipos[b] + 0.1 * rng.normal(size=3)
         K._jac_point(point, last_dof(m, b), m.body_rootid[b], parent, d.cdof, d.subtree_com,
                      jp, jr)
-        K._jacdot_point(point, b, last_dof(m, b), m.body_rootid[b], parent, quat, dbody,
-                        d.cdof, d.cdof_dot, d.cvel, d.subtree_com, djp, djr)
+        K._jacdot_point(point, (b, last_dof(m, b), m.body_rootid[b]), tab, st, djp, djr)
         mujoco.mj_jac(m, d, ref[0], ref[1], point, b)
         mujoco.mj_jacDot(m, d, ref[2], ref[3], point, b)
         for a, r in zip((jp, jr, djp, djr), ref, strict=True):
@@ -298,9 +305,8 @@ def test_model_terms_equal_dynamics(vms: Plant, seed):
     fp = ctl._fast_path()
     nv = m.nv
     C, D, g = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
-    K._model_terms(fp.bodies, fp.bfp, fp.dof_parent, fp.dof_quat, fp.dof_body, fp.geoms,
-                   fp.gfp, fp.boxes, fp.bxfp, 1, m.opt.gravity.copy(), d.qvel, d.xipos,
-                   d.ximat, d.cdof, d.cdof_dot, d.cvel, d.subtree_com, d.geom_xpos, C, g, D)
+    fp.prepare(d)  # the State record of d's arrays
+    K._model_terms(fp.tab, fp.state, 1, m.opt.gravity.copy(), C, g, D)
     assert rel(C, coriolis_matrix(m, d)) < 1e-12
     assert rel(g, gravity_vector(m, d)) < 1e-12
     assert rel(D, linear_damping_matrix(m, d)) < 1e-12
@@ -313,12 +319,12 @@ def test_gram_svd_equals_lapack(shape):
     reconstruction to 1e-13, orthonormal factors; a rank-deficient block gives S = 0."""
     rng = np.random.default_rng(sum(shape))
     n, dd = shape
-    ws = (np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n, dtype=np.int64), False,
+    gw = (np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n, dtype=np.int64),
           np.empty((n, n)))
     for scale, rtol in ((1.0, 1e-12), (1e-3, 1e-12), (1e-6, 1e-9)):
         A = rng.normal(size=shape) * np.geomspace(1.0, scale, n)[:, None]
         U, S, Vt = np.empty((n, n)), np.empty(n), np.empty((n, dd))
-        K._gram_svd(A, n, dd, U, S, Vt, *ws)
+        K._gram_svd(A, n, U, S, Vt, False, gw)
         S_ref = np.linalg.svd(A, compute_uv=False)
         np.testing.assert_allclose(S, S_ref, rtol=rtol)
         assert rel((U * S) @ Vt, A) < 1e-13
@@ -328,17 +334,17 @@ def test_gram_svd_equals_lapack(shape):
     # same decomposition
     A = rng.normal(size=shape)
     U0, S0, Vt0 = np.empty((n, n)), np.empty(n), np.empty((n, dd))
-    K._gram_svd(A, n, dd, U0, S0, Vt0, *ws)
+    K._gram_svd(A, n, U0, S0, Vt0, False, gw)
     for start in (np.linalg.qr(rng.normal(size=(n, n)))[0], U0.copy()):
         U, S, Vt = np.ascontiguousarray(start), np.empty(n), np.empty((n, dd))
-        K._gram_svd(A, n, dd, U, S, Vt, *ws[:4], True, ws[5])
+        K._gram_svd(A, n, U, S, Vt, True, gw)
         np.testing.assert_allclose(S, S0, rtol=1e-12)
         assert rel((U * S) @ Vt, A) < 1e-13
         np.testing.assert_allclose(np.abs(np.sum(U * U0, axis=0)), 1.0, atol=1e-9)
     A = rng.normal(size=shape)
     A[-1] = 0.5 * A[0] - 2.0 * A[1] if n > 2 else 3.0 * A[0]
     U, S, Vt = np.empty((n, n)), np.empty(n), np.empty((n, dd))
-    K._gram_svd(A, n, dd, U, S, Vt, *ws)
+    K._gram_svd(A, n, U, S, Vt, False, gw)
     assert S[-1] < 1e-7 * S[0]
     assert rel((U * S) @ Vt, A) < 1e-12
 

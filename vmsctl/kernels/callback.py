@@ -45,7 +45,7 @@ from .fused import (
 from .jit import HAVE_NUMBA, jit, numba
 from .laws import SLIDE_GSTA, sta_advance
 from .layout import CB, Buffers, O, Params, State, Tables, view1
-from .tasks import _stack
+from .tasks import task_error
 
 __all__ = ["CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE",
            "CB_EE_ROW", "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS",
@@ -348,13 +348,7 @@ if HAVE_NUMBA:
     @jit
     def _cb_task_error(c, t):
         """x~ at the current state into err_buf (J and the rest go to scratch)."""
-        par, tab, st = _params(c), _tables(c), _state(c)
-        m = par.Kp.shape[0]
-        nv = st.qvel.shape[0]
-        _stack(par.tasks, par.tfp, m, nv, t, st.qpos, st.qvel, st.site_xpos, st.site_xmat,
-               tab.dof_parent, tab.dof_quat, tab.dof_body, st.cdof, st.cdof_dot, st.cvel,
-               st.subtree_com, np.empty((m, nv)), np.empty((m, nv)), _cf1(c, CB.err_buf),
-               np.empty(m), np.empty(m), np.empty((6, nv)), np.empty((6, nv)), np.empty(48))
+        task_error(_params(c), _tables(c), _state(c), t, _cf1(c, CB.err_buf))
 
     @jit
     def _cb_summary(st, err, summary):

@@ -376,8 +376,9 @@ def _block_svd(ws, wl, i, n, o, order):
         Uw, uval = view2(ws, wl, W.Uw), view1(ws, wl, W.uval)
         nmax = Uw.shape[1]
         Ui = Uw[i * nmax:(i + 1) * nmax]
-        gram_svd(A, n, d, Ui, S, Vt, view2(ws, wl, W.Hw), view1(ws, wl, W.nrm),
-                 view2(ws, wl, W.Ucp), order, uval[i] == 1.0, view2(ws, wl, W.Bw))
+        gw = (view2(ws, wl, W.Hw), view1(ws, wl, W.nrm), view2(ws, wl, W.Ucp), order,
+              view2(ws, wl, W.Bw))
+        gram_svd(A, n, Ui, S, Vt, uval[i] == 1.0, gw)
         uval[i] = 1.0 if np.isfinite(S[0]) else 0.0  # a warm start for the next call
         for a in range(n):
             for j in range(n):

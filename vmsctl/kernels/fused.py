@@ -56,27 +56,21 @@ def make_fused(taskspace: bool, continuous: bool, python_law: bool):
     @jit
     def fused(par, tab, st, t, buf):
         out, ol, ws, wl = buf.out, buf.olay, buf.ws, buf.wlay
-        J = view2(out, ol, O.J)
-        err = view1(out, ol, O.error)
-        Jd, xd, xdd = view2(ws, wl, W.Jd), view1(ws, wl, W.xd), view1(ws, wl, W.xdd)
         _model(par, tab, st, buf)
         if taskspace:  # a task-space baseline (taskspace.py): the stack, the law, no hierarchy
-            stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl)
+            stack(par, tab, st, t, buf)
             if not task_space_law(par, st, buf.ranks, out, ol, ws, wl):
                 return ERR_M_NOT_PD
             return _allocate(par, tab, st, buf)
         # hierarchy and rates
-        stack(par, tab, st, t, J, Jd, err, xd, xdd, ws, wl)
+        stack(par, tab, st, t, buf)
         if continuous:
             ok = decompose_continuous(par, buf)
         else:
             ok = decompose_hard(par, buf)
         if not ok:
             return ERR_M_NOT_PD
-        Jp, Jpd = view2(out, ol, O.Jbar_pinv), view2(out, ol, O.Jp_dot)
-        reference_velocity(par, view2(ws, wl, W.proj), view2(ws, wl, W.projd), Jp, Jpd, J,
-                           Jd, err, xd, xdd, st.qvel, view1(out, ol, O.v_r),
-                           view1(out, ol, O.vr_dot), ws, wl)
+        reference_velocity(par, st, buf)
         velocities(st.qvel, out, ol, ws, wl)
         # the law (unless it runs in Python) and allocation
         if python_law:
@@ -106,7 +100,7 @@ def _model(par, tab, st, buf):
     for a in range(nv):
         for c in range(nv):
             Mh[a, c] = s_I * M0[a, c]
-    model_terms(tab, ip[IP_GRAVITY], fsc[5:8], st, Ch, g, D, ws, wl)
+    model_terms(tab, ip[IP_GRAVITY], fsc[5:8], st, Ch, g, D, buf)
     for a in range(nv):
         for c in range(a, nv):
             cac, cca = Ch[a, c], Ch[c, a]

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from .jit import jit
-from .layout import W, view2
+from .layout import Kin, ModelWork, W, view2
 
 __all__ = ["jac_rows", "jac_jacdot_rows", "dof_rates", "jac_point", "jacdot_point",
            "model_terms", "joint_passive", "sub_quat"]
@@ -20,10 +20,13 @@ _JNT_FREE, _JNT_BALL = 0, 1  # mjtJoint
 
 
 @jit
-def jac_rows(pts, pi, lastdof, root, dof_parent, cdof, subtree_com, out, ro):
-    """mj_jac of the world point pts[pi] attached to a body (its last chain dof): jp into
-    out[ro:ro+3], jr into out[ro+3:ro+6] (3 x nv each). Arrays and row offsets, no views
+def jac_rows(pts, pi, chain, kin, out):
+    """mj_jac of the world point pts[pi] attached to a body, ``chain`` = (its last chain dof,
+    its root, row r): jp into out[r:r+3], jr into out[r+3:r+6] (3 x nv each); ``kin``
+    (:class:`~.layout.Kin`): dof_parent, cdof, subtree_com. Arrays and row offsets, no views
     (a view per call costs two atomic reference-count updates)."""
+    lastdof, root, ro = chain[0], chain[1], chain[2]
+    dof_parent, cdof, subtree_com = kin.dof_parent, kin.cdof, kin.subtree_com
     nv = out.shape[1]
     for a in range(6):
         for c in range(nv):
@@ -67,13 +70,17 @@ def dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd):
 
 
 @jit
-def jac_jacdot_rows(pts, pi, body, lastdof, root, dof_parent, cdd, cdof, cvel, subtree_com,
-                    J, rj, Jd, rd):
-    """mj_jac and mj_jacDot of the world point pts[pi] attached to ``body`` in one walk of its
-    chain: jp, jr into J[rj:rj+3], J[rj+3:rj+6] (the operations of :func:`jac_rows`) and djp,
-    djr into Jd[rd:rd+3], Jd[rd+3:rd+6]; cdd: the dofs' axis rates (:func:`dof_rates`). One
-    walk instead of two: ~0.19 us less per evaluation for the AIAUV's 18 bodies (1.44 against
-    1.64 us, min of 200 batches, 2026-12-16)."""
+def jac_jacdot_rows(pts, pi, chain, kin, cdd, J, Jd):
+    """mj_jac and mj_jacDot of the world point pts[pi] attached to a body in one walk of its
+    chain, ``chain`` = (body, its last chain dof, its root, row r): jp, jr into J[r:r+3],
+    J[r+3:r+6] (the operations of :func:`jac_rows`) and djp, djr into Jd[r:r+3],
+    Jd[r+3:r+6]; ``kin`` (:class:`~.layout.Kin`): dof_parent, cdof, cvel, subtree_com; cdd:
+    the dofs' axis rates (:func:`dof_rates`). One walk instead of two: ~0.19 us less per
+    evaluation for the AIAUV's 18 bodies (1.44 against 1.64 us, min of 200 batches,
+    2026-12-16)."""
+    body, lastdof, root, rj = chain[0], chain[1], chain[2], chain[3]
+    rd = rj
+    dof_parent, cdof, cvel, subtree_com = kin.dof_parent, kin.cdof, kin.cvel, kin.subtree_com
     nv = J.shape[1]
     for a in range(6):
         for c in range(nv):
@@ -118,51 +125,51 @@ def jac_jacdot_rows(pts, pi, body, lastdof, root, dof_parent, cdd, cdof, cvel, s
 def jac_point(point, lastdof, root, dof_parent, cdof, subtree_com, jp, jr):
     """mj_jac: jp, jr (3 x nv) of a world point attached to a body (its last chain dof)."""
     out = np.empty((6, jp.shape[1]))
-    jac_rows(point.reshape((1, 3)), 0, lastdof, root, dof_parent, cdof, subtree_com, out, 0)
+    kin = Kin(dof_parent, cdof, cdof, subtree_com)  # (no cvel: cdof in its place)
+    jac_rows(point.reshape((1, 3)), 0, (lastdof, root, np.int64(0)), kin, out)
     jp[:, :] = out[:3]
     jr[:, :] = out[3:]
 
 
 @jit
-def jacdot_point(point, body, lastdof, root, dof_parent, dof_quat, dof_body, cdof,
-                  cdof_dot, cvel, subtree_com, djp, djr):
-    """mj_jacDot: djp, djr (3 x nv) of a world point attached to ``body`` (the Jacobian rows
-    :func:`jac_jacdot_rows` also gives are dropped)."""
+def jacdot_point(point, chain, tab, st, djp, djr):
+    """mj_jacDot: djp, djr (3 x nv) of a world point attached to a body, ``chain`` = (body,
+    its last chain dof, its root), the model's tables ``tab`` (:class:`~.layout.Tables`:
+    dof_parent, dof_quat, dof_body) and the state ``st`` (:class:`~.layout.State`: cdof,
+    cdof_dot, cvel, subtree_com); the Jacobian rows :func:`jac_jacdot_rows` also gives are
+    dropped."""
     jac = np.empty((6, djp.shape[1]))
     out = np.empty((6, djp.shape[1]))
-    cdd = np.empty((cdof.shape[0], 6))
-    dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd)
-    jac_jacdot_rows(point.reshape((1, 3)), 0, body, lastdof, root, dof_parent, cdd, cdof, cvel,
-                    subtree_com, jac, 0, out, 0)
+    cdd = np.empty((st.cdof.shape[0], 6))
+    dof_rates(tab.dof_quat, tab.dof_body, st.cdof, st.cdof_dot, st.cvel, cdd)
+    kin = Kin(tab.dof_parent, st.cdof, st.cvel, st.subtree_com)
+    jac_jacdot_rows(point.reshape((1, 3)), 0, (chain[0], chain[1], chain[2], np.int64(0)), kin, cdd,
+                    jac, out)
     djp[:, :] = out[:3]
     djr[:, :] = out[3:]
 
 
 
 @jit
-def _model_terms(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
-                 grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
-                 geom_xpos, C, g, D):
-    """C, g, D (see :func:`model_terms_ws`) from plain arrays, allocating the workspaces."""
-    nv = qvel.shape[0]
-    nb = bodies.shape[0]
-    ns = geoms.shape[0] + boxes.shape[0]
-    model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
-                   grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
-                   geom_xpos, C, g, D, np.empty((6 * nb, nv)), np.empty((6 * nb, nv)),
-                   np.empty((6 * ns, nv)), np.empty((3, 3)), np.empty((3, 3)),
-                   np.empty((nv, 6)))
+def _model_terms(tab, st, grav_on, gvec, C, g, D):
+    """C, g, D (see :func:`model_terms_ws`) on the records, allocating the workspaces."""
+    nv = st.qvel.shape[0]
+    nb = tab.bodies.shape[0]
+    ns = tab.geoms.shape[0] + tab.boxes.shape[0]
+    mw = ModelWork(np.empty((6 * nb, nv)), np.empty((6 * nb, nv)), np.empty((6 * ns, nv)),
+                   np.empty((3, 3)), np.empty((3, 3)), np.empty((nv, 6)))
+    model_terms_ws(tab, st, grav_on, gvec, C, g, D, mw)
 
 
 @jit
-def model_terms(tab, grav_on, gvec, st, C, g, D, ws, wl):
+def model_terms(tab, grav_on, gvec, st, C, g, D, buf):
     """C, g, D at the state ``st`` (a :class:`~.layout.State`) for the model tables ``tab``
-    (a :class:`~.layout.Tables`), the workspaces from ``ws`` (layout ``wl``)."""
-    model_terms_ws(tab.bodies, tab.bfp, tab.dof_parent, tab.dof_quat, tab.dof_body, tab.geoms,
-                   tab.gfp, tab.boxes, tab.bxfp, grav_on, gvec, st.qvel, st.xipos, st.ximat,
-                   st.cdof, st.cdof_dot, st.cvel, st.subtree_com, st.geom_xpos, C, g, D,
-                   view2(ws, wl, W.P), view2(ws, wl, W.Q), view2(ws, wl, W.S),
+    (a :class:`~.layout.Tables`), the workspaces from the buffers ``buf``; then the joint
+    spring-dampers (:func:`joint_passive`)."""
+    ws, wl = buf.ws, buf.wlay
+    mw = ModelWork(view2(ws, wl, W.P), view2(ws, wl, W.Q), view2(ws, wl, W.S),
                    view2(ws, wl, W.Iw), view2(ws, wl, W.WI), view2(ws, wl, W.cdd))
+    model_terms_ws(tab, st, grav_on, gvec, C, g, D, mw)
     joint_passive(tab.dmp, tab.spi, tab.spf, st.qpos, g, D)
 
 
@@ -221,27 +228,28 @@ def joint_passive(dmp, spi, spf, qpos, g, D):
 
 
 @jit
-def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxes, bxfp,
-                    grav_on, gvec, qvel, xipos, ximat, cdof, cdof_dot, cvel, subtree_com,
-                    geom_xpos, C, g, D, P, Q, S, Iw, WI, cdd):
+def model_terms_ws(tab, st, grav_on, gvec, C, g, D, mw):
     """C (body sum, see vmsctl.dynamics), g (gravity minus buoyancy) and D_lin.
 
     As the numpy reference does, C = P^T Q with the per-body rows P_b = [m Jp; Jr],
     Q_b = [dJp; I_w dJr + [w]x I_w Jr] stacked, and D = S^T S with S_g = [sqrt(b_lin) Jp;
-    sqrt(b_ang) Jr] (one matrix product each). Workspaces P, Q (6 nb x nv), S (6 (ngeom +
-    nbox) x nv), Iw, WI (3 x 3), cdd (nv x 6, :func:`dof_rates`); every row of P, Q, S is
-    written."""
+    sqrt(b_ang) Jr] (one matrix product each). Workspaces (:class:`~.layout.ModelWork`
+    ``mw``): P, Q (6 nb x nv), S (6 (ngeom + nbox) x nv), Iw, WI (3 x 3), cdd (nv x 6,
+    :func:`dof_rates`); every row of P, Q, S is written."""
+    bodies, bfp = tab.bodies, tab.bfp
+    qvel, xipos, ximat = st.qvel, st.xipos, st.ximat
+    P, Q, Iw, WI, cdd = mw.P, mw.Q, mw.Iw, mw.WI, mw.cdd
+    kin = Kin(tab.dof_parent, st.cdof, st.cvel, st.subtree_com)
     nv = qvel.shape[0]
     nb = bodies.shape[0]
-    dof_rates(dof_quat, dof_body, cdof, cdof_dot, cvel, cdd)
+    dof_rates(tab.dof_quat, tab.dof_body, st.cdof, st.cdof_dot, st.cvel, cdd)
     for a in range(nv):
         g[a] = 0.0
     for bi in range(nb):
         b, last, root = bodies[bi, 0], bodies[bi, 1], bodies[bi, 2]
         mass = bfp[bi, 0]
         o = 6 * bi
-        jac_jacdot_rows(xipos, b, b, last, root, dof_parent, cdd, cdof, cvel, subtree_com,
-                        P, o, Q, o)
+        jac_jacdot_rows(xipos, b, (b, last, root, o), kin, cdd, P, Q)
         # world inertia R diag(I) R^T and [w]x Iw
         for a in range(3):
             for c in range(3):
@@ -281,7 +289,15 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
             for c in range(last + 1):
                 P[o + a, c] *= mass
     np.dot(P.T, Q, C)
-    # linear damping: geoms (ellipsoid model) at their centres, boxes at the body COM
+    _damping(tab, st, kin, mw.S, D)
+
+
+@jit
+def _damping(tab, st, kin, S, D):
+    """D_lin = S^T S: the linear damping of the geoms (ellipsoid model) at their centres and
+    of the boxes at the body COM, S_g = [sqrt(b_lin) Jp; sqrt(b_ang) Jr]."""
+    geoms, gfp, boxes, bxfp = tab.geoms, tab.gfp, tab.boxes, tab.bxfp
+    geom_xpos, xipos = st.geom_xpos, st.xipos
     ng = geoms.shape[0]
     nx = boxes.shape[0]
     for gi in range(ng + nx):
@@ -289,13 +305,11 @@ def model_terms_ws(bodies, bfp, dof_parent, dof_quat, dof_body, geoms, gfp, boxe
         if gi < ng:
             last, root = geoms[gi, 2], geoms[gi, 3]
             bl, ba = gfp[gi, 0], gfp[gi, 1]
-            jac_rows(geom_xpos, geoms[gi, 0], last, root, dof_parent, cdof, subtree_com,
-                     S, o)
+            jac_rows(geom_xpos, geoms[gi, 0], (last, root, o), kin, S)
         else:
             last, root = boxes[gi - ng, 2], boxes[gi - ng, 3]
             bl, ba = bxfp[gi - ng, 0], bxfp[gi - ng, 1]
-            jac_rows(xipos, boxes[gi - ng, 0], last, root, dof_parent, cdof, subtree_com,
-                       S, o)
+            jac_rows(xipos, boxes[gi - ng, 0], (last, root, o), kin, S)
         sl, sa = np.sqrt(bl), np.sqrt(ba)
         for a in range(3):  # row by row (contiguous)
             for c in range(last + 1):

@@ -25,7 +25,8 @@ from .carve import carve1, carve2
 from .jit import jit
 
 __all__ = ["OUT", "WORK", "CONTEXT", "O", "W", "CB", "context", "layout", "fused_layout", "Params",
-           "Tables", "State", "Buffers", "view1", "view2", "view_n"]
+           "Tables", "State", "Buffers", "Kin", "ModelWork", "TaskOut", "TaskWork", "view1",
+           "view2", "view_n"]
 
 OUT = (
     ("tau", "nv", 0), ("u", "nu", 0), ("achieved", "nv", 0), ("residual", "nv", 0),
@@ -103,6 +104,13 @@ State = namedtuple("State", "qpos qvel M0 xipos ximat cdof cdof_dot cvel subtree
                    "site_xpos site_xmat geom_xpos actuator_moment moment_rownnz "
                    "moment_rowadr moment_colind")  # MjData's arrays (M0: the dense inertia)
 Buffers = namedtuple("Buffers", "out ranks ws olay wlay")  # output, ranks, workspace, layouts
+# records of the kernels' own (built inside compiled code, from the slots of WORK / OUT or
+# scratch): a point's kinematic chain (jacobians), the model terms' workspace, the task
+# stack's outputs and workspace (tasks)
+Kin = namedtuple("Kin", "dof_parent cdof cvel subtree_com")
+ModelWork = namedtuple("ModelWork", "P Q S Iw WI cdd")
+TaskOut = namedtuple("TaskOut", "J Jd err xd xdd")
+TaskWork = namedtuple("TaskWork", "jw jwd sw cdd")
 
 _F, _I, _J = "f8", "i8", "i4"
 # (name, dtype, ndim) of each array of the callback's context, in order

@@ -88,7 +88,7 @@ def inv_lower_T(L, W):
 
 
 @jit
-def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
+def gram_svd(A, n, U, S, Vt, warm, gw):
     """A (n x d, n <= d) = U diag(S) Vt from the eigen-decomposition of the Gram matrix
     G = A A^T = U diag(S^2) U^T (cyclic Jacobi, n x n), then Vt = diag(1/S) U^T A; S
     descending. About a quarter faster than a one-sided Jacobi SVD on the rows for the task
@@ -96,12 +96,16 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
     eigenvalues, so a
     small one carries an absolute error of about eps S_max^2 / S (1e-14 relative at
     S_max / S = 100, far below what the cut-off or the 1e-10 backend agreement can see).
-    Workspaces: G (>= n x n), nrm (>= n), Ucp (>= n x n), order (>= n, int64).
+    Workspaces ``gw`` = (G (>= n x n), nrm (>= n), Ucp (>= n x n), order (>= n, int64),
+    T (>= n x n)); d = A's columns.
 
     With ``warm``, U holds an orthogonal starting basis (this block's left singular vectors
     at the previous evaluation, a nearby state in a closed loop): the rotations start from
     U^T G U, which is nearly diagonal, and converge in fewer sweeps to the same
-    decomposition (equal to round-off; T (>= n x n) is then a workspace)."""
+    decomposition (equal to round-off)."""
+    G, nrm, Ucp, order, T = gw
+    d = A.shape[1]
+
     for a in range(n):
         for b in range(a + 1):
             sacc = 0.0
@@ -109,6 +113,65 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
                 sacc += A[a, c] * A[b, c]
             G[a, b] = sacc
             G[b, a] = sacc
+    _start_basis(G, U, T, n, warm)
+    UT = Ucp  # U^T during the sweeps (rows contiguous)
+    for a in range(n):
+        for b in range(n):
+            UT[a, b] = U[b, a]
+    _jacobi_sweeps(G, UT, n)
+    for a in range(n):
+        for b in range(n):
+            U[a, b] = UT[b, a]
+    for i in range(n):
+        nrm[i] = np.sqrt(G[i, i]) if G[i, i] > 0.0 else 0.0
+    _sorted_factors(A, n, U, S, Vt, gw)
+
+
+@jit
+def _sorted_factors(A, n, U, S, Vt, gw):
+    """S = sqrt(diag(G)) in stable descending order (as argsort(-nrm, kind="mergesort"):
+    an insertion sort), U's columns in that order and Vt = diag(1/S) U^T A (rows of a zero
+    singular value 0)."""
+    G, nrm, Ucp, order, T = gw
+    d = A.shape[1]
+    # stable descending order (as argsort(-nrm, kind="mergesort")): insertion sort
+    for i in range(n):
+        key = i
+        j = i - 1
+        while j >= 0 and nrm[order[j]] < nrm[key]:
+            order[j + 1] = order[j]
+            j -= 1
+        order[j + 1] = key
+    for i in range(n):
+        for j in range(n):
+            Ucp[i, j] = U[i, j]
+    for jj in range(n):
+        j = order[jj]
+        sj = nrm[j]
+        S[jj] = sj
+        for i in range(n):
+            U[i, jj] = Ucp[i, j]
+        if sj > 0.0:
+            inv = 1.0 / sj
+            for c in range(d):  # row by row of A (contiguous), per entry the order over i
+                Vt[jj, c] = 0.0
+            for i in range(n):
+                uij = Ucp[i, j]
+                for c in range(d):
+                    Vt[jj, c] += uij * A[i, c]
+            for c in range(d):
+                Vt[jj, c] *= inv
+        else:
+            for c in range(d):
+                Vt[jj, c] = 0.0
+
+
+
+
+@jit
+def _start_basis(G, U, T, n, warm):
+    """The rotations' start: with ``warm``, G = U^T (A A^T) U for U's given orthogonal basis
+    (T = G U a workspace), else U = I."""
     if warm:
         for a in range(n):  # T = G U
             for b in range(n):
@@ -128,10 +191,12 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
             for b in range(n):
                 U[a, b] = 0.0
             U[a, a] = 1.0
-    UT = Ucp  # U^T during the sweeps (rows contiguous)
-    for a in range(n):
-        for b in range(n):
-            UT[a, b] = U[b, a]
+
+
+@jit
+def _jacobi_sweeps(G, UT, n):
+    """Cyclic Jacobi rotations of the symmetric G (n x n) to diagonal, at most 60 sweeps,
+    accumulated into UT (U^T, rows contiguous)."""
     for _sweep in range(60):
         rotated = False
         for p in range(n - 1):
@@ -173,41 +238,6 @@ def gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, warm, T):
                     UT[q, k] = sn * ukp + cs * ukq
         if not rotated:
             break
-    for a in range(n):
-        for b in range(n):
-            U[a, b] = UT[b, a]
-    for i in range(n):
-        nrm[i] = np.sqrt(G[i, i]) if G[i, i] > 0.0 else 0.0
-    # stable descending order (as argsort(-nrm, kind="mergesort")): insertion sort
-    for i in range(n):
-        key = i
-        j = i - 1
-        while j >= 0 and nrm[order[j]] < nrm[key]:
-            order[j + 1] = order[j]
-            j -= 1
-        order[j + 1] = key
-    for i in range(n):
-        for j in range(n):
-            Ucp[i, j] = U[i, j]
-    for jj in range(n):
-        j = order[jj]
-        sj = nrm[j]
-        S[jj] = sj
-        for i in range(n):
-            U[i, jj] = Ucp[i, j]
-        if sj > 0.0:
-            inv = 1.0 / sj
-            for c in range(d):  # row by row of A (contiguous), per entry the order over i
-                Vt[jj, c] = 0.0
-            for i in range(n):
-                uij = Ucp[i, j]
-                for c in range(d):
-                    Vt[jj, c] += uij * A[i, c]
-            for c in range(d):
-                Vt[jj, c] *= inv
-        else:
-            for c in range(d):
-                Vt[jj, c] = 0.0
 
 
 @jit

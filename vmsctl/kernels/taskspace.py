@@ -94,7 +94,7 @@ def _osc(successive, par, rk, out, ol, ws, wl):
                     A[e, c] = JL[o + e, c]
         else:  # A = JL_k Ptil
             np.dot(JL[o:o + n], N, A[:n])
-        gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, False, T)
+        gram_svd(A, n, U, S, Vt, False, (G, nrm, Ucp, order, T))
         k = retained(S, n, tol, False, 0)
         rk[i] = k
         removed += k
@@ -194,7 +194,7 @@ def _tpik(par, rk, out, ol, ws, wl):
             rk[i] = 0
             continue
         np.dot(J[o:o + n], N, A[:n])  # A = J_k N_(k-1)
-        gram_svd(A, n, d, U, S, Vt, G, nrm, Ucp, order, False, T)
+        gram_svd(A, n, U, S, Vt, False, (G, nrm, Ucp, order, T))
         smin = S[n - 1]
         lam2 = (1.0 - (smin / eps) ** 2) * lam_max * lam_max if smin < eps else 0.0
         for e in range(n):  # x_dot* - J_k zeta_r and x_ddot* - dJ_k/dt zeta - J_k zeta_r_dot
