@@ -45,7 +45,8 @@ _state = {"depth": 0, "t0": 0.0, "total": 0.0, "pending": None, "registered": Fa
 def announcement(what: str, key: str) -> str:
     """The line printed before ``what`` is compiled (N from :data:`FIRST_COMPILE_S`)."""
     n = FIRST_COMPILE_S.get(key, _DEFAULT_S)
-    return (f"vmsctl: compiling {what} once, about {n:.0f} s; later runs load them from the "
+    them = "them" if what.endswith("s") else "it"
+    return (f"vmsctl: compiling {what} once, about {n:.0f} s; later runs load {them} from the "
             "cache")
 
 

@@ -22,76 +22,101 @@ def block_rate(ws, wl, n, k, o):
     Lambda_i (d x n); then X^+_dot = X^+ (Z^T (I - Pi_U) - Z - X Q) + Q,
     Pi_U_dot = (I - Pi_U) Z + its transpose, and Ptd -= E + E^T with E = X^+ (X_dot - Z X)
     (= X^+ X_dot (I - Pi_V))."""
+    _truncated_rate(ws, wl, n, k, o)
+    _pinv_rates(ws, wl, n, o)
+
+
+@jit
+def _truncated_rate(ws, wl, n, k, o):
+    """X_dot into Xd (n x d): Ad itself when nothing is cut, else :func:`_cut_rate`."""
+    if k == n:
+        Xd, Ad = view2(ws, wl, W.Xd), view2(ws, wl, W.Ad)
+        for a in range(n):
+            for c in range(Ad.shape[1]):
+                Xd[a, c] = Ad[a, c]
+    else:
+        _cut_rate(ws, wl, n, k, o)
+
+
+@jit
+def _cut_rate(ws, wl, n, k, o):
+    """X_dot of a block with n - k > 0 directions cut (:func:`vmsctl.spectral.
+    truncated_rate`): X_dot = U_k (U_k^T Ad + Y U_c^T A) + U_c Y^T S_k V_k^T with
+    Y = (S_k Pcr + B) / (S_k^2 - S_c^2) element-wise, B = U_k^T Ad A^T U_c and
+    Pcr = U_c^T Ad V_k."""
     A, Ad = view2(ws, wl, W.A), view2(ws, wl, W.Ad)
     U, Vt = view2(ws, wl, W.U), view2(ws, wl, W.Vt)
-    S, Jtr = view1(ws, wl, W.Sv), view2(ws, wl, W.Jtr)
-    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
-    proj, projd = view2(ws, wl, W.proj), view2(ws, wl, W.projd)
-    Lam, Ptd = view2(ws, wl, W.Lam), view2(ws, wl, W.Ptd)
+    S, proj = view1(ws, wl, W.Sv), view2(ws, wl, W.proj)
     Xd, Qd, Y = view2(ws, wl, W.Xd), view2(ws, wl, W.Qd), view2(ws, wl, W.Yw)
     B, H = view2(ws, wl, W.Bw), view2(ws, wl, W.Hw)
     d = A.shape[1]
-    # X_dot: Ad itself when nothing is cut
-    if k == n:
-        for a in range(n):
+    nc = n - k
+    # B = U_k^T Ad A^T U_c (k x nc) via H = Ad A^T (n x n); Pcr = U_c^T Ad V_k (nc x k)
+    for a in range(n):
+        for b in range(n):
+            sacc = 0.0
             for c in range(d):
-                Xd[a, c] = Ad[a, c]
-    else:
-        nc = n - k
-        # B = U_k^T Ad A^T U_c (k x nc) via H = Ad A^T (n x n); Pcr = U_c^T Ad V_k (nc x k)
-        for a in range(n):
-            for b in range(n):
+                sacc += Ad[a, c] * A[b, c]
+            H[a, b] = sacc
+    for rr in range(k):
+        sr = S[rr]
+        for cc in range(nc):
+            sc = S[k + cc]
+            bsum = 0.0
+            for a in range(n):
+                ua = U[a, rr]
+                for b in range(n):
+                    bsum += ua * H[a, b] * U[b, k + cc]
+            # Pcr = u_c^T Ad v_r, v_r = Vt[rr]
+            psum = 0.0
+            for a in range(n):
                 sacc = 0.0
                 for c in range(d):
-                    sacc += Ad[a, c] * A[b, c]
-                H[a, b] = sacc
+                    sacc += Ad[a, c] * Vt[rr, c]
+                psum += U[a, k + cc] * sacc
+            Y[rr, cc] = (sr * psum + bsum) / (sr * sr - sc * sc)
+    # X_dot = U_k (U_k^T Ad + Y U_c^T A) + U_c Y^T S_k V_k^T; with Pi_U = U_k U_k^T,
+    # U_k U_k^T Ad = Pi_U Ad (proj block), U_c^T A = S_c V_c^T
+    for a in range(n):
+        for c in range(d):
+            sacc = 0.0
+            for b in range(n):
+                sacc += proj[o + a, o + b] * Ad[b, c]
+            Xd[a, c] = sacc
+    # B[rr, c-part] = (Y U_c^T A) row rr: sum_cc Y[rr, cc] sum_b U[b, k+cc] A[b, c]
+    for a in range(n):
         for rr in range(k):
-            sr = S[rr]
+            sacc = 0.0
             for cc in range(nc):
-                sc = S[k + cc]
-                bsum = 0.0
-                for a in range(n):
-                    ua = U[a, rr]
-                    for b in range(n):
-                        bsum += ua * H[a, b] * U[b, k + cc]
-                # Pcr = u_c^T Ad v_r, v_r = Vt[rr]
-                psum = 0.0
-                for a in range(n):
-                    sacc = 0.0
-                    for c in range(d):
-                        sacc += Ad[a, c] * Vt[rr, c]
-                    psum += U[a, k + cc] * sacc
-                Y[rr, cc] = (sr * psum + bsum) / (sr * sr - sc * sc)
-        # X_dot = U_k (U_k^T Ad + Y U_c^T A) + U_c Y^T S_k V_k^T; with Pi_U = U_k U_k^T,
-        # U_k U_k^T Ad = Pi_U Ad (proj block), U_c^T A = S_c V_c^T
-        for a in range(n):
-            for c in range(d):
-                sacc = 0.0
-                for b in range(n):
-                    sacc += proj[o + a, o + b] * Ad[b, c]
-                Xd[a, c] = sacc
-        # B[rr, c-part] = (Y U_c^T A) row rr: sum_cc Y[rr, cc] sum_b U[b, k+cc] A[b, c]
-        for a in range(n):
+                sacc += Y[rr, cc] * U[a, k + cc]
+            B[a, rr] = sacc  # (U_c Y^T)[a, rr]
+    # U_k Y U_c^T A = U_k (B^T A), B = U_c Y^T; Qd rows 0..k-1 hold B^T A (k x d)
+    for rr in range(k):
+        for c in range(d):
+            sacc = 0.0
+            for b in range(n):
+                sacc += B[b, rr] * A[b, c]
+            Qd[rr, c] = sacc
+    for a in range(n):
+        for c in range(d):
+            s1 = 0.0
+            s2 = 0.0
             for rr in range(k):
-                sacc = 0.0
-                for cc in range(nc):
-                    sacc += Y[rr, cc] * U[a, k + cc]
-                B[a, rr] = sacc  # (U_c Y^T)[a, rr]
-        # U_k Y U_c^T A = U_k (B^T A), B = U_c Y^T; Qd rows 0..k-1 hold B^T A (k x d)
-        for rr in range(k):
-            for c in range(d):
-                sacc = 0.0
-                for b in range(n):
-                    sacc += B[b, rr] * A[b, c]
-                Qd[rr, c] = sacc
-        for a in range(n):
-            for c in range(d):
-                s1 = 0.0
-                s2 = 0.0
-                for rr in range(k):
-                    s1 += U[a, rr] * Qd[rr, c]
-                    s2 += B[a, rr] * S[rr] * Vt[rr, c]
-                Xd[a, c] += s1 + s2
+                s1 += U[a, rr] * Qd[rr, c]
+                s2 += B[a, rr] * S[rr] * Vt[rr, c]
+            Xd[a, c] += s1 + s2
+
+
+@jit
+def _pinv_rates(ws, wl, n, o):
+    """From X_dot (Xd): Z = X_dot X^+, Q = X_dot^T Lambda_i, X^+_dot = X^+ (Z^T (I - Pi_U) -
+    Z - X Q) + Q (Ainvd columns), Pi_U_dot (projd block) and Ptd -= E + E^T,
+    E = X^+ (X_dot - Z X)."""
+    Xd, Jtr = view2(ws, wl, W.Xd), view2(ws, wl, W.Jtr)
+    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
+    proj, projd = view2(ws, wl, W.proj), view2(ws, wl, W.projd)
+    Lam, Ptd, B = view2(ws, wl, W.Lam), view2(ws, wl, W.Ptd), view2(ws, wl, W.Bw)
+    d = Jtr.shape[1]
     # the products below by BLAS on contiguous copies: Xp = X^+ (d x n), Lb = Lambda_i,
     # Pb = Pi_U (n x n), Xr = X (Jtr rows, n x d), Xdc = X_dot (n x d)
     Xp = view_n(ws, wl, W.Xp, d, n)

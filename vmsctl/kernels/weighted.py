@@ -49,21 +49,20 @@ def weighted_block(ws, wl, n, o, tol, rule, band):
     V^T and its rate (Ptd). U (n x n), S (n, descending), Vt (rows with s > 0) the block's
     SVD. Returns the number of directions with h > 0. Workspace: the slots hq, Pw, Cw, Ew,
     Hr, Zr (:data:`~.layout.WORK`), Ec."""
-    A, Ad = view2(ws, wl, W.A), view2(ws, wl, W.Ad)
-    U, Vt = view2(ws, wl, W.U), view2(ws, wl, W.Vt)
-    S, Jtr = view1(ws, wl, W.Sv), view2(ws, wl, W.Jtr)
-    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
-    proj, projd, Lam = view2(ws, wl, W.proj), view2(ws, wl, W.projd), view2(ws, wl, W.Lam)
-    Ptil, Ptd = view2(ws, wl, W.Ptil), view2(ws, wl, W.Ptd)
-    d = A.shape[1]
+    p, nh = _activations(ws, wl, n, tol, rule, band)
+    _weighted_pinv(ws, wl, n, o, p)
+    _weighted_projectors(ws, wl, n, o, p)
+    _weighted_null(ws, wl, n, p)
+    return nh
+
+
+@jit
+def _activations(ws, wl, n, tol, rule, band):
+    """h (the activation), dh/ds, g = h/s and q = h/s^2 per direction into the slot hq;
+    (p, nh): the directions with s > 0 and those with h > 0."""
+    S = view1(ws, wl, W.Sv)
     hq = view1(ws, wl, W.hq)
     h, dh, g, q = hq[0:n], hq[n:2 * n], hq[2 * n:3 * n], hq[3 * n:4 * n]
-    P = view2(ws, wl, W.Pw)  # U^T Ad V (n x p)
-    C = view2(ws, wl, W.Cw)
-    E = view2(ws, wl, W.Ew)
-    Hr = view2(ws, wl, W.Hr)  # U^T Ad, then H = U^T Ad (I - V V^T) (n x d)
-    Zr = view2(ws, wl, W.Zr)
-    X = view2(ws, wl, W.Ec)
     q0 = 1.0 / (tol * tol) if rule == RULE_DAMPED else 0.0
     p = 0
     nh = 0
@@ -82,6 +81,25 @@ def weighted_block(ws, wl, n, o, tol, rule, band):
             q[j] = q0
         if h[j] > 0.0:
             nh += 1
+    return p, nh
+
+
+@jit
+def _weighted_pinv(ws, wl, n, o, p):
+    """X^+ = V diag(g) U^T (Ainv columns) and its rate (Ainvd) from Hr = U^T Ad,
+    P = Hr V, H = Hr - P V^T and the divided differences C of g; Jtr's rows (the
+    directions with h > 0, untruncated)."""
+    A, Ad = view2(ws, wl, W.A), view2(ws, wl, W.Ad)
+    U, Vt = view2(ws, wl, W.U), view2(ws, wl, W.Vt)
+    S, Jtr = view1(ws, wl, W.Sv), view2(ws, wl, W.Jtr)
+    Ainv, Ainvd = view2(ws, wl, W.Ainv), view2(ws, wl, W.Ainvd)
+    d = A.shape[1]
+    hq = view1(ws, wl, W.hq)
+    h, dh, g, q = hq[0:n], hq[n:2 * n], hq[2 * n:3 * n], hq[3 * n:4 * n]
+    P = view2(ws, wl, W.Pw)  # U^T Ad V (n x p)
+    C = view2(ws, wl, W.Cw)
+    Hr = view2(ws, wl, W.Hr)  # U^T Ad, then H = U^T Ad (I - V V^T) (n x d)
+    Zr = view2(ws, wl, W.Zr)
     # Hr = U^T Ad; P = Hr V; H = Hr - P V^T
     for a in range(n):
         for c in range(d):
@@ -136,6 +154,19 @@ def weighted_block(ws, wl, n, o, tol, rule, band):
                 if h[k] > 0.0:
                     sacc += S[k] * U[a, k] * Vt[k, c]
             Jtr[o + a, c] = sacc
+
+
+@jit
+def _weighted_projectors(ws, wl, n, o, p):
+    """proj = U diag(h) U^T, Lam = U diag(g^2) U^T and projd = U (Dh o E) U^T with
+    E = P S + S P^T (n x n)."""
+    U = view2(ws, wl, W.U)
+    S = view1(ws, wl, W.Sv)
+    proj, projd, Lam = view2(ws, wl, W.proj), view2(ws, wl, W.projd), view2(ws, wl, W.Lam)
+    hq = view1(ws, wl, W.hq)
+    h, dh, g = hq[0:n], hq[n:2 * n], hq[2 * n:3 * n]
+    P = view2(ws, wl, W.Pw)  # U^T Ad V (n x p)
+    E = view2(ws, wl, W.Ew)
     # E = P S + S P^T (n x n), then Dh o E into E's place via C (n x n here): proj, Lam
     for a in range(n):
         for b in range(n):
@@ -163,6 +194,24 @@ def weighted_block(ws, wl, n, o, tol, rule, band):
             proj[o + a, o + b] = s1
             Lam[o + a, o + b] = s2
             projd[o + a, o + b] = s3
+
+
+@jit
+def _weighted_null(ws, wl, n, p):
+    """P~ -= V diag(h) V^T and P~_dot -= V (Dh o F) V^T + X + X^T, F = P_p^T S + S P_p,
+    X = H_p^T diag(h / s) V^T."""
+    A = view2(ws, wl, W.A)
+    Vt = view2(ws, wl, W.Vt)
+    S = view1(ws, wl, W.Sv)
+    Ptil, Ptd = view2(ws, wl, W.Ptil), view2(ws, wl, W.Ptd)
+    d = A.shape[1]
+    hq = view1(ws, wl, W.hq)
+    h, dh = hq[0:n], hq[n:2 * n]
+    P = view2(ws, wl, W.Pw)  # U^T Ad V (n x p)
+    C = view2(ws, wl, W.Cw)
+    Hr = view2(ws, wl, W.Hr)  # U^T Ad, then H = U^T Ad (I - V V^T) (n x d)
+    Zr = view2(ws, wl, W.Zr)
+    X = view2(ws, wl, W.Ec)
     # P~ -= V diag(h) V^T; P~_dot -= V (Dh o F) V^T + X + X^T, F = P_p^T S + S P_p,
     # X = H_p^T diag(h / s) V^T
     for j in range(p):
@@ -191,4 +240,3 @@ def weighted_block(ws, wl, n, o, tol, rule, band):
                 s2 += vja * Zr[j, c]
             Ptil[a, c] -= s1
             Ptd[a, c] -= s2 + X[a, c] + X[c, a]
-    return nh
