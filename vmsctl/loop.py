@@ -122,6 +122,53 @@ def _saturation_metrics(metrics: dict, t, u, ee_pos, plant) -> None:
         metrics["cause"] = cause
 
 
+@dataclass(eq=False)
+class _RunPlan:
+    """What one run fixes before its first step (:meth:`_ClosedLoop._plan`) and what its
+    loops accumulate (status, records, switches, ranks)."""
+
+    dt: float = 0.0
+    n_steps: int = 0
+    rec_every: int = 1
+    thr: object = None
+    mot: object = None
+    offs: object = None
+    ee_i: int | None = None
+    eep_i: int | None = None
+    ee0: int = 0
+    eep0: int = 0
+    rec_tasks: list = field(default_factory=list)
+    joint_idx: list = field(default_factory=list)
+    diag: object = None
+    unmodelled: object = None
+    limits: object = None
+    t_arr: object = None
+    ee_pos: object = None
+    ee_ori: object = None
+    u_arr: object = None
+    warn: object = None
+    n_warn0: int = 0
+    wall0: float = 0.0
+    next_progress: float = math.inf
+    cb: object = None
+    dist: object = None
+    installed: object = None
+    advance_state: object = None
+    frames: object = None
+    chunked: bool = False
+    sensed: object = None
+    colrec: object = None
+    cols: object = None
+    first_step: tuple | None = None  # (perf_counter, sim time, compile s) at step 0's end
+    rows: list = field(default_factory=list)
+    status: str = "ok"
+    message: str = ""
+    switches: int = 0
+    prev_ranks: bytes | None = None
+    ranks: object = None
+    k_done: int = 0
+
+
 class _ClosedLoop:
     """The stepping loop, the callback and the recorder of one run."""
 
@@ -165,252 +212,285 @@ class _ClosedLoop:
 
     # ---------------------------------------------------------------- the loop
     def run(self) -> RunResult:
+        """One run: its plan (:meth:`_plan`), the chunked loop where it applies
+        (:meth:`_chunked`), the per-step loop for the rest (:meth:`_steps`), the metrics
+        (:meth:`_finish`)."""
+        p = self._plan()
+        with p.installed:
+            k_start = self._chunked(p) if p.chunked else 0
+            self._steps(p, k_start)
+        return self._finish(p, time.perf_counter() - p.wall0, k_start)
+
+    def _plan(self) -> _RunPlan:
+        """Everything a run fixes before its first step: sizes, the recorded rows' indices,
+        the monitors, the full-rate arrays, the compiled callback (None: the Python one) and
+        whether it steps in chunks."""
         c, m, d, exp = self.cfg, self.m, self.d, self.exp
-        dt = m.opt.timestep
-        n_steps = int(round(c.scenario.duration / dt))
-        rec_every = max(1, int(c.sim.record_every))
-        plant = exp.plant
-        thr, mot = plant.thrusters, plant.motors
+        p = _RunPlan()
+        p.dt = m.opt.timestep
+        p.n_steps = int(round(c.scenario.duration / p.dt))
+        p.rec_every = max(1, int(c.sim.record_every))
+        p.thr, p.mot = exp.plant.thrusters, exp.plant.motors
         dims = exp.stack.dims
-        offs = np.cumsum([0] + dims)
+        p.offs = np.cumsum([0] + dims)
         names = exp.stack.names
-        ee_i = names.index("ee_pose") if "ee_pose" in names else None
+        p.ee_i = names.index("ee_pose") if "ee_pose" in names else None
         # a position-only end-effector task gives the position metrics (orientation NaN)
-        eep_i = names.index("ee_position") if ee_i is None and "ee_position" in names else None
-        rec_tasks = _recorded_site_tasks(names)
-        diag = _Diagnostics(exp) if c.warnings.enabled else None
-        unmodelled = UnmodelledMonitor(m, c.sim.integrator)  # vmsctl.known_model
-        joint_idx = [i for i, t in enumerate(exp.stack.tasks) if isinstance(t, JointTask)]
+        p.eep_i = (names.index("ee_position") if p.ee_i is None and "ee_position" in names
+                   else None)
+        p.rec_tasks = _recorded_site_tasks(names)
+        p.diag = _Diagnostics(exp) if c.warnings.enabled else None
+        p.unmodelled = UnmodelledMonitor(m, c.sim.integrator)  # vmsctl.known_model
+        p.joint_idx = [i for i, t in enumerate(exp.stack.tasks) if isinstance(t, JointTask)]
         # full-rate arrays (metrics) and decimated rows (time series)
-        t_arr = np.full(n_steps, np.nan)
-        ee_pos = np.full(n_steps, np.nan)
-        ee_ori = np.full(n_steps, np.nan)
-        u_arr = np.full((n_steps, m.nu), np.nan)
-        rows: list[dict] = []
-        status, message = "ok", ""
-        warn = d.warning.number  # a live view of MuJoCo's warning counters
-        qpos_v, qvel_v = d.qpos, d.qvel  # live views (an attribute access makes a new one)
-        n_warn0 = int(warn.sum())
-        prev_ranks = None
-        switches = 0
-        wall0 = time.perf_counter()
-        next_progress = c.sim.progress_every if c.sim.progress_every > 0 else math.inf
-        k_done = 0
-        ranks = np.zeros(len(dims), dtype=int)
-        ee0 = int(offs[ee_i]) if ee_i is not None else 0
-        eep0 = int(offs[eep_i]) if eep_i is not None else 0
-        max_error = c.sim.max_error
-        max_ori = c.sim.max_ori_error  # the ee orientation's own bound (|v| of the quaternion)
-        limits = JointLimitWatch(m, c.scenario.transient, c.warnings.joint_limit_margin)
+        n = p.n_steps
+        p.t_arr, p.ee_pos, p.ee_ori = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+        p.u_arr = np.full((n, m.nu), np.nan)
+        p.warn = d.warning.number  # a live view of MuJoCo's warning counters
+        p.n_warn0 = int(p.warn.sum())
+        p.wall0 = time.perf_counter()
+        p.next_progress = c.sim.progress_every if c.sim.progress_every > 0 else math.inf
+        p.ranks = np.zeros(len(dims), dtype=int)
+        p.ee0 = int(p.offs[p.ee_i]) if p.ee_i is not None else 0
+        p.eep0 = int(p.offs[p.eep_i]) if p.eep_i is not None else 0
+        p.limits = JointLimitWatch(m, c.scenario.transient, c.warnings.joint_limit_margin)
         # the compiled callback evaluates the controller on the plant's own MjData: not with a
         # perturbed model or sensing (exp.sensed), which run the Python callback
-        cb = (CompiledCallback.build(exp.controller, exp.disturbance, d,
-                                     sampled=not self.callback_mode)
-              if c.sim.compiled and exp.sensed is None else None)
-        sensed = exp.sensed
-        dist = exp.disturbance if exp.disturbance.updates_model else None
+        p.cb = cb = (CompiledCallback.build(exp.controller, exp.disturbance, d,
+                                            sampled=not self.callback_mode)
+                     if c.sim.compiled and exp.sensed is None else None)
+        p.dist = exp.disturbance if exp.disturbance.updates_model else None
+        p.sensed = exp.sensed
         self.compiled = cb is not None
         if cb is not None:
-            cb.set_summary(ee0 if ee_i is not None else eep0 if eep_i is not None else None,
-                           pose=ee_i is not None)
-            summary = cb.summary
-            cb_state, cb_u, cb_err, cb_err_between = cb.state, cb.u_hold, cb.last_task_error, \
-                cb.last_error
-            ST_STAGE, ST_STATUS, ST_DUE = K.CB_STAGE, K.CB_STATUS, K.CB_SAMPLE_DUE
-        installed = cb.installed() if cb is not None else control_callback(self)
+            cb.set_summary(p.ee0 if p.ee_i is not None else p.eep0 if p.eep_i is not None
+                           else None, pose=p.ee_i is not None)
+        p.installed = cb.installed() if cb is not None else control_callback(self)
         # a law with integral state advances it at each step boundary from the step's
         # stage-1 output (held over the RK4 stages; vmsctl.baselines.state)
-        advance_state = getattr(exp.controller.law, "advance", None)
+        p.advance_state = getattr(exp.controller.law, "advance", None)
         if cb is not None and cb.advances_state:  # the compiled stage advances it itself
-            advance_state = None
-        frames = FrameRecorder.create(exp)  # None unless sim.video_fps > 0
+            p.advance_state = None
+        p.frames = FrameRecorder.create(exp)  # None unless sim.video_fps > 0
         # the compiled callback with nothing for Python to do per step: steps in chunks
-        chunked = (CHUNKED and cb is not None and frames is None and dist is None
-                   and advance_state is None and c.sim.integrator in _STAGES_PER_STEP)
-        if chunked:
-            cb.bind_run(u_arr, ee_pos, ee_ori, np.full(n_steps, np.nan),
-                        np.zeros(n_steps, np.int64), max_error, exp.hold,
+        p.chunked = (CHUNKED and cb is not None and p.frames is None and p.dist is None
+                     and p.advance_state is None and c.sim.integrator in _STAGES_PER_STEP)
+        if p.chunked:
+            cb.bind_run(p.u_arr, p.ee_pos, p.ee_ori, np.full(n, np.nan),
+                        np.zeros(n, np.int64), c.sim.max_error, exp.hold,
                         _STAGES_PER_STEP[c.sim.integrator])
+        return p
 
-        def sample(k, err, out, ranks):  # the time-series row and the diagnostics at step k
-            rows.append(self._row(k * dt, err, out, ranks, offs, rec_tasks, joint_idx, thr,
-                                  mot, u_arr[k]))
-            limits.sample(k, k * dt, qpos_v)
-            if diag is not None:
-                diag.sample(k * dt, d, out)
-            unmodelled.sample(k * dt, d)
+    def _progress(self, p: _RunPlan) -> None:
+        """After a step: the first step's end (the ETA and rtf start there), and a progress
+        line with the ETA every sim.progress_every simulated seconds."""
+        c, d = self.cfg, self.d
+        if p.first_step is None:
+            p.first_step = (time.perf_counter(), d.time, K.compiling.seconds())
+        if d.time >= p.next_progress and not c.quiet:
+            wall = time.perf_counter() - p.wall0
+            t1, s1, c1 = p.first_step  # the ETA from the steps after the first, any
+            # compile or cache load since left out (vmsctl.kernels.compiling)
+            busy = time.perf_counter() - t1 - (K.compiling.seconds() - c1)
+            rate = busy / (d.time - s1) if d.time > s1 else 0.0
+            eta = rate * (c.scenario.duration - d.time)
+            print(f"[{c.controller.name}] t={d.time:5.1f}/{c.scenario.duration:g} s  "
+                  f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
+            p.next_progress += c.sim.progress_every
 
-        first_step = [None]  # perf_counter at the end of step 0 (after any compile / load)
+    def _sample(self, p: _RunPlan, k: int, err, out, ranks) -> None:
+        """The time-series row and the diagnostics at step k (the per-step loop)."""
+        dt, d = p.dt, self.d
+        p.rows.append(self._row(k * dt, err, out, ranks, p.offs, p.rec_tasks, p.joint_idx,
+                                p.thr, p.mot, p.u_arr[k]))
+        p.limits.sample(k, k * dt, d.qpos)
+        if p.diag is not None:
+            p.diag.sample(k * dt, d, out)
+        p.unmodelled.sample(k * dt, d)
 
-        def progress():
-            nonlocal next_progress
-            if first_step[0] is None:
-                first_step[0] = (time.perf_counter(), d.time, K.compiling.seconds())
-            if d.time >= next_progress and not c.quiet:
-                wall = time.perf_counter() - wall0
-                t1, s1, c1 = first_step[0]  # the ETA from the steps after the first, any
-                # compile or cache load since left out (vmsctl.kernels.compiling)
-                busy = time.perf_counter() - t1 - (K.compiling.seconds() - c1)
-                rate = busy / (d.time - s1) if d.time > s1 else 0.0
-                eta = rate * (c.scenario.duration - d.time)
-                print(f"[{c.controller.name}] t={d.time:5.1f}/{c.scenario.duration:g} s  "
-                      f"wall {wall:6.1f} s  ETA {eta:6.1f} s", file=sys.stderr, flush=True)
-                next_progress += c.sim.progress_every
+    def _chunked(self, p: _RunPlan) -> int:
+        """The chunked loop (:meth:`_run_chunked`) with its rows as columns; the steps done
+        (n_steps, or the step the per-step loop replays from)."""
+        cb, d, dt = p.cb, self.d, p.dt
+        p.colrec = _RowColumns(self, cb.fp, (p.n_steps - 1) // p.rec_every + 1)
+        last_buf = cb.arrays["last_out"]
 
-        def keep():  # what the chunked loop's replay puts back (_run_chunked)
-            return (colrec.n, diag.saved() if diag is not None else None, next_progress,
-                    unmodelled.saved())
+        def sample_chunk(k, err, out):  # _sample() with the row as arrays (_RowColumns)
+            p.colrec.add(k, err, last_buf, out.ranks)
+            p.limits.sample(k, k * dt, d.qpos)
+            if p.diag is not None:
+                p.diag.sample(k * dt, d, out)
+            p.unmodelled.sample(k * dt, d)
+
+        def keep():  # what the chunked loop's replay puts back
+            return (p.colrec.n, p.diag.saved() if p.diag is not None else None,
+                    p.next_progress, p.unmodelled.saved())
 
         def back(saved):
-            nonlocal next_progress
-            colrec.n, dsaved, next_progress, usaved = saved
-            unmodelled.restore(usaved)
-            if diag is not None:
-                diag.restore(dsaved)
+            p.colrec.n, dsaved, p.next_progress, usaved = saved
+            p.unmodelled.restore(usaved)
+            if p.diag is not None:
+                p.diag.restore(dsaved)
 
-        k_start = 0
-        if chunked:
-            colrec = _RowColumns(self, cb.fp, (n_steps - 1) // rec_every + 1)
-            last_buf = cb.arrays["last_out"]
+        k_start = p.k_done = self._run_chunked(
+            cb, p.n_steps, p.rec_every, (self.cfg.sim.max_error, self.cfg.sim.max_ori_error,
+                                         p.ee_ori), p.t_arr, sample_chunk,
+            lambda: self._progress(p), keep, back)
+        if p.colrec.n:
+            p.cols = p.colrec.columns(dt, p.u_arr, p.offs, p.rec_tasks, p.joint_idx, p.thr,
+                                      p.mot)
+            if k_start < p.n_steps:  # the per-step loop appends the replayed rows
+                p.rows = TimeSeries.from_columns(p.cols).rows
+        if k_start:  # the per-step loop goes on from here (a replay, or nothing)
+            p.switches = int(cb.arrays["run_switch"][:k_start].sum())
+            self.last = cb.last_output()
+            p.ranks = self.last.ranks
+            p.prev_ranks = p.ranks.tobytes()
+        return k_start
 
-            def sample_chunk(k, err, out):  # sample() with the row as arrays (_RowColumns)
-                colrec.add(k, err, last_buf, out.ranks)
-                limits.sample(k, k * dt, qpos_v)
-                if diag is not None:
-                    diag.sample(k * dt, d, out)
-                unmodelled.sample(k * dt, d)
-
-        with installed:
-            if chunked:
-                k_start = k_done = self._run_chunked(cb, n_steps, rec_every,
-                                                     (max_error, max_ori, ee_ori), t_arr,
-                                                     sample_chunk, progress, keep, back)
-                if colrec.n:
-                    cols = colrec.columns(dt, u_arr, offs, rec_tasks, joint_idx, thr, mot)
-                    if k_start < n_steps:  # the per-step loop appends the replayed rows
-                        rows = TimeSeries.from_columns(cols).rows
-                if k_start:  # the per-step loop goes on from here (a replay, or nothing)
-                    switches = int(cb.arrays["run_switch"][:k_start].sum())
-                    self.last = cb.last_output()
-                    ranks = self.last.ranks
-                    prev_ranks = ranks.tobytes()
-            for k in range(k_start, n_steps):
-                if frames is not None and k == frames.next_k:
-                    frames.capture(k, qpos_v)  # the state at the step start
-                self.stage = 0
-                self.sample_due = (k % exp.hold) == 0
-                if sensed is not None:
-                    sensed.begin_step(k)
-                if dist is not None:
-                    dist.step_update(m, k * dt)
-                if cb is not None:  # CompiledCallback.begin_step, inlined
-                    cb_state[ST_STAGE] = 0
-                    cb_state[ST_DUE] = self.sample_due
-                try:
-                    mujoco.mj_step(m, d)
-                except Exception as exc:
-                    status, message = "failed", f"{type(exc).__name__}: {exc}"
+    def _steps(self, p: _RunPlan, k_start: int) -> None:
+        """The per-step loop from step ``k_start``: one ``mj_step`` per step, the records, the
+        divergence checks at each step's end (hot: the plan's fields in locals)."""
+        m, d, exp = self.m, self.d, self.exp
+        dt, cb, frames, sensed, dist = p.dt, p.cb, p.frames, p.sensed, p.dist
+        advance_state, summary = p.advance_state, cb.summary if cb is not None else None
+        t_arr, ee_pos, ee_ori, u_arr = p.t_arr, p.ee_pos, p.ee_ori, p.u_arr
+        ee_i, eep_i, ee0, eep0 = p.ee_i, p.eep_i, p.ee0, p.eep0
+        warn, n_warn0, rec_every = p.warn, p.n_warn0, p.rec_every
+        max_error, max_ori = self.cfg.sim.max_error, self.cfg.sim.max_ori_error
+        qpos_v, qvel_v = d.qpos, d.qvel  # live views (an attribute access makes a new one)
+        status, message, switches = p.status, p.message, p.switches
+        prev_ranks, ranks, k_done = p.prev_ranks, p.ranks, p.k_done
+        if cb is not None:
+            cb_state, cb_u, cb_err, cb_err_between = cb.state, cb.u_hold, \
+                cb.last_task_error, cb.last_error
+            ST_STAGE, ST_STATUS, ST_DUE = K.CB_STAGE, K.CB_STATUS, K.CB_SAMPLE_DUE
+        for k in range(k_start, p.n_steps):
+            if frames is not None and k == frames.next_k:
+                frames.capture(k, qpos_v)  # the state at the step start
+            self.stage = 0
+            self.sample_due = (k % exp.hold) == 0
+            if sensed is not None:
+                sensed.begin_step(k)
+            if dist is not None:
+                dist.step_update(m, k * dt)
+            if cb is not None:  # CompiledCallback.begin_step, inlined
+                cb_state[ST_STAGE] = 0
+                cb_state[ST_DUE] = self.sample_due
+            try:
+                mujoco.mj_step(m, d)
+            except Exception as exc:
+                status, message = "failed", f"{type(exc).__name__}: {exc}"
+                break
+            if cb is not None:
+                if cb_state[ST_STATUS]:
+                    status, message = "failed", f"controller raised {cb.status_message()}"
                     break
-                if cb is not None:
-                    if cb_state[ST_STATUS]:
-                        status, message = "failed", f"controller raised {cb.status_message()}"
-                        break
-                    u_now = cb_u
-                    if self.sample_due:
-                        out = self.last = cb.last_output()
-                        err, ranks = cb_err, out.ranks
-                    else:
-                        out, err = self.last, cb_err_between
+                u_now = cb_u
+                if self.sample_due:
+                    out = self.last = cb.last_output()
+                    err, ranks = cb_err, out.ranks
                 else:
-                    u_now = self.u_hold
-                    out = self.last
-                    if self.sample_due:
-                        err, ranks = out.error, out.ranks
-                    else:
-                        err = self.last_error
-                if advance_state is not None:  # integral states (vmsctl.baselines.state)
-                    advance_state(out, dt)
-                t = k * dt  # the stage-1 evaluation was at the step start
-                t_arr[k] = t
-                u_arr[k] = u_now  # the stage-1 command (callback) or the held one
-                if cb is not None:  # the same numbers, computed by the compiled stage
-                    ee_pos[k], ee_ori[k], emax = summary.tolist()
+                    out, err = self.last, cb_err_between
+            else:
+                u_now = self.u_hold
+                out = self.last
+                if self.sample_due:
+                    err, ranks = out.error, out.ranks
                 else:
-                    if ee_i is not None:
-                        e = err[ee0 : ee0 + 6].tolist()
-                        ee_pos[k] = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-                        ee_ori[k] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
-                    elif eep_i is not None:
-                        e = err[eep0 : eep0 + 3].tolist()
-                        ee_pos[k] = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-                    emax = float(np.abs(err).max())
-                rk = ranks.tobytes()
-                if prev_ranks is not None and rk != prev_ranks:
-                    switches += 1
-                prev_ranks = rk
-                k_done = k + 1
-                if k % rec_every == 0:
-                    sample(k, err, out, ranks)
-                # divergence checks at the step end (a sum is non-finite iff an entry is)
-                if not math.isfinite(float(qpos_v.sum()) + float(qvel_v.sum())):
-                    status, message = "diverged", f"non-finite state at t={t + dt:.4f} s"
-                elif int(warn.sum()) > n_warn0:
-                    kinds = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning)
-                             if w.number > 0]
-                    status, message = ("diverged",
-                                       f"MuJoCo warning {kinds} in the step from t={t:.4f} s")
-                elif not emax <= max_error:  # also NaN
-                    status, message = ("diverged", f"task error {emax:.6g} > "
-                                       f"sim.max_error={max_error} at t={t:.4f} s")
-                elif ee_ori[k] > max_ori:  # NaN (no orientation task): no bound
-                    status, message = ("diverged", f"ee orientation error {ee_ori[k]:.6g} > "
-                                       f"sim.max_ori_error={max_ori} at t={t:.4f} s")
-                if status != "ok":
-                    break
-                progress()
-        wall = time.perf_counter() - wall0
+                    err = self.last_error
+            if advance_state is not None:  # integral states (vmsctl.baselines.state)
+                advance_state(out, dt)
+            t = k * dt  # the stage-1 evaluation was at the step start
+            t_arr[k] = t
+            u_arr[k] = u_now  # the stage-1 command (callback) or the held one
+            if cb is not None:  # the same numbers, computed by the compiled stage
+                ee_pos[k], ee_ori[k], emax = summary.tolist()
+            else:
+                if ee_i is not None:
+                    e = err[ee0 : ee0 + 6].tolist()
+                    ee_pos[k] = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+                    ee_ori[k] = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+                elif eep_i is not None:
+                    e = err[eep0 : eep0 + 3].tolist()
+                    ee_pos[k] = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+                emax = float(np.abs(err).max())
+            rk = ranks.tobytes()
+            if prev_ranks is not None and rk != prev_ranks:
+                switches += 1
+            prev_ranks = rk
+            k_done = k + 1
+            if k % rec_every == 0:
+                self._sample(p, k, err, out, ranks)
+            # divergence checks at the step end (a sum is non-finite iff an entry is)
+            if not math.isfinite(float(qpos_v.sum()) + float(qvel_v.sum())):
+                status, message = "diverged", f"non-finite state at t={t + dt:.4f} s"
+            elif int(warn.sum()) > n_warn0:
+                kinds = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning)
+                         if w.number > 0]
+                status, message = ("diverged",
+                                   f"MuJoCo warning {kinds} in the step from t={t:.4f} s")
+            elif not emax <= max_error:  # also NaN
+                status, message = ("diverged", f"task error {emax:.6g} > "
+                                   f"sim.max_error={max_error} at t={t:.4f} s")
+            elif ee_ori[k] > max_ori:  # NaN (no orientation task): no bound
+                status, message = ("diverged", f"ee orientation error {ee_ori[k]:.6g} > "
+                                   f"sim.max_ori_error={max_ori} at t={t:.4f} s")
+            if status != "ok":
+                break
+            self._progress(p)
+        p.status, p.message, p.switches = status, message, switches
+        p.prev_ranks, p.ranks, p.k_done = prev_ranks, ranks, k_done
+
+    def _finish(self, p: _RunPlan, wall: float, k_start: int) -> RunResult:
+        """The run's metrics (tracking, saturation, diagnostics, warnings, health), its time
+        series and frames."""
+        c, d, exp, cb = self.cfg, self.d, self.exp, p.cb
+        k_done, dt, status, message = p.k_done, p.dt, p.status, p.message
+        plant = exp.plant
         if cb is not None:
             self.stage_calls += cb.calls
             exp.controller.n_evaluations += cb.evaluations
         if status == "failed" and self.error is not None:
             message = f"controller raised {type(self.error).__name__}: {self.error}"
-        ts = (TimeSeries.from_columns(cols) if chunked and k_start == n_steps and colrec.n
-              else TimeSeries(rows))
+        ts = (TimeSeries.from_columns(p.cols) if p.chunked and k_start == p.n_steps
+              and p.colrec.n else TimeSeries(p.rows))
+        t_arr, ee_pos, ee_ori, u_arr = p.t_arr, p.ee_pos, p.ee_ori, p.u_arr
         metrics = compute_metrics(
-            t_arr[:k_done], ee_pos[:k_done], ee_ori[:k_done], u_arr[:k_done], thr, mot,
+            t_arr[:k_done], ee_pos[:k_done], ee_ori[:k_done], u_arr[:k_done], p.thr, p.mot,
             plant.ctrl_limits(), dt, c.scenario.transient, status,
         )
+        first = p.first_step
         metrics.update(
             controller=c.controller.name,
             status=status,
             message=message,
             sim_time=float(k_done * dt),
             wall_time=float(wall),
-            rtf=_rtf(k_done * dt, wall, first_step[0], wall0 + wall, K.compiling.seconds()),
-            first_step_s=(float(first_step[0][0] - wall0) if first_step[0] is not None
-                          else float("nan")),
+            rtf=_rtf(k_done * dt, wall, first, p.wall0 + wall, K.compiling.seconds()),
+            first_step_s=float(first[0] - p.wall0) if first is not None else float("nan"),
             n_steps=int(k_done),
             callback_calls=int(self.stage_calls),
             callback="compiled" if self.compiled else "python",
             controller_evaluations=int(exp.controller.n_evaluations),
-            active_set_switches=int(switches),
-            active_set_switch_rate=float(switches / max(k_done * dt, dt)),
-            final_ranks=[int(r) for r in ranks],
+            active_set_switches=int(p.switches),
+            active_set_switch_rate=float(p.switches / max(k_done * dt, dt)),
+            final_ranks=[int(r) for r in p.ranks],
         )
         if k_done:
             metrics["initial_pos_cm"] = float(ee_pos[0] * 100)
         _saturation_metrics(metrics, t_arr[:k_done], u_arr[:k_done], ee_pos[:k_done], plant)
         metrics["joints_at_limit"] = joints_at_limit(plant, d)  # at the run's end
-        if diag is not None:
-            metrics.update(diag.metrics())
+        if p.diag is not None:
+            metrics.update(p.diag.metrics())
         ctrl_period = dt * exp.hold
-        metrics.update(unmodelled.metrics())
+        metrics.update(p.unmodelled.metrics())
         metrics["warnings"] = (run_warnings(metrics, c.warnings, ctrl_period)
-                               + unmodelled.warnings() if c.warnings.enabled else [])
+                               + p.unmodelled.warnings() if c.warnings.enabled else [])
         # fallbacks are warnings even with warnings.enabled=false (vmsctl.fallbacks)
         metrics["warnings"] += fallbacks.since(getattr(exp, "fallback_mark", 0))
-        status, message = self._health(metrics, limits, k_done, status, message)
-        fr = (frames.arrays(k_done, ee_pos, ee_ori, u_arr, status) if frames is not None
+        status, message = self._health(metrics, p.limits, k_done, status, message)
+        fr = (p.frames.arrays(k_done, ee_pos, ee_ori, u_arr, status) if p.frames is not None
               else None)
         return RunResult(status, message, metrics, ts, fr)
 
