@@ -307,6 +307,42 @@ def _last_dof(model: mujoco.MjModel, body: int) -> int:
     return int(model.body_dofadr[w] + model.body_dofnum[w] - 1)
 
 
+def _task_table(model, stack):
+    """The kernels' task table (rows [kind, row, site or qposadr, dof or body, lastdof, root,
+    reference kind]) and each task's float parameters (reference, then q_d and Rd for an
+    orientation), or None where a task or reference is not one the kernels have."""
+    tasks, tfp = [], []
+    for task, row in zip(stack.tasks, stack._offsets[:-1], strict=True):
+        tp = type(task)
+        if tp is JointTask:
+            rp = _ref_params(task.reference, 1)
+            if rp is None:
+                return None
+            tasks.append([K.TASK_JOINT, row, task.qadr, task.dof, -1, 0, rp[0]])
+            tfp.append(rp[1])
+            continue
+        if tp is SitePoseTask:
+            site, rp = task.pos.site, _ref_params(task.pos.reference, 3)
+            ori = task.ori
+            kind = K.TASK_POSE
+        elif tp is SitePositionTask:
+            site, rp, ori, kind = task.site, _ref_params(task.reference, 3), None, K.TASK_POS
+        elif tp is SiteOrientationTask:
+            site, rp, ori, kind = task.site, (K.REF_CONST, np.zeros(0)), task, K.TASK_ORI
+        else:
+            return None
+        if rp is None:
+            return None
+        body = int(model.site_bodyid[site])
+        tasks.append([kind, row, site, body, _last_dof(model, body),
+                      int(model.body_rootid[body]), rp[0]])
+        f = [rp[1]]
+        if ori is not None:
+            f += [ori.quat_d, ori.Rd.reshape(9)]
+        tfp.append(np.concatenate(f))
+    return tasks, tfp
+
+
 class _FastPath:
     """Static tables and buffers of the fused evaluation of one controller."""
 
@@ -316,35 +352,10 @@ class _FastPath:
         if not K.HAVE_NUMBA:
             return None
         model = ctl.model
-        tasks, tfp = [], []
-        for task, row in zip(stack.tasks, stack._offsets[:-1], strict=True):
-            tp = type(task)
-            if tp is JointTask:
-                rp = _ref_params(task.reference, 1)
-                if rp is None:
-                    return None
-                tasks.append([K.TASK_JOINT, row, task.qadr, task.dof, -1, 0, rp[0]])
-                tfp.append(rp[1])
-                continue
-            if tp is SitePoseTask:
-                site, rp = task.pos.site, _ref_params(task.pos.reference, 3)
-                ori = task.ori
-                kind = K.TASK_POSE
-            elif tp is SitePositionTask:
-                site, rp, ori, kind = task.site, _ref_params(task.reference, 3), None, K.TASK_POS
-            elif tp is SiteOrientationTask:
-                site, rp, ori, kind = task.site, (K.REF_CONST, np.zeros(0)), task, K.TASK_ORI
-            else:
-                return None
-            if rp is None:
-                return None
-            body = int(model.site_bodyid[site])
-            tasks.append([kind, row, site, body, _last_dof(model, body),
-                          int(model.body_rootid[body]), rp[0]])
-            f = [rp[1]]
-            if ori is not None:
-                f += [ori.quat_d, ori.Rd.reshape(9)]
-            tfp.append(np.concatenate(f))
+        table = _task_table(model, stack)
+        if table is None:
+            return None
+        tasks, tfp = table
         self = cls()
         self.ctl = ctl
         self.model = model
