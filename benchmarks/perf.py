@@ -256,7 +256,7 @@ def numba_cache_load() -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def numba_first_compile(laws=("csma", "tanh_smc")) -> dict:
+def numba_first_compile(laws=("tanh_smc",)) -> dict:
     """The first compile of a fresh checkout, cold cache (:mod:`benchmarks.perf_compile`):
     per law and for the Table 2 sweep."""
     from benchmarks.perf_compile import report

@@ -6,7 +6,8 @@ that runs short jobs (0.02 s of the short scenario, everything a job compiles: t
 callback's stage of the law's variant, the decomposition kernel of a boundary-layer law's
 bandwidth, a law in Python's evaluation) and reports, per job, the wall and CPU seconds
 (``time.process_time``: less inflated than wall time when other processes share the cores)
-and the seconds numba held its compiler lock (:func:`vmsctl.kernels.compiling.seconds`):
+and the seconds numba held its compiler lock (numba's event ``numba:compiler_lock``,
+as :func:`vmsctl.kernels.compiling.seconds` counts them):
 
 - ``per_law``: one cold process per law (the first run of that law alone);
 - ``table2``: one cold process running Table 2's four laws one after the other, as the basic
@@ -27,7 +28,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["TABLE2", "first_compile", "report", "main"]
+__all__ = ["TABLE", "TABLE2", "first_compile", "report", "table_of", "write_table", "main"]
 
 ROOT = Path(__file__).resolve().parent.parent
 TABLE2 = ("standard", "hydrodynamic", "smc", "csma")
@@ -38,8 +39,11 @@ sys.path.insert(0, {root!r})
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 import benchmarks  # noqa: F401 (schemas)
-from vmsctl.kernels import compiling
 from vmsctl.simulate import Experiment, PROJECT_ROOT
+from numba.core import event
+lock = event.TimingListener()  # seconds with numba's compiler lock held (nested: once)
+event.register("numba:compiler_lock", lock)
+lock_s = lambda: lock.duration if lock.done else 0.0  # noqa: E731
 
 rows = {{}}
 for law in {laws!r}:
@@ -52,10 +56,10 @@ for law in {laws!r}:
         over += [f"controller={{law}}"]
     with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base=None):
         cfg = OmegaConf.to_container(compose("config", overrides=over), resolve=True)
-    t0, c0, k0 = time.perf_counter(), time.process_time(), compiling.seconds()
+    t0, c0, k0 = time.perf_counter(), time.process_time(), lock_s()
     r = Experiment(cfg).run()
     rows[law] = dict(wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0,
-                     compile_s=compiling.seconds() - k0, callback=r.metrics["callback"],
+                     compile_s=lock_s() - k0, callback=r.metrics["callback"],
                      status=r.status)
 print(json.dumps(rows))
 """
@@ -72,7 +76,7 @@ def first_compile(laws) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def report(laws=("csma", "tanh_smc"), table2: bool = True) -> dict:
+def report(laws=("tanh_smc",), table2: bool = True) -> dict:
     """``per_law`` (one cold process each), ``table2`` (the sweep's four laws in one cold
     process, ``total_*``: their sums) and the load average before and after."""
     rep: dict = {"load_before": list(os.getloadavg()), "cpus": os.cpu_count()}
@@ -85,15 +89,46 @@ def report(laws=("csma", "tanh_smc"), table2: bool = True) -> dict:
     return rep
 
 
+#: where :func:`write_table` puts the seconds vmsctl.kernels.compiling announces
+TABLE = ROOT / "vmsctl" / "kernels" / "first_compile.json"
+
+
+def table_of(rep: dict) -> dict:
+    """The announced seconds per entry point from a report: the Table 2 sweep's first job
+    compiles the hierarchy variant's stage, its CSMA job the decomposition kernel (the
+    bandwidth), the user law the Python-law evaluation (its decomposition kernel taken off)."""
+    jobs = rep["table2"]["jobs"]
+    out = {"stage:hierarchy": jobs["standard"]["compile_s"],
+           "decompose_kernel": jobs["csma"]["compile_s"]}
+    if "tanh_smc" in rep.get("per_law", {}):
+        out["evaluate:python_law"] = max(
+            rep["per_law"]["tanh_smc"]["compile_s"] - out["decompose_kernel"], 0.0)
+    return {k: round(float(v), 1) for k, v in out.items()}
+
+
+def write_table(rep: dict, path: Path = TABLE) -> dict:
+    """Write :func:`table_of` with the load it was measured under (the file
+    vmsctl.kernels.compiling reads)."""
+    table = {"seconds": table_of(rep), "load_before": rep["load_before"],
+             "load_after": rep["load_after"], "cpus": rep["cpus"],
+             "command": "python -m benchmarks.perf_compile --write-table"}
+    path.write_text(json.dumps(table, indent=1) + "\n")
+    return table
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--laws", default="csma,tanh_smc",
+    ap.add_argument("--laws", default="tanh_smc",
                     help="comma-separated laws, one cold process each ('' for none)")
     ap.add_argument("--table2", action=argparse.BooleanOptionalAction, default=True,
                     help="also the Table 2 sweep's four laws in one cold process")
     ap.add_argument("--out", help="write the JSON report here as well")
+    ap.add_argument("--write-table", action="store_true",
+                    help=f"write the announced seconds to {TABLE.relative_to(ROOT)}")
     a = ap.parse_args(argv)
     rep = report([x for x in a.laws.split(",") if x], a.table2)
+    if a.write_table:
+        rep["table"] = write_table(rep)
     text = json.dumps(rep, indent=2)
     print(text)
     if a.out:
