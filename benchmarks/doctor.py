@@ -224,12 +224,26 @@ def _fmt_range(lo: float, hi: float) -> str:
 
 
 def report(exp) -> tuple[str, list[str]]:
-    """The report's text and its findings (each a line saying what to do)."""
-    c = exp.cfg
-    plant, m, d = exp.plant, exp.model, exp.data
+    """The report's text and its findings (each a line saying what to do): the plant, its
+    actuators, weight and buoyancy, damping and the zero-control check, the task stack at the
+    start, the gains."""
     lines: list[str] = []
     todo: list[str] = []
     w = lines.append
+    _plant_section(exp, w, todo)
+    _actuator_section(exp, w, todo)
+    _weight_section(exp, w, todo)
+    x, dec = _damping_section(exp, w, todo)
+    _authority_report(exp, w, todo)
+    _task_section(exp, w, todo, x, dec)
+    _gains_section(exp, w, todo, x)
+    return "\n".join(lines), todo
+
+
+def _plant_section(exp, w, todo) -> None:
+    """The plant: its file, dofs, free joint, sites, start and joints (ranges, start)."""
+    c = exp.cfg
+    plant, m, d = exp.plant, exp.model, exp.data
     name = lambda obj, i: mujoco.mj_id2name(m, obj, int(i)) or f"#{i}"  # noqa: E731
     w(f"plant {c.plant.name}: {plant.path}")
     w(f"  DoF d = nv = {m.nv} (6 free + {plant.n_joints} hinge), nq = {m.nq}, nu = {m.nu}")
@@ -249,6 +263,12 @@ def report(exp) -> tuple[str, list[str]]:
         if lim and not rng[0] <= q <= rng[1]:
             todo.append(f"joint {name(mujoco.mjtObj.mjOBJ_JOINT, j)} starts at {q:.4g} outside "
                         f"its range: choose a keyframe inside the range")
+
+
+def _actuator_section(exp, w, todo) -> None:
+    """The actuators' limits and B(q)'s rank and condition at the start."""
+    plant, m, d = exp.plant, exp.model, exp.data
+    name = lambda obj, i: mujoco.mj_id2name(m, obj, int(i)) or f"#{i}"  # noqa: E731
     lo, hi = plant.ctrl_limits()
     w(f"actuators: {len(plant.thrusters)} thrusters (site transmission), {len(plant.motors)}"
       " joint motors (joint transmission)")
@@ -273,7 +293,12 @@ def report(exp) -> tuple[str, list[str]]:
         todo.append(f"B has rank {rank} < d = {m.nv}: the plant is not fully actuated at the "
                     "start (add thrusters / motors, or start in a configuration where they "
                     "span every direction, like the AIAUV's C-shape)")
-    # weight and buoyancy
+
+
+def _weight_section(exp, w, todo) -> None:
+    """Weight against buoyancy (gravcomp), and whether the thrusters can carry the net."""
+    plant, m = exp.plant, exp.model
+    lo, hi = plant.ctrl_limits()
     gmag = float(np.linalg.norm(m.opt.gravity))
     mass = m.body_mass[1:]
     lift = float(np.sum(mass * m.body_gravcomp[1:]) * gmag)
@@ -286,7 +311,13 @@ def report(exp) -> tuple[str, list[str]]:
         if abs(lift - weight) > 0.5 * len(plant.thrusters) * np.nanmin(
                 np.minimum(np.abs(lo[plant.thrusters]), np.abs(hi[plant.thrusters]))):
             todo.append("net weight exceeds half the thrusters' capacity: add buoyancy")
-    # damping
+
+
+def _damping_section(exp, w, todo):
+    """The damping the controller knows, what its model leaves out, 1 s of zero control;
+    returns the law inputs and decomposition at the start (for the task section)."""
+    c = exp.cfg
+    m, d = exp.model, exp.data
     x, dec, ev = exp.controller.law_inputs(d, 0.0)
     from vmsctl.dynamics import linear_damping_matrix
 
@@ -304,8 +335,16 @@ def report(exp) -> tuple[str, list[str]]:
     if warns:
         todo.append(f"MuJoCo warnings with zero control {warns}: fix the model "
                     "(inertias, time step, limits) before any controller")
-    _authority_report(exp, w, todo)
-    # tasks: rank, Lambda, rates, sliding margins
+    return x, dec
+
+
+def _task_section(exp, w, todo, x, dec) -> None:
+    """The task stack at the start: rank, Lambda, the closed-loop rate against RK4's limit,
+    the sliding margins; the disturbance against the motors' limits."""
+    c = exp.cfg
+    plant, m = exp.plant, exp.model
+    name = lambda obj, i: mujoco.mj_id2name(m, obj, int(i)) or f"#{i}"  # noqa: E731
+    lo, hi = plant.ctrl_limits()
     f = disturbance_qfrc(exp)
     eps = float(c.controller.eps)
     dt = float(m.opt.timestep)
@@ -338,6 +377,12 @@ def report(exp) -> tuple[str, list[str]]:
             todo.append(f"the disturbance on {name(mujoco.mjtObj.mjOBJ_ACTUATOR, a)} "
                         f"({f[dof]:.3g} N m) exceeds its torque limit "
                         f"{min(abs(lo[a]), abs(hi[a])):g}: no law can reject it there")
+
+
+def _gains_section(exp, w, todo, x) -> None:
+    """The gain set's recorded verdict and the lambda_rate gains for this plant."""
+    c = exp.cfg
+    plant = exp.plant
     from benchmarks.plant_gains import recorded_verdict
 
     verdict = recorded_verdict(c.plant.name, c.controller.name) \
@@ -352,7 +397,6 @@ def report(exp) -> tuple[str, list[str]]:
     if plant.keyframe is None:
         todo.append("no keyframe: the start is qpos0; add a <key> (or plant.keyframe=NAME) for "
                     "a start away from singular configurations")
-    return "\n".join(lines), todo
 
 
 def main(argv: list[str] | None = None) -> int:
