@@ -94,16 +94,19 @@ TABLE = ROOT / "vmsctl" / "kernels" / "first_compile.json"
 
 
 def table_of(rep: dict) -> dict:
-    """The announced seconds per entry point from a report: the Table 2 sweep's first job
-    compiles the hierarchy variant's stage, its CSMA job the decomposition kernel (the
-    bandwidth), the user law the Python-law evaluation (its decomposition kernel taken off)."""
+    """The announced seconds per entry point from a report, as CPU seconds (what a quiet
+    machine's wall time comes to; the lock's wall time grows with the load): the Table 2
+    sweep's first job compiles the hierarchy variant's stage, its CSMA job the decomposition
+    kernel (the bandwidth), the user law the Python-law evaluation and that kernel; each less
+    a job that compiles nothing (the sweep's second, hydrodynamic)."""
     jobs = rep["table2"]["jobs"]
-    out = {"stage:hierarchy": jobs["standard"]["compile_s"],
-           "decompose_kernel": jobs["csma"]["compile_s"]}
+    warm = jobs["hydrodynamic"]["cpu_s"]
+    out = {"stage:hierarchy": jobs["standard"]["cpu_s"] - warm,
+           "decompose_kernel": jobs["csma"]["cpu_s"] - warm}
     if "tanh_smc" in rep.get("per_law", {}):
-        out["evaluate:python_law"] = max(
-            rep["per_law"]["tanh_smc"]["compile_s"] - out["decompose_kernel"], 0.0)
-    return {k: round(float(v), 1) for k, v in out.items()}
+        out["evaluate:python_law"] = (rep["per_law"]["tanh_smc"]["cpu_s"] - warm
+                                      - out["decompose_kernel"])
+    return {k: round(max(float(v), 0.0), 1) for k, v in out.items()}
 
 
 def write_table(rep: dict, path: Path = TABLE) -> dict:
