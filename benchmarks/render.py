@@ -275,6 +275,22 @@ def _check(a: argparse.Namespace) -> None:
         raise ConfigError("--trail", a.trail, "seconds >= 0")
 
 
+def _camera(pb, live, camera, aspect, azimuth, elevation, distance):
+    """The camera of ``--camera``: ``auto`` (one fixed camera framing every run), ``ee``
+    (None: each frame follows the end effector; checked here) or a camera of the model."""
+    if camera == "auto":
+        cam = pb.auto_camera([j.model for j in live], [j.rec for j in live], aspect,
+                             azimuth, elevation)
+        if distance is not None:
+            cam.distance = distance
+        return cam
+    if camera == "ee":
+        for j in live:
+            pb.follow_camera(j.rec, 0, azimuth, elevation, 1.0)  # checks for the task
+        return None
+    return pb.named_camera(live[0].model, camera)
+
+
 def render(path, *, out=None, fmt=None, width=None, height=None, fps=DEFAULTS["fps"],
            speed=DEFAULTS["speed"], start=0.0, end=None, camera="auto",
            azimuth=DEFAULTS["azimuth"], elevation=DEFAULTS["elevation"], distance=None,
@@ -316,17 +332,7 @@ def render(path, *, out=None, fmt=None, width=None, height=None, fps=DEFAULTS["f
                               f"(nq {j.model.nq} != {j.rec.arrays['qpos'].shape[1]})")
         j.data = mujoco.MjData(j.model)
         j.ee_path = pb.ee_positions(j.model, j.rec)
-    if camera == "auto":
-        cam = pb.auto_camera([j.model for j in live], [j.rec for j in live], width / height,
-                             azimuth, elevation)
-        if distance is not None:
-            cam.distance = distance
-    elif camera == "ee":
-        for j in live:
-            pb.follow_camera(j.rec, 0, azimuth, elevation, 1.0)  # checks for the task
-        cam = None
-    else:
-        cam = pb.named_camera(live[0].model, camera)
+    cam = _camera(pb, live, camera, width / height, azimuth, elevation, distance)
     try:
         for j in live:
             if id(j.model) not in renderers:
