@@ -1,4 +1,4 @@
-"""benchmarks.aggregate_worker: the Table 2 sweep's tables and figures written by a worker
+"""benchmarks.sweep.worker: the Table 2 sweep's tables and figures written by a worker
 forked at the sweep's start are the files the serial aggregation writes, and every way the
 worker can fail ends with every file written by the sweep's own process (issue 17)."""
 
@@ -18,9 +18,9 @@ import pytest
 import yaml
 from omegaconf import OmegaConf
 
-import benchmarks.aggregate as agg
-import benchmarks.figures as figs
-from benchmarks.aggregate_worker import ENV, PLAN_WAIT_ENV, AggregationWorker
+import benchmarks.sweep.aggregate as agg
+import benchmarks.sweep.figures as figs
+from benchmarks.sweep.worker import ENV, PLAN_WAIT_ENV, AggregationWorker
 
 LAWS = ("standard", "smc", "csma")
 TABLES = ("table2.csv", "table2.md", "table2.tex")
@@ -95,7 +95,7 @@ def _config(root: Path, job: Path | None = None) -> OmegaConf:
 
 def test_the_workers_files_and_text_are_the_serial_aggregations(sweep, capsys):
     root, dirs = sweep
-    worker = AggregationWorker.start()
+    worker = AggregationWorker.start(write=agg.write_aggregate)
     assert worker is not None
     for d in dirs:
         worker.job_done(d)
@@ -112,7 +112,7 @@ def test_the_workers_files_and_text_are_the_serial_aggregations(sweep, capsys):
 
 def test_a_job_written_again_after_its_notice_is_read_again(sweep, capsys):
     root, dirs = sweep
-    worker = AggregationWorker.start()
+    worker = AggregationWorker.start(write=agg.write_aggregate)
     for d in dirs:
         worker.job_done(d)
     worker.job_done(root / "no-such-job")  # a prefetch that fails costs nothing
@@ -180,7 +180,7 @@ def test_a_failed_figure_child_is_drawn_by_its_parent(sweep, capfd, monkeypatch)
 
 def test_a_worker_without_answer_in_time_is_stopped(sweep, capsys):
     root, dirs = sweep
-    worker = AggregationWorker.start()
+    worker = AggregationWorker.start(write=agg.write_aggregate)
     assert worker.aggregate(root, timeout=0.01) is None
     assert "no answer within 0.01 s" in capsys.readouterr().err
     with pytest.raises(ChildProcessError):  # killed and reaped
@@ -189,13 +189,13 @@ def test_a_worker_without_answer_in_time_is_stopped(sweep, capsys):
 
 def test_no_worker_where_switched_off_or_unsafe(monkeypatch):
     monkeypatch.setenv(ENV, "0")
-    assert AggregationWorker.start() is None
+    assert AggregationWorker.start(write=agg.write_aggregate) is None
     monkeypatch.delenv(ENV)
     stop = threading.Event()
     t = threading.Thread(target=stop.wait)
     t.start()
     try:  # another thread runs: no fork
-        assert AggregationWorker.start() is None
+        assert AggregationWorker.start(write=agg.write_aggregate) is None
     finally:
         stop.set()
         t.join()
@@ -302,7 +302,7 @@ def test_a_planned_crop_box_is_the_one_savefig_finds(sweep):
 
     import matplotlib.pyplot as plt
 
-    from benchmarks import figure_layout
+    from benchmarks.sweep import figure_layout
 
     jobs = agg.load_jobs(sweep[0])
     inputs = figs._figure_inputs(jobs)

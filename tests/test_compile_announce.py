@@ -9,7 +9,7 @@ import numba
 import pytest
 
 from vmsctl.kernels import compiling, fused
-from vmsctl.loop import _rtf
+from vmsctl.sim.loop import _rtf
 
 
 def _fresh_kernel():
@@ -28,7 +28,7 @@ def test_a_compile_inside_announcing_prints_one_line_first(capsys):
         assert f(1.5) == 3.0
         assert f(2.0) == 4.0  # compiled already: nothing more
     err = capsys.readouterr().err.strip().splitlines()
-    n = compiling.FIRST_COMPILE_S["stage:hierarchy"]
+    n = compiling.FIRST_COMPILE_S.get("stage:hierarchy", 60.0)
     assert err == [f"vmsctl: compiling the controller kernels once, about {n:.0f} s; later "
                    "runs load them from the cache"]
     with compiling.announcing("the controller kernels", "stage:hierarchy"):

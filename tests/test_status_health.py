@@ -1,5 +1,5 @@
 """Status ``lost``, the per-kind divergence bounds and the tracking warnings (issue 27 item 5;
-vmsctl/health.py, docs/status-and-warnings.md).
+vmsctl/sim/health.py, docs/status-and-warnings.md).
 
 - the ee orientation error (|v| of the error quaternion, at most 1) has its own divergence
   bound ``sim.max_ori_error``: ``sim.max_error`` (m, rad) can never see it;
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from benchmarks import run as brun
-from benchmarks.tune import compose_experiment
-from vmsctl import health
+from benchmarks.tune.study import compose_experiment
 from vmsctl.config import WarningsConf
 from vmsctl.errors import ConfigError
+from vmsctl.sim import health
 
 
 def _run(*overrides: str):
@@ -37,7 +37,7 @@ def test_arm_reach_is_the_jointed_chain_length():
         expect += float(np.linalg.norm(m.body_pos[mujoco.mj_name2id(m, 1, name)]))
     assert health.arm_reach(m, site) == pytest.approx(expect, rel=1e-12)
     assert 0.5 < expect < 0.6
-    aiauv = mujoco.MjModel.from_xml_path("mjcf/aiauv.xml")
+    aiauv = mujoco.MjModel.from_xml_path("mjcf/aiauv/aiauv.xml")
     assert health.arm_reach(aiauv, mujoco.mj_name2id(aiauv, 6, "ee")) == pytest.approx(4.5)
 
 

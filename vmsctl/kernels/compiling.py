@@ -10,34 +10,41 @@ load it from the cache). Two things here, both on numba's public event API
   :data:`FIRST_COMPILE_S` (measured, see there). A cache load prints nothing.
 - :func:`seconds`: the seconds this process has held numba's compiler lock (the event
   ``numba:compiler_lock``: compiling or loading from the cache), so that a run's ``rtf`` and
-  ETA leave them out (vmsctl.loop).
+  ETA leave them out (vmsctl.sim.loop).
 """
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from contextlib import contextmanager
+from pathlib import Path
 
 from .jit import HAVE_NUMBA
 
-__all__ = ["FIRST_COMPILE_S", "announcing", "seconds", "announcement"]
+__all__ = ["FIRST_COMPILE_S", "TABLE_PATH", "announcing", "seconds", "announcement"]
 
-#: Seconds of a cold compile (an empty NUMBA_CACHE_DIR) per entry point and variant, measured
-#: by ``python -m benchmarks.perf`` (``numba_first_compile``) on a 2-core machine; the numbers
-#: printed before a compile. Keys: ``stage:<variant>`` (the compiled callback's stage,
-#: vmsctl._callback), ``evaluate:<variant>`` (the fused evaluation called from Python: a law in
-#: Python), ``decompose_kernel`` (the decomposition's numpy code compiled: the boundary-layer
-#: bandwidth). Variants: vmsctl.kernels.variants.
-FIRST_COMPILE_S = {
-    "stage:hierarchy": 60.0,
-    "stage:continuous": 75.0,
-    "stage:taskspace": 60.0,
-    "stage:sta": 65.0,
-    "evaluate:python_law": 60.0,
-    "decompose_kernel": 20.0,
-}
-_DEFAULT_S = 60.0
+#: The measured table of cold compiles (an empty NUMBA_CACHE_DIR) per entry point, written by
+#: ``python -m benchmarks.perf.first_compile --write-table`` with the machine's load: keys
+#: ``stage:<variant>`` (the compiled callback's stage, vmsctl.sim.compiled_callback),
+#: ``evaluate:<variant>`` (the fused evaluation called from Python: a law in Python),
+#: ``decompose_kernel`` (the decomposition's numpy code compiled: the boundary-layer
+#: bandwidth). Variants:
+#: vmsctl.kernels.fused.VARIANTS; one not measured is announced with the hierarchy's stage.
+TABLE_PATH = Path(__file__).with_name("first_compile.json")
+
+
+def _table() -> dict:
+    try:
+        seconds = json.loads(TABLE_PATH.read_text())["seconds"]
+    except (OSError, ValueError, KeyError, TypeError):  # no table: the default below
+        return {}
+    return {str(k): float(v) for k, v in seconds.items()}
+
+
+FIRST_COMPILE_S = _table()
+_DEFAULT_S = FIRST_COMPILE_S.get("stage:hierarchy", 60.0)
 
 _state = {"depth": 0, "t0": 0.0, "total": 0.0, "pending": None, "registered": False}
 

@@ -1,7 +1,7 @@
 """The hierarchy's decomposition (7)-(10): :func:`decompose_kernel` is
-:func:`vmsctl.hierarchy.decompose` compiled (numpy calls, LAPACK SVD), and
+:func:`vmsctl.control.hierarchy.decompose` compiled (numpy calls, LAPACK SVD), and
 :func:`decompose_with_rates` the fused path's version with its exact rates along the flow, as
-:func:`vmsctl.hierarchy.decomposition_rate` (Gram-matrix Jacobi SVD, warm-started; the
+:func:`vmsctl.control.hierarchy.decomposition_rate` (Gram-matrix Jacobi SVD, warm-started; the
 block rates in :mod:`.rates`). Held equal to the numpy reference by tests/test_fast_path.py."""
 
 from __future__ import annotations
@@ -91,9 +91,9 @@ else:  # pragma: no cover
 
 @jit
 def decompose_with_rates(par, buf):
-    """The recursion (7)-(8) as in :func:`vmsctl.hierarchy.decompose` and, along the flow,
-    its exact derivative as in :func:`vmsctl.hierarchy.decomposition_rate`, under the rank
-    rule of ``par.fsc[8]`` (:data:`vmsctl.spectral.RULE_CODES`): :func:`decompose_hard` or
+    """The recursion (7)-(8) as in :func:`vmsctl.control.hierarchy.decompose` and, along the flow,
+    its exact derivative as in :func:`vmsctl.control.hierarchy.decomposition_rate`, under the rank
+    rule of ``par.fsc[8]`` (:data:`vmsctl.control.spectral.RULE_CODES`): :func:`decompose_hard` or
     :func:`decompose_continuous`. A compiled caller that knows its rule calls that one (only
     it is compiled then: vmsctl.kernels.fused). False if M is not positive definite.
 
