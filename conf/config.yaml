@@ -39,3 +39,6 @@ hydra:
       # At the end of a multirun: table2.{csv,md,tex}, fig1/fig2/energy figures in the sweep dir.
       _target_: benchmarks.sweep.aggregate.AggregateCallback
       fail_on_diverged: false  # true: diverged/lost runs fail the sweep (exit 1) like failed jobs
+    progress:
+      # one stderr line per percent of the jobs: runs/min, ETA (benchmarks.sweep.progress)
+      _target_: benchmarks.sweep.progress.ProgressCallback

@@ -48,12 +48,14 @@ from .fused import (
 from .jit import HAVE_NUMBA, jit, numba
 from .laws import SLIDE_GSTA, sta_advance
 from .layout import CB, Buffers, O, Params, State, Tables, view1
+from .sensing import SC_PLANT, SC_PLANT_N, SC_TRUTH, at, delay, measure
 from .tasks import task_error
 
 __all__ = ["CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB_MODE",
            "CB_EE_ROW", "CB_EE_KIND", "CB_NSTATE", "CB_EE_NONE", "CB_EE_POSE", "CB_EE_POS",
            "CB_ERR_M_NOT_PD", "CB_ERR_WRONG_DATA", "CB_W_PENDING", "CB_W_CLAMPED", "CB_CHUNKED",
-           "CB_K", "CB_STOP", "CB_NPER", "CB_HOLD", "CB_NWARN0", "cb_stage",
+           "CB_K", "CB_STOP", "CB_NPER", "CB_HOLD", "CB_NWARN0", "CB_SENSED", "CB_SENSED_N",
+           "cb_stage",
            "evaluate_context", "advance_pending", "VARIANT_CODES", "make_stage", "EVALUATE"]
 
 # the callback's int64 state array
@@ -62,7 +64,9 @@ CB_W_PENDING, CB_W_CLAMPED = 8, 9  # the law state's update is due; steps clampe
 # the chunked loop (docstring): on; steps begun; stopped; stages per step; steps per sample;
 # MuJoCo's warning count at the run's start
 CB_CHUNKED, CB_K, CB_STOP, CB_NPER, CB_HOLD, CB_NWARN0 = range(10, 16)
-CB_NSTATE = 16
+# the controller's own MjData (kernels.sensing): the sensed context's address (0: none), length
+CB_SENSED, CB_SENSED_N = 16, 17
+CB_NSTATE = 18
 #: the variants (vmsctl.kernels.fused.VARIANTS) by their code in make_stage / make_evaluate
 VARIANT_CODES = tuple(VARIANTS)
 # CB_EE_KIND: which end-effector norms the summary holds (none, pose: position and
@@ -203,6 +207,9 @@ if HAVE_NUMBA:
                             _cf1(c, CB.qfrc_applied))
             evaluate = st[CB_MODE] == 0 or (first and st[CB_SAMPLE_DUE] != 0)
             if evaluate:
+                if st[CB_SENSED] != 0:  # the controller's MjData from the plant's (sensing)
+                    measure(at(st[CB_SENSED], st[CB_SENSED_N]),
+                            st[CB_K] - 1 if st[CB_CHUNKED] != 0 else -1, t)
                 _cb_full_m(c)
                 par, tab, sv, buf = _params(c), _tables(c), _state(c), _buffers(c)
                 if code == 0:
@@ -214,12 +221,12 @@ if HAVE_NUMBA:
                 else:
                     status = fused_evaluate(par, tab, sv, t, buf)
                 st[CB_NEVAL] += 1
-                if not _cb_output(c, st, ctrl, status, first):
+                if not _cb_output(c, st, ctrl, status, first, t):
                     return
             else:
                 if sampled:
                     if first:  # sampled mode between samples: the task error for the recorder
-                        _cb_task_error(c, t)
+                        _cb_task_error(_cb_plant_context(c, st), t)
                         _cb_summary(st, _cf1(c, CB.err_buf), _cf1(c, CB.summary))
                 u_hold = _cf1(c, CB.u_hold)
                 for a in range(ctrl.shape[0]):
@@ -261,7 +268,7 @@ if HAVE_NUMBA:
         return True
 
     @jit
-    def _cb_output(c, st, ctrl, status, first):
+    def _cb_output(c, st, ctrl, status, first, t):
         """After an evaluation: the status (M not positive definite: ctrl = 0, False), the
         allocation fallback, ctrl = u and, at stage 1, the copies the recorder reads."""
         out, ol, ranks = _cf1(c, CB.out), _ci2(c, CB.olay), _ci1(c, CB.ranks)
@@ -283,11 +290,40 @@ if HAVE_NUMBA:
             lr = _ci1(c, CB.last_ranks)
             for a in range(ranks.shape[0]):
                 lr[a] = ranks[a]
+            if st[CB_SENSED] != 0:  # the delayed output, the true task error (sensing)
+                u = _cb_sensed_output(c, st, t, last, lr, ctrl)
             u_hold = _cf1(c, CB.u_hold)
             for a in range(nu):
                 u_hold[a] = u[a]
-            _cb_summary(st, view1(out, ol, O.error), _cf1(c, CB.summary))
+            _cb_summary(st, view1(last, ol, O.error), _cf1(c, CB.summary))
         return True
+
+    @jit
+    def _cb_plant_context(c, st):
+        """The context over the plant's MjData (its task error is the true one): ``c``
+        itself unless the controller has its own MjData (CB_SENSED)."""
+        if st[CB_SENSED] == 0:
+            return c
+        s = at(st[CB_SENSED], st[CB_SENSED_N])
+        return at(s[SC_PLANT], s[SC_PLANT_N])
+
+    @jit
+    def _cb_sensed_output(c, st, t, last, lr, ctrl):
+        """The step's output with the controller's own MjData (kernels.sensing): the delayed
+        one in ``last``/``lr``, its error replaced by the true one (SC_TRUTH) and its u in
+        ``ctrl``; gives that u."""
+        s = at(st[CB_SENSED], st[CB_SENSED_N])
+        delay(s, last, lr)
+        ol = _ci2(c, CB.olay)
+        if s[SC_TRUTH] != 0:
+            _cb_task_error(at(s[SC_PLANT], s[SC_PLANT_N]), t)
+            e, eb = view1(last, ol, O.error), _cf1(c, CB.err_buf)
+            for a in range(e.shape[0]):
+                e[a] = eb[a]
+        u = view1(last, ol, O.u)
+        for a in range(ctrl.shape[0]):
+            ctrl[a] = u[a]
+        return u
 
     @jit
     def _cb_begin_step(c, st):

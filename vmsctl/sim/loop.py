@@ -30,7 +30,6 @@ from vmsctl.control.controller import ControlOutput
 from vmsctl.control.tasks import JointTask
 from vmsctl.kernels import callback as KC
 from vmsctl.plants.known_model import UnmodelledMonitor
-from vmsctl.sim.compiled_callback import CompiledCallback
 from vmsctl.sim.diagnostics import run_warnings
 from vmsctl.sim.health import (
     JointLimitWatch,
@@ -41,6 +40,7 @@ from vmsctl.sim.health import (
 )
 from vmsctl.sim.recorder import RowColumns, RunDiagnostics, compute_metrics, recorded_site_tasks
 from vmsctl.sim.recording import FrameRecorder
+from vmsctl.sim.sensed_callback import build_callback
 from vmsctl.sim.timeseries import TimeSeries
 
 __all__ = ["RunResult", "control_callback", "CHUNKED", "SNAPSHOT_STEPS"]
@@ -251,13 +251,12 @@ class ClosedLoop:
         p.ee0 = int(p.offs[p.ee_i]) if p.ee_i is not None else 0
         p.eep0 = int(p.offs[p.eep_i]) if p.eep_i is not None else 0
         p.limits = JointLimitWatch(m, c.scenario.transient, c.warnings.joint_limit_margin)
-        # the compiled callback evaluates the controller on the plant's own MjData: not with a
-        # perturbed model or sensing (exp.sensed), which run the Python callback
-        p.cb = cb = (CompiledCallback.build(exp.controller, exp.disturbance, d,
-                                            sampled=not self.callback_mode)
-                     if c.sim.compiled and exp.sensed is None else None)
+        # the compiled callback; with a perturbed model or sensing (exp.sensed) the stage keeps
+        # the controller's own MjData itself (vmsctl.sensed_callback)
+        p.cb = cb = (build_callback(exp, d, sampled=not self.callback_mode) if c.sim.compiled
+                     else None)
         p.dist = exp.disturbance if exp.disturbance.updates_model else None
-        p.sensed = exp.sensed
+        p.sensed = exp.sensed if cb is None else cb.sensing
         self.compiled = cb is not None
         if cb is not None:
             cb.set_summary(p.ee0 if p.ee_i is not None else p.eep0 if p.eep_i is not None
