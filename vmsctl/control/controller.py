@@ -345,6 +345,42 @@ def _last_dof(model: mujoco.MjModel, body: int) -> int:
     return int(model.body_dofadr[w] + model.body_dofnum[w] - 1)
 
 
+def _task_table(model, stack):
+    """The kernels' task table (rows [kind, row, site or qposadr, dof or body, lastdof, root,
+    reference kind]) and each task's float parameters (reference, then q_d and Rd for an
+    orientation), or None where a task or reference is not one the kernels have."""
+    tasks, tfp = [], []
+    for task, row in zip(stack.tasks, stack._offsets[:-1], strict=True):
+        tp = type(task)
+        if tp is JointTask:
+            rp = _ref_params(task.reference, 1)
+            if rp is None:
+                return None
+            tasks.append([K.TASK_JOINT, row, task.qadr, task.dof, -1, 0, rp[0]])
+            tfp.append(rp[1])
+            continue
+        if tp is SitePoseTask:
+            site, rp = task.pos.site, _ref_params(task.pos.reference, 3)
+            ori = task.ori
+            kind = K.TASK_POSE
+        elif tp is SitePositionTask:
+            site, rp, ori, kind = task.site, _ref_params(task.reference, 3), None, K.TASK_POS
+        elif tp is SiteOrientationTask:
+            site, rp, ori, kind = task.site, (K.REF_CONST, np.zeros(0)), task, K.TASK_ORI
+        else:
+            return None
+        if rp is None:
+            return None
+        body = int(model.site_bodyid[site])
+        tasks.append([kind, row, site, body, _last_dof(model, body),
+                      int(model.body_rootid[body]), rp[0]])
+        f = [rp[1]]
+        if ori is not None:
+            f += [ori.quat_d, ori.Rd.reshape(9)]
+        tfp.append(np.concatenate(f))
+    return tasks, tfp
+
+
 class _FastPath:
     """Static tables and buffers of the fused evaluation of one controller."""
 
@@ -354,35 +390,10 @@ class _FastPath:
         if not K.HAVE_NUMBA:
             return None
         model = ctl.model
-        tasks, tfp = [], []
-        for task, row in zip(stack.tasks, stack._offsets[:-1], strict=True):
-            tp = type(task)
-            if tp is JointTask:
-                rp = _ref_params(task.reference, 1)
-                if rp is None:
-                    return None
-                tasks.append([K.TASK_JOINT, row, task.qadr, task.dof, -1, 0, rp[0]])
-                tfp.append(rp[1])
-                continue
-            if tp is SitePoseTask:
-                site, rp = task.pos.site, _ref_params(task.pos.reference, 3)
-                ori = task.ori
-                kind = K.TASK_POSE
-            elif tp is SitePositionTask:
-                site, rp, ori, kind = task.site, _ref_params(task.reference, 3), None, K.TASK_POS
-            elif tp is SiteOrientationTask:
-                site, rp, ori, kind = task.site, (K.REF_CONST, np.zeros(0)), task, K.TASK_ORI
-            else:
-                return None
-            if rp is None:
-                return None
-            body = int(model.site_bodyid[site])
-            tasks.append([kind, row, site, body, _last_dof(model, body),
-                          int(model.body_rootid[body]), rp[0]])
-            f = [rp[1]]
-            if ori is not None:
-                f += [ori.quat_d, ori.Rd.reshape(9)]
-            tfp.append(np.concatenate(f))
+        table = _task_table(model, stack)
+        if table is None:
+            return None
+        tasks, tfp = table
         self = cls()
         self.ctl = ctl
         self.model = model
@@ -500,11 +511,23 @@ class _FastPath:
                                    "ranks": self._ranks, "ws": self.ws, "olay": self.olay,
                                    "wlay": self.wlay}, upto="wlay")
         mujoco.mj_fullM(self.model, data, self.M0)
-        status = K.evaluate_context(self._ctx, t)
+        v = self.variant()
+        if v in _EVALUATED:
+            status = K.EVALUATE[v](self._ctx, t)
+        else:  # its first call in this process: compiled (announced) or loaded
+            with K.compiling.announcing("the controller kernels", f"evaluate:{v}"):
+                status = K.EVALUATE[v](self._ctx, t)
+            _EVALUATED.add(v)
         out, ranks = self._out.copy(), self._ranks.copy()  # the caller keeps them
         if status == K.ERR_M_NOT_PD:
             raise ValueError("the inertia matrix M is not symmetric positive definite")
         return out, ranks, status
+
+    def variant(self) -> str:
+        """The compiled variant this configuration runs (:func:`vmsctl.kernels.variant`: a
+        task-space baseline, the rank rule, a law in Python), from the records as they are."""
+        tsp = self.ws[self.wlay[K.W.tsp, 0]]
+        return K.variant(tsp != 0.0, self.fsc[8] != 0.0, bool(self.py_law))
 
     def view(self, out: np.ndarray, name: str, shape=None) -> np.ndarray:
         o, n = self.layout[name]
@@ -577,6 +600,10 @@ class _FastPath:
                                 self.view(out, "v_r"), self.view(out, "vr_dot"),
                                 self.view(out, "s"), ctl.Kd, ctl.Ks)
         return x, dec, ev
+
+
+#: the variants whose compiled evaluation this process has called (vmsctl.kernels.EVALUATE)
+_EVALUATED: set[str] = set()
 
 
 class _OutView:
