@@ -272,9 +272,23 @@ def main(argv: list[str] | None = None) -> dict:
                     help="comma-separated laws: one row each under 'laws' (benchmarks.perf_laws;"
                          " 'all': every law of Table 1 and the baselines); --laws-only: only")
     ap.add_argument("--laws-only", action="store_true", help="skip everything but --laws")
+    ap.add_argument("--ratios", action="store_true",
+                    help="only issue 25's ratios and montecarlo_runs_per_min "
+                         "(benchmarks.perf_ratios): --job-duration, --sweep-duration, "
+                         "--launchers, --montecarlo-seeds")
+    ap.add_argument("--job-duration", type=float, default=20.0,
+                    help="--ratios: scenario.duration of the timed job and its bare loop")
+    ap.add_argument("--launchers", default="basic,joblib",
+                    help="--ratios: comma-separated launchers of the timed Table 2 sweeps")
+    ap.add_argument("--montecarlo-seeds", type=int, default=0,
+                    help="--ratios: seeds per law of the timed Monte Carlo (0: skip)")
+    ap.add_argument("--montecarlo-launcher", default="joblib",
+                    help="--ratios: the Monte Carlo's launcher (2 workers)")
     a = ap.parse_args(argv)
     if a.laws_only:
         return _laws_report(a)
+    if a.ratios:
+        return _ratios_report(a)
     rep: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
                              "mujoco": mujoco.__version__, "numpy": np.__version__}}
     rep["plant_step_us"] = plant_step_us()
@@ -307,6 +321,19 @@ def main(argv: list[str] | None = None) -> dict:
         rep["sweep_wall_s_basic"] = basic["wall_s"]
         rep["sweep_end_s_basic"] = basic["end_s"]
         rep["sweep_wall_s_joblib"] = sweep_wall("joblib", a.sweep_duration)
+    emit_report(rep, a.out)
+    return rep
+
+
+def _ratios_report(a) -> dict:
+    """``--ratios``: :func:`benchmarks.perf_ratios.measure` with the machine's load."""
+    from benchmarks.perf_ratios import measure
+
+    rep = {"machine": {"cpus": os.cpu_count(), "load_before": os.getloadavg()}}
+    rep.update(measure(a.job_duration, a.sweep_duration,
+                       tuple(x for x in a.launchers.split(",") if x), a.montecarlo_seeds,
+                       a.montecarlo_launcher))
+    rep["machine"]["load_after"] = os.getloadavg()
     emit_report(rep, a.out)
     return rep
 
