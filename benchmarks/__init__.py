@@ -21,6 +21,7 @@ def register_configs() -> None:
     cs = ConfigStore.instance()
     _joblib_two_jobs(cs)
     _submitit_slurm_squeue(cs)
+    _warm_launcher(cs)
 
 
 def _joblib_two_jobs(cs: ConfigStore) -> None:
@@ -54,6 +55,23 @@ def _submitit_slurm_squeue(cs: ConfigStore) -> None:
     Plugins.instance()
     cs.store(group="hydra/launcher", name="submitit_slurm", node=VmsctlSlurmQueueConf(),
              provider="vmsctl")
+
+
+def _warm_launcher(cs: ConfigStore) -> None:
+    """``hydra/launcher=warm`` (``hydra_plugins/vmsctl_launcher/warm_launcher.py``) with the
+    harness's warm-up (:func:`benchmarks.warm.load_compiled`) and its record of a job whose
+    worker died (:func:`benchmarks.run.record_failed_job`). Replaces the plugin's entry after
+    the scan, as :func:`_joblib_two_jobs` does."""
+    try:
+        from hydra_plugins.vmsctl_launcher.warm_conf import WarmLauncherConf
+    except ImportError:  # pragma: no cover - the plugin folder is not on the path
+        return
+    from hydra.core.plugins import Plugins
+
+    Plugins.instance()
+    cs.store(group="hydra/launcher", name="warm", provider="vmsctl",
+             node=WarmLauncherConf(warm_up="benchmarks.warm:load_compiled",
+                                   record_failed="benchmarks.run:record_failed_job"))
 
 
 register_configs()

@@ -24,11 +24,8 @@ and ``metrics.json``, and ``timeseries.csv.gz`` for the figures) and writes into
 One line per job; the line's label is the law (plus the other swept values where a law has
 several jobs); overrides every job shares are the figures' subtitle. The table is printed to
 the console. A Hydra callback (:class:`AggregateCallback`, set in ``conf/config.yaml``) runs
-this at the end of a multirun: for Table 2 in a worker process forked at the sweep's start,
-which has read the jobs' files, made the figures' empty axes and planned their layouts while
-the jobs ran (:mod:`benchmarks.aggregate_worker`, :func:`benchmarks.figures.draw_ahead`); the
-files are the same. The figures are drawn by :mod:`benchmarks.figures` (its public names are
-also read from this module).
+this at the end of a multirun, in the sweep's process. The figures are drawn by
+:mod:`benchmarks.figures` (its public names are also read from this module).
 """
 
 from __future__ import annotations
@@ -53,7 +50,7 @@ if TYPE_CHECKING:  # pandas is imported where tables are built: every job import
 
 __all__ = ["aggregate", "write_aggregate", "load_jobs", "load_job", "FileCache", "build_table",
            "AggregateCallback", "PAPER_TABLE2", "experiment_keys", "display_value",
-           "expected_jobs", "warning_notes", "TABLE_COLUMNS", "METRIC_COLUMNS", "LAW_ORDER",
+"warning_notes", "TABLE_COLUMNS", "METRIC_COLUMNS", "LAW_ORDER",
            "main"]  # the figures: benchmarks.figures (its public names are read here too)
 
 LAW_ORDER = ("standard", "hydrodynamic", "smc", "csma")
@@ -118,10 +115,9 @@ def _parse_overrides(lines: list[str]) -> dict[str, str]:
 
 class FileCache:
     """Parsed files kept between reads, each keyed by its path and (inode, size, mtime): a file
-    written again (atomically, so a new inode) is parsed again. The sweep's figure worker
-    (:mod:`benchmarks.aggregate_worker`) reads each job's files as the job ends, so that the
-    aggregation at the sweep's end parses only what changed; the results are the same as
-    reading every file at the end."""
+    written again (atomically, so a new inode) is parsed again: a caller that aggregates a
+    dir more than once parses only what changed; the results are the same as reading every
+    file again."""
 
     def __init__(self) -> None:
         self._files: dict[str, tuple[tuple[int, int, int], Any]] = {}
@@ -362,8 +358,7 @@ def _write_text(path: Path, text: str) -> None:
 
 
 #: the figure functions' public names, now in :mod:`benchmarks.figures` (still read here)
-_FIGURE_NAMES = ("FIG1_PANELS", "FIGURE_FILES", "write_figures", "draw_ahead", "plan_ahead",
-                 "prepare_figures")
+_FIGURE_NAMES = ("FIG1_PANELS", "FIGURE_FILES", "write_figures")
 
 
 def __getattr__(name: str):
@@ -387,8 +382,8 @@ def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCach
                     parallel: bool = False, ahead: dict | None = None
                     ) -> tuple[pd.DataFrame, str]:
     """The files of :func:`aggregate`; returns the table and the text it prints. ``cache``:
-    read the job dirs through a :class:`FileCache`; ``parallel``: draw the figures in two
-    processes; ``ahead``: their layouts planned ahead (:func:`write_figures`)."""
+    read the job dirs through a :class:`FileCache`; ``parallel``, ``ahead``: accepted for
+    earlier callers, no effect (:func:`benchmarks.figures.write_figures`)."""
     root = Path(directory)
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: no such directory (expected a Hydra sweep dir)")
@@ -423,14 +418,8 @@ def write_aggregate(directory: str | Path, figures: bool = True, cache: FileCach
 # ---------------------------------------------------------------------------- Hydra callback
 class AggregateCallback(Callback):
     """Runs :func:`aggregate` on the sweep dir at the end of a multirun (``conf/config.yaml``:
-    ``hydra.callbacks.aggregate``). ``figures=false`` skips the figures.
-
-    For Table 2 a worker process (:class:`benchmarks.aggregate_worker.AggregationWorker`) is
-    forked at the sweep's start: it imports pandas and matplotlib and reads each job's files
-    as the job ends (basic launcher: ``on_job_end`` runs in this process), then writes the
-    tables and figures at the end, the figures in two processes. Its files are the ones
-    :func:`aggregate` writes; where it cannot start or fails, :func:`aggregate` runs here.
-    ``VMSCTL_AGGREGATE_WORKER=0`` switches it off. At the end the sweep's failed jobs (and,
+    ``hydra.callbacks.aggregate``), in the sweep's process. ``figures=false`` skips the
+    figures. At the end the sweep's failed jobs (and,
     with ``fail_on_diverged=true``, its diverged and lost runs) are named on stderr and make
     the process exit 1 (:mod:`benchmarks.sweep_exit`)."""
 
@@ -440,34 +429,6 @@ class AggregateCallback(Callback):
         self.fail_on_diverged = bool(fail_on_diverged)  # benchmarks.sweep_exit
         self.kind = kind  # table2 | robustness | montecarlo (benchmarks.robustness)
         self.threshold_cm = threshold_cm
-        self._worker = None
-        self._last_job: int | None = None
-
-    def __getstate__(self) -> dict:
-        # launchers that pickle the callbacks into their workers (joblib, submitit): the
-        # worker belongs to this process only
-        state = dict(self.__dict__)
-        state["_worker"] = None
-        return state
-
-    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        if self.kind != "table2":
-            return
-        from benchmarks.aggregate_worker import AggregationWorker
-
-        self._worker = AggregationWorker.start(self.figures)
-        jobs = expected_jobs(config) if self._worker is not None else None
-        self._last_job = None if jobs is None else jobs - 1
-
-    def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
-        if self._worker is not None and self.figures and self._last_job is not None \
-                and OmegaConf.select(config, "hydra.job.num") == self._last_job:
-            self._worker.draw_ahead(config.hydra.sweep.dir,
-                                    OmegaConf.select(config, "hydra.runtime.output_dir"))
-
-    def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
-        if self._worker is not None:
-            self._worker.job_done(OmegaConf.select(config, "hydra.runtime.output_dir"))
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         """The tables and figures, then the sweep's summary lines and exit status
@@ -482,12 +443,6 @@ class AggregateCallback(Callback):
         if self.kind != "table2":
             self._study(sweep_dir)
             return
-        worker, self._worker = self._worker, None
-        if worker is not None:
-            text = worker.aggregate(sweep_dir, self.figures)
-            if text is not None:
-                print(text, end="", flush=True)
-                return
         try:
             aggregate(sweep_dir, figures=self.figures)
         except Exception as exc:
@@ -508,29 +463,6 @@ class AggregateCallback(Callback):
                   f"the job dirs are intact, rerun: python -m benchmarks.robustness "
                   f"{sweep_dir} --kind {self.kind}", file=sys.stderr, flush=True)
             raise
-
-
-_BASIC_SWEEPER = "hydra._internal.core_plugins.basic_sweeper.BasicSweeper"
-
-
-def expected_jobs(config: DictConfig) -> int | None:
-    """How many jobs the multirun of ``config`` launches, where its sweeper is Hydra's basic
-    one (the product of its swept values, as the sweeper expands them: its ``params`` and the
-    command line's overrides); None for another sweeper or what cannot be parsed (e.g. a
-    ``glob`` sweep). Only a hint: it tells the aggregation worker which job is the last."""
-    try:
-        sweeper = OmegaConf.select(config, "hydra.sweeper")
-        if sweeper is None or sweeper.get("_target_") != _BASIC_SWEEPER:
-            return None
-        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-
-        params = [f"{k}={v}" for k, v in (sweeper.get("params") or {}).items()]
-        task = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
-        overrides = OverridesParser.create().parse_overrides(params + task)
-        return sum(len(batch) for batch in BasicSweeper.split_arguments(overrides, None))
-    except Exception:
-        return None
 
 
 # ---------------------------------------------------------------------------- CLI

@@ -1,7 +1,5 @@
 """The figures of a sweep (:mod:`benchmarks.aggregate`): the paper's Figs. 1-2 and the energy
-chart, drawn from the jobs' time series and metrics; their layouts planned ahead in the sweep's
-worker (:func:`draw_ahead`, :mod:`benchmarks.figure_layout`) and their files written in up to
-three processes (:func:`write_figures`).
+chart, drawn from the jobs' time series and metrics (:func:`write_figures`).
 
 - ``fig1.png``/``.pdf`` (the paper's Fig. 1): two-norms of the end-effector and base position
   and orientation errors and one-norms of the active and inactive joint errors vs time;
@@ -16,9 +14,6 @@ from __future__ import annotations
 
 import io
 import math
-import os
-import sys
-import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -33,26 +28,26 @@ from benchmarks.aggregate import (
     _read,
     display_value,
     experiment_keys,
-    load_jobs,
     swept_keys,
 )
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["FIG1_PANELS", "FIGURE_FILES", "write_figures", "draw_ahead", "plan_ahead",
-           "prepare_figures"]
+__all__ = ["FIG1_PANELS", "FIGURE_FILES", "write_figures"]
 
 
-def _save_fig(fig, path: Path, bbox=None) -> None:
-    """``fig`` into ``path`` (PNG at 150 dpi, or PDF), cropped to its tight bbox, or to
-    ``bbox`` where its layout was planned ahead (:func:`benchmarks.figure_layout.save`: the
-    same bytes)."""
-    from benchmarks.figure_layout import save
+#: the resolution of the PNGs (``savefig(dpi=...)``)
+DPI = 150
+
+
+def _save_fig(fig, path: Path) -> None:
+    """``fig`` into ``path`` (PNG at :data:`DPI`, or PDF), cropped to its tight bbox
+    (``savefig(bbox_inches="tight")``), written atomically."""
     from benchmarks.run import write_atomic
 
     buf = io.BytesIO()
-    save(fig, buf, path.suffix.lstrip("."), bbox)
+    fig.savefig(buf, format=path.suffix.lstrip("."), dpi=DPI, bbox_inches="tight")
     write_atomic(path, buf.getvalue())
 
 
@@ -120,25 +115,11 @@ def _panels_layout(npanels: int, ncols: int, row_height: float) -> tuple[tuple, 
                             "squeeze": False}
 
 
-#: figures made ahead of need by :func:`prepare_figures`, keyed by their ``plt.subplots``
-#: arguments
-_READY: dict[tuple, list] = {}
-
-
-def _layout_key(args: tuple, kwargs: dict) -> tuple:
-    return args, tuple(sorted(kwargs.items()))
-
-
 def _subplots(args: tuple, kwargs: dict):
-    """``plt.subplots(*args, **kwargs)``, or a figure :func:`prepare_figures` made with them."""
-    ready = _READY.get(_layout_key(args, kwargs))
-    if ready:
-        return ready.pop()
+    """``plt.subplots(*args, **kwargs)``."""
     import matplotlib.pyplot as plt
 
     return plt.subplots(*args, **kwargs)
-
-
 
 
 def _plot_panels(jobs_ts, labels, panels, ncols, title, transient, row_height=2.8,
@@ -202,7 +183,7 @@ def panels_rect(fig) -> tuple:
     return (0, 0, 1, 1.0 - 0.27 * rows / height)
 
 
-#: tight_layout's rect of Figs. 1-2, a function of the figure (figure_layout.tight_layout)
+#: tight_layout's rect of Figs. 1-2, a function of the figure (:func:`_tight_layout`)
 _PANELS_RECT = panels_rect
 
 
@@ -222,35 +203,6 @@ FIG1_PANELS = (
     ("joint_active_err_l1", "active joint errors,\n1-norm (rad)", True),
     ("joint_inactive_err_l1", "inactive joint errors,\n1-norm (rad)", True),
 )
-
-
-#: the layouts of Figs. 1 and 2 and the ticks made ahead for each of their axes: (x major,
-#: y major, y minor); Fig. 1's log axes draw ~40-50 minor ticks each, a 20 s run's x axis 11
-_PREPARED = ((len(FIG1_PANELS), 2, 2.8, (12, 10, 48)), (2, 2, 3.6, (12, 10, 0)))
-
-
-def prepare_figures() -> None:
-    """Make Fig. 1's and Fig. 2's empty figures and their axes' tick objects ahead of need (the
-    sweep's worker does it while the jobs run, :mod:`benchmarks.aggregate_worker`). Making the
-    ~400 ticks of Fig. 1 is about half of building it (measured 0.45-0.68 s -> 0.22-0.27 s CPU,
-    incl. its ``tight_layout``). A tick made ahead is the object a draw would make
-    (``Axis.get_major_ticks``: from the axis' tick parameters, which later ``set_tick_params``
-    calls, e.g. ``grid``, apply to made and new ticks alike); ticks a draw does not need stay
-    unused. The figures' bytes are the same (tested)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    for npanels, ncols, row_height, (xmaj, ymaj, ymin) in _PREPARED:
-        args, kwargs = _panels_layout(npanels, ncols, row_height)
-        fig, axes = plt.subplots(*args, **kwargs)
-        for ax in axes.flat:
-            ax.xaxis.get_major_ticks(xmaj)
-            ax.yaxis.get_major_ticks(ymaj)
-            if ymin:
-                ax.yaxis.get_minor_ticks(ymin)
-        _READY.setdefault(_layout_key(args, kwargs), []).append((fig, axes))
 
 
 def _fig1(jobs_ts, labels, sub: str, transient, layout=True):
@@ -315,190 +267,38 @@ def _figure_inputs(jobs: list[Job], cache: FileCache | None = None, jobs_ts=None
     return jobs, jobs_ts, _labels(jobs), f"\n{common}" if common else "", _transient(jobs)
 
 
-class _Figures:
-    """The figures of one :func:`write_figures` call, each built on first use, in whichever
-    process asks (a child forked later inherits what is built), and laid out by its layout
-    planned ahead where that still holds (:func:`benchmarks.figure_layout.apply`), else by
-    its ``tight_layout`` as the serial path does."""
-
-    def __init__(self, inputs: tuple, out_dir: Path, ahead: dict | None) -> None:
-        self._inputs, self._out, self._ahead = inputs, out_dir, ahead or {}
-        self._built: dict[str, tuple] = {}  # name -> (figure, crop boxes or None)
-        self._laid: set[str] = set()
-
-    def planned(self, name: str) -> bool:
-        """Build figure ``name``; True if its planned layout holds."""
-        from benchmarks import figure_layout
-
-        if name not in self._built:
-            fig = _build(name, *self._inputs)
-            self._built[name] = (fig, figure_layout.apply(fig, self._ahead.get(name)))
-        return self._built[name][1] is not None
-
-    def saves(self, files) -> list:
-        """``(figure, path, crop box or None)`` per file of ``files``, laid out."""
-        from benchmarks import figure_layout
-
-        out = []
-        for f in files:
-            name = next(n for n, (fs, _) in _FIGURES.items() if f in fs)
-            if not self.planned(name) and name not in self._laid:
-                figure_layout.tight_layout(self._built[name][0], _FIGURES[name][1])
-            self._laid.add(name)
-            fig, boxes = self._built[name]
-            out.append((fig, self._out / f, (boxes or {}).get(Path(f).suffix.lstrip("."))))
-        return out
-
-    def close(self) -> None:
-        import matplotlib.pyplot as plt
-
-        for fig, _ in self._built.values():
-            plt.close(fig)
+def _tight_layout(fig, rect) -> None:
+    """``fig.tight_layout`` as the figure's builder asks (``rect`` None: the default; a
+    function: the rect it gives for ``fig``)."""
+    if callable(rect):
+        rect = rect(fig)
+    if rect is None:
+        fig.tight_layout()
+    else:
+        fig.tight_layout(rect=rect)
 
 
 def write_figures(jobs: list[Job], out_dir: Path, cache: FileCache | None = None,
                   parallel: bool = False, ahead: dict | None = None) -> list[Path]:
     """fig1.png/.pdf, fig2.png/.pdf and energy.png in ``out_dir``; returns the paths.
 
-    ``ahead``: the figures' layouts planned before the last job ended (:func:`draw_ahead`); a
-    figure whose layout key is unchanged is laid out and cropped by its plan: one drawing pass
-    per file instead of four (:mod:`benchmarks.figure_layout`; the same bytes, tested).
-    ``parallel``: the files are drawn in three processes, this one Fig. 1's PNG, a child
-    Fig. 1's PDF, another Fig. 2, the energy chart beside the shorter; else the PDFs in one
-    child (:func:`_save_figs`). Each figure is the same drawing calls on a figure of its own in
-    any process, so the files are the same (PNG bytes equal; tested). Where no child can be
-    started, or one fails, its files are drawn here."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-
-    figs = _Figures(_figure_inputs(jobs, cache), out_dir, ahead)
-    try:
-        if not parallel:
-            _save_figs(figs.saves(FIGURE_FILES))
-            return [out_dir / f for f in FIGURE_FILES]
-        import matplotlib.backends.backend_pdf  # noqa: F401 - imported once, before the forks
-
-        # Fig. 2 in one process (built once); the energy chart beside Fig. 1's PDF where
-        # Fig. 1's layout was planned (cheap now), else beside Fig. 2 (Fig. 1's layout first)
-        ours, fig2, pdf = ["fig1.png"], ["fig2.png", "fig2.pdf"], ["fig1.pdf"]
-        (pdf if figs.planned("fig1") else fig2).append("energy.png")
-        children = [_fork_files(figs, fig2)]
-        saves = figs.saves(ours)  # laid out before the next fork: its child inherits it
-        children.append(_fork_files(figs, pdf))
-        _save_serially(saves)
-        for pid, files in children:
-            if pid < 0 or not _child_wrote(pid, [out_dir / f for f in files]):
-                _save_serially(figs.saves(files))
-    finally:
-        figs.close()
-    return [out_dir / f for f in FIGURE_FILES]
-
-
-def _fork_files(figs: _Figures, files: list[str]) -> tuple[int, list[str]]:
-    """``files`` drawn in a forked child (its pid, -1 if none started), and ``files``."""
-    return _fork_call(lambda: _save_serially(figs.saves(files)), ", ".join(files)), files
-
-
-def draw_ahead(root: str | Path, pending: str | Path, cache: FileCache | None = None) -> dict:
-    """The layouts of the figures of ``root`` as they will be if the job of ``pending`` (just
-    started, its ``.hydra`` files written) is the last, planned while it runs
-    (:func:`benchmarks.figure_layout.plan`): each figure built from the finished jobs' files
-    and, for the pending job, its label and empty lines (the columns the others have, an
-    energy of 0). ``{figure name: Layout}``; empty where there is nothing to plan.
-    :func:`write_figures` uses a layout only if the finished figure's key is the planned one."""
-    return dict(plan_ahead(root, pending, cache))
-
-
-def plan_ahead(root: str | Path, pending: str | Path, cache: FileCache | None = None):
-    """:func:`draw_ahead` one figure at a time: yields ``(name, Layout)``, Fig. 1 first."""
+    Each figure is built once, laid out by matplotlib's ``tight_layout`` and saved
+    (:func:`_save_fig`: ``savefig(bbox_inches="tight")``) in this process, one file after
+    the other. ``parallel`` and ``ahead`` are accepted for the callers of earlier versions
+    (the forked drawing processes and the layouts planned ahead are gone) and change
+    nothing."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import pandas as pd
 
-    from benchmarks import figure_layout
-
-    jobs = load_jobs(root, cache)
-    target = Path(pending).resolve()
-    job = next((j for j in jobs if j.dir.resolve() == target), None)
-    jobs_ts = [(j, df) for j, df in _timeseries(jobs, cache) if j is not job]
-    if job is None or not jobs_ts:
-        return
-    columns = list(dict.fromkeys(c for _, df in jobs_ts for c in df.columns))
-    empty = pd.DataFrame({c: pd.Series(dtype=float) for c in columns})
-    jobs_ts.append((job, empty))
-    jobs_ts.sort(key=lambda p: (_law_rank(p[0].controller), p[0].num))
-    inputs = _figure_inputs(jobs, jobs_ts=jobs_ts)
+    inputs = _figure_inputs(jobs, cache)
     for name, (files, rect) in _FIGURES.items():
         fig = _build(name, *inputs)
         try:
-            layout = figure_layout.plan(fig, rect, tuple(Path(f).suffix.lstrip(".")
-                                                         for f in files))
+            _tight_layout(fig, rect)
+            for f in files:
+                _save_fig(fig, out_dir / f)
         finally:
             plt.close(fig)
-        yield name, layout
-
-
-def _can_fork() -> bool:
-    """``os.fork`` is there and safe: Linux (not macOS), and no other thread runs (a lock one
-    of them holds would stay held in the child)."""
-    return hasattr(os, "fork") and sys.platform.startswith("linux") \
-        and threading.active_count() == 1
-
-
-def _fork_call(fn, what: str) -> int:
-    """Run ``fn()`` in a forked child process (which ends with exit status 0 if ``fn``
-    returned, 1 if it raised); returns the child's pid, or -1 where none was started
-    (:func:`_can_fork` false, or ``os.fork`` failed): the caller then does the work itself."""
-    if not _can_fork():
-        return -1
-    sys.stdout.flush()
-    sys.stderr.flush()
-    try:
-        pid = os.fork()
-    except OSError:
-        return -1
-    if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
-        code = 0
-        try:
-            fn()
-        except BaseException as exc:  # the parent does the work instead
-            print(f"vmsctl: {what} in a child process failed ({exc!r}); the parent "
-                  "writes them", file=sys.stderr, flush=True)
-            code = 1
-        os._exit(code)
-    return pid
-
-
-def _child_wrote(pid: int, paths) -> bool:
-    """Wait for child ``pid``; True if it ended with status 0 and every path is a file."""
-    _, status = os.waitpid(pid, 0)
-    return status == 0 and all(Path(p).is_file() for p in paths)
-
-
-def _save_serially(saves: list) -> None:
-    for fig, path, bbox in saves:
-        _save_fig(fig, path, bbox)
-
-
-def _save_figs(saves: list) -> None:
-    """Save each ``(figure, path, crop box or None)`` of ``saves`` (:func:`_save_fig`); the
-    PDFs in a forked child process while this one writes the PNGs (the two formats draw the
-    same figure independently, so on two cores the figures take about the PNGs' time instead
-    of the sum). The files are the ones
-    :func:`_save_fig` writes one by one. Where ``os.fork`` is missing (or unsafe: macOS, other
-    threads running), or the child fails, this process writes them itself."""
-    pdfs = [(f, p, b) for f, p, b in saves if p.suffix == ".pdf"]
-    pid = -1
-    if pdfs and _can_fork():
-        import matplotlib.backends.backend_pdf  # noqa: F401 - imported before the fork
-
-        pid = _fork_call(lambda: _save_serially(pdfs), "PDF figures")
-    if pid < 0:
-        _save_serially(saves)
-        return
-    _save_serially([(f, p, b) for f, p, b in saves if p.suffix != ".pdf"])
-    if not _child_wrote(pid, [p for _, p, _ in pdfs]):
-        _save_serially(pdfs)
+    return [out_dir / f for f in FIGURE_FILES]

@@ -68,7 +68,6 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 import benchmarks  # registers the config schemas
-from benchmarks._hydra_fast import compose_once, exit_now
 from benchmarks.config_checks import config_warnings
 from vmsctl import provenance, user_laws
 from vmsctl.compose import COMPOSE_ERRORS as _COMPOSE_ERRORS
@@ -328,15 +327,13 @@ def cli(app=None) -> None:
         print(f"vmsctl: error: {error_message(exc)}", file=sys.stderr, flush=True)
         sys.exit(2)
     if _user_full_error():
-        with compose_once(sys.argv[1:]):
-            app()
+        app()
         _exit_after_sweep()
         return
     os.environ["HYDRA_FULL_ERROR"] = "1"
     os.environ[_IMPLIED_FULL_ERROR] = "1"
     try:
-        with compose_once(sys.argv[1:]):
-            app()
+        app()
         _exit_after_sweep()
     except _COMPOSE_ERRORS as exc:
         print(f"vmsctl: error: {describe_hydra_error(exc, sys.argv[1:])}", file=sys.stderr,
@@ -395,9 +392,4 @@ def mode_conflict_message(argv: list[str]) -> str:
 
 if __name__ == "__main__":
     _import_mujoco_without_gl()
-    try:
-        cli()
-    except SystemExit as exc:
-        exit_now(exc.code)
-        raise
-    exit_now(0)
+    cli()

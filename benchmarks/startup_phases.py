@@ -16,7 +16,7 @@ clock:
   kernels' modules);
 - ``experiment``: :class:`vmsctl.simulate.Experiment` (validation, MJCF compile, task stack,
   controller);
-- ``numba_cache``: :mod:`vmsctl._numba_cache` (numba's target context and runtime, the cached
+- ``numba_cache``: :func:`vmsctl._numba_cache.cached_cfunc` (numba's own cache load of the
   stage cfunc and, for CSMA, the decomposition kernel; scipy's Cython BLAS/LAPACK modules);
 - ``compiled_callback``: the rest of :meth:`vmsctl._callback.CompiledCallback.build` (the
   forwarder, the probes, the context);
@@ -98,9 +98,6 @@ def main() -> None:
     with _Clock("import_vmsctl"):
         import vmsctl._callback as cbm
         import vmsctl.simulate as sim
-    import vmsctl._numba_cache as nc
-
-    _wrap(nc, "load_cached_overload", "numba_cache")
     _wrap(cbm, "cached_cfunc", "numba_cache")
     _wrap(sim.Experiment, "__init__", "experiment")
     _wrap(cbm.CompiledCallback, "build", "compiled_callback", exclusive_of=("numba_cache",))
@@ -129,9 +126,6 @@ def main() -> None:
     out["total"] = {"wall_ms": round((time.perf_counter() - _T0) * 1e3, 1),
                     "cpu_ms": round((time.process_time() - _C0) * 1e3, 1)}
     print("STARTUP_PHASES " + json.dumps(out), flush=True)
-    from benchmarks._hydra_fast import exit_now
-
-    exit_now(0)  # as benchmarks.run's __main__: no interpreter teardown
 
 
 if __name__ == "__main__":

@@ -143,21 +143,18 @@ def test_experiment_table2_sweeps_the_four_laws(hydra_ctx):
     assert cfg.disturbance.name == "none"  # the command line still wins
 
 
-def test_the_table2_sweep_is_known_to_launch_four_jobs(hydra_ctx):
-    # the aggregation worker plans the figures' layouts at the last job's start
-    from benchmarks.aggregate import expected_jobs
-
-    assert expected_jobs(_compose(["experiment=table2"], hydra_cfg=True)) == len(LAW_ORDER)
-
-
 @pytest.mark.parametrize(("launcher", "target"), [
     ("basic", "BasicLauncher"), ("joblib", "JoblibLauncher"),
-    ("submitit_local", "LocalLauncher"), ("submitit_slurm", "SlurmLauncher")])
+    ("submitit_local", "LocalLauncher"), ("submitit_slurm", "SlurmLauncher"),
+    ("warm", "WarmLauncher")])
 def test_launchers_compose(hydra_ctx, launcher, target):
     h = _compose([f"hydra/launcher={launcher}"], hydra_cfg=True).hydra
     assert h.launcher._target_.endswith(target)
-    if launcher == "joblib":
+    if launcher in ("joblib", "warm"):
         assert h.launcher.n_jobs == 2
+    if launcher == "warm":  # the harness's entry (benchmarks/__init__.py), not the plugin's
+        assert h.launcher.warm_up == "benchmarks.warm:load_compiled"
+        assert h.launcher.record_failed == "benchmarks.run:record_failed_job"
 
 
 # ---------------------------------------------------------------------------- schema

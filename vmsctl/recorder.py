@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import kernels as K
 from .controller import ControlOutput
 from .diagnostics import boundary_layer_bandwidth, task_margins
 from .laws import CSMALaw
@@ -123,21 +122,6 @@ class _Diagnostics:
         # the boundary layer's width: CSMA's eps, or that of any law whose sliding term is a
         # boundary layer (a user law copied from csma, tanh(s/eps), ...)
         self.layer_eps = boundary_layer_eps(ctl.law) if self.active else None
-        if self.active and isinstance(ctl.law, CSMALaw) and K.HAVE_NUMBA \
-                and ctl._fast_path() is not None:
-            self._preload_decomposition(len(exp.stack.dims))
-
-    def _preload_decomposition(self, n: int) -> None:
-        """The bandwidth's decomposition on the fused path runs numba's decomposition kernel
-        (``vmsctl.hierarchy._decompose_compiled``): load it from numba's cache the light way
-        (:mod:`vmsctl._numba_cache`; same code, ~0.3 s less than numba's own first-call load).
-        Arguments of the types that call passes; a miss leaves the first call to numba."""
-        from ._numba_cache import load_cached_overload
-
-        ints = np.zeros(n, dtype=np.int64)
-        load_cached_overload(K.decompose_kernel, (np.zeros((self.m, self.nv)), ints,
-                                                  np.zeros((self.nv, self.nv)), 0.0, ints,
-                                                  True))
 
     def _jbar_pinv(self, out: ControlOutput) -> np.ndarray:
         """Jbar^+ of the evaluation ``out``: a view of the fused kernel's output where it has
