@@ -68,9 +68,7 @@ def sweep_run(overrides: list[str], launcher: str) -> dict:
     ``wall_time``), ``n`` (jobs with a ``metrics.json``) and their statuses."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "benchmarks.run", "-m", *overrides, "quiet=true",
-               f"hydra.sweep.dir={tmp}"]
-        if launcher != "basic":
-            cmd.append(f"hydra/launcher={launcher}")
+               f"hydra.sweep.dir={tmp}", f"hydra/launcher={launcher}"]
         t0 = time.perf_counter()
         subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
         wall = time.perf_counter() - t0
