@@ -53,13 +53,23 @@ def import_baseline_s(repeats: int = 3) -> float:
 def bare_loop_s(duration: float, repeats: int = 3) -> float:
     """The closed loop of the paper's CSMA job (``duration`` s) in this process, outside the
     command line: the least ``metrics['wall_time']`` of ``repeats`` runs after a warm-up."""
-    from benchmarks.perf import _conf
     from vmsctl.simulate import Experiment
 
-    over = {"scenario.duration": duration, "scenario.transient": min(5.0, duration / 2)}
-    Experiment(_conf(**{**over, "scenario.duration": 0.05, "scenario.transient": 0.0})).run()
-    return min(float(Experiment(_conf(**over)).run().metrics["wall_time"])
-               for _ in range(repeats))
+    Experiment(paper_job_conf(0.05, 0.0)).run()
+    return min(float(Experiment(paper_job_conf(duration, min(5.0, duration / 2))).run()
+                     .metrics["wall_time"]) for _ in range(repeats))
+
+
+def paper_job_conf(duration: float, transient: float):
+    """The paper's CSMA job (the defaults of :class:`vmsctl.config.ExperimentConf`), quiet,
+    with ``duration`` and ``transient``."""
+    from vmsctl.config import ExperimentConf
+
+    c = ExperimentConf()
+    c.quiet = True
+    c.sim.progress_every = 0.0
+    c.scenario.duration, c.scenario.transient = duration, transient
+    return c
 
 
 def sweep_run(overrides: list[str], launcher: str) -> dict:

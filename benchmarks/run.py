@@ -327,13 +327,13 @@ def cli(app=None) -> None:
         print(f"vmsctl: error: {error_message(exc)}", file=sys.stderr, flush=True)
         sys.exit(2)
     if _user_full_error():
-        app()
+        _run_app(app)
         _exit_after_sweep()
         return
     os.environ["HYDRA_FULL_ERROR"] = "1"
     os.environ[_IMPLIED_FULL_ERROR] = "1"
     try:
-        app()
+        _run_app(app)
         _exit_after_sweep()
     except _COMPOSE_ERRORS as exc:
         print(f"vmsctl: error: {describe_hydra_error(exc, sys.argv[1:])}", file=sys.stderr,
@@ -345,6 +345,18 @@ def cli(app=None) -> None:
         print(f"vmsctl: error: {mode_conflict_message(sys.argv[1:])}", file=sys.stderr,
               flush=True)
         sys.exit(2)
+
+
+def _run_app(app) -> None:
+    """``app()``; for :func:`main` and a command line of overrides only, the single run with
+    one composition instead (:mod:`benchmarks.single_run`: Hydra's Compose API)."""
+    from benchmarks import single_run
+
+    argv = sys.argv[1:]
+    if app is main and single_run.eligible(argv):
+        single_run.run(run_job, argv, str(benchmarks.CONF_DIR))
+    else:
+        app()
 
 
 def _exit_after_sweep() -> None:
