@@ -1,6 +1,6 @@
 """What a new user trips over (issue 27 item 12): a scenario of another plant, a tuned set
 copied with another law's config, and the boundary-layer check for any law with a boundary
-layer (benchmarks/config_checks.py, vmsctl.recorder.boundary_layer_eps)."""
+layer (benchmarks/config_checks.py, vmsctl.sim.recorder.boundary_layer_eps)."""
 
 from __future__ import annotations
 
@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from benchmarks.config_checks import config_warnings, scenario_plant_warning, tuned_set_warning
-from benchmarks.tune import compose_experiment
-from vmsctl.laws import HierarchicalLaw, make_law
-from vmsctl.recorder import boundary_layer_eps
+from benchmarks.tune.study import compose_experiment
+from vmsctl.control.laws import HierarchicalLaw, make_law
+from vmsctl.sim.recorder import boundary_layer_eps
 
 
 def test_a_scenario_of_another_plant_warns():
     c = compose_experiment(["plant=uvms", "scenario=short"])
     w = scenario_plant_warning(c)
-    assert w.startswith("config: scenario=short was made for mjcf/aiauv.xml, not plant=uvms")
+    assert w.startswith("config: scenario=short was made for mjcf/aiauv/aiauv.xml, not plant=uvms")
     assert "this plant's: scenario=uvms, scenario=uvms_short" in w
     for over in (["plant=uvms", "scenario=uvms_short"], ["scenario=short"],
                  ["plant=aiauv_linear", "scenario=paper"], ["plant=space", "scenario=space"]):

@@ -61,7 +61,7 @@ def test_the_cached_stage_runs_bit_for_bit(tmp_path):
     tests/test_compiled_callback.py, here on a cache load)."""
     code = (
         "import sys, json\n"
-        "from vmsctl import _callback\n"
+        "from vmsctl.sim import compiled_callback as _callback\n"
         "st = _callback._stage_cfunc()\n"
         "print(json.dumps([type(st).__name__, st.cache_hits, bool(st.address)]))\n")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
@@ -141,7 +141,7 @@ def test_the_validated_merge_is_the_experiment_config(overrides):
 
     import benchmarks
     import benchmarks.run as run
-    from vmsctl.simulate import to_conf
+    from vmsctl.sim.experiment import to_conf
 
     with initialize_config_dir(str(benchmarks.CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=overrides)

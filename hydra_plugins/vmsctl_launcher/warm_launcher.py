@@ -8,9 +8,10 @@ Built on Hydra's public Launcher plugin interface (:class:`hydra.plugins.launche
 - **Warm workers**: ``n_jobs`` processes are started once per sweep (at its first batch) and
   run every job of it, one after another. Each worker imports the task's module, Hydra's
   global state (:meth:`hydra.core.singleton.Singleton.get_state`) and the sweep's callbacks
-  once, then calls ``warm_up`` (a ``module:function`` name, e.g. ``benchmarks.warm:load``,
-  which loads the compiled kernels) once, while this process composes the jobs' configs. A
-  job then pays only its own run: no interpreter start, no import, no numba load.
+  once, then calls ``warm_up`` (a ``module:function`` name, e.g.
+  ``benchmarks.sweep.warm:load_compiled``, which loads the compiled kernels) once, while this
+  process composes the jobs' configs. A job then pays only its own run: no interpreter
+  start, no import, no numba load.
 - **Composition** of each job's config (``hydra_context.config_loader.load_sweep_config``, as
   the basic and joblib launchers do) happens in this process, so the worker receives a
   finished config; the jobs' ``hydra.job.id`` / ``num`` are those the basic launcher gives.
