@@ -6,7 +6,7 @@
 # path and callback with analytic rates (vmsctl/kernels/weighted.py), so damped/smooth cost
 # about 1.3x the hard rule per simulated second (they ran numpy + central differences at
 # ~0.04x real time before, with a 1 kHz hold).
-#   python -m benchmarks.run -m experiment=rank_rule hydra/launcher=joblib [hydra.sweep.dir=DIR]
+#   python -m benchmarks.run -m experiment=rank_rule hydra/launcher=warm [hydra.sweep.dir=DIR]
 # 12 runs; DIR holds table2.{csv,md,tex} with a controller.rank_rule column and the figures.
 defaults:
   - override /model_error: paper

@@ -2,7 +2,7 @@
 # Robustness map: per law, a grid of model-error magnitude e (the controller's M and C scaled
 # by 1 + e, the paper's single factor; e = 0.4 is the paper's point) x disturbance magnitude
 # (f = value in every component, the paper's f = 1) on the short scenario.
-#   python -m benchmarks.run -m experiment=robustness hydra/launcher=joblib [hydra.sweep.dir=DIR]
+#   python -m benchmarks.run -m experiment=robustness hydra/launcher=warm [hydra.sweep.dir=DIR]
 # 4 laws x 5 x 5 = 100 runs of 7 s. At the end DIR holds robustness.{csv,md,tex},
 # margins.{csv,md}, heatmap.{png,pdf} (benchmarks/robustness.py). Re-running the same command
 # into the same DIR resumes (finished cells are skipped). Other axes: add e.g.
