@@ -36,9 +36,7 @@ COMMANDS = {
 }
 #: the other module paths before the re-layout -> their modules now
 MOVED = {
-    "benchmarks.aggregate_worker": "benchmarks.sweep.worker",
     "benchmarks.figures": "benchmarks.sweep.figures",
-    "benchmarks.figure_layout": "benchmarks.sweep.figure_layout",
     "benchmarks.report_html": "benchmarks.sweep.report_html",
     "benchmarks.sweep_exit": "benchmarks.sweep.exit_status",
     "benchmarks.tracking": "benchmarks.sweep.tracking",

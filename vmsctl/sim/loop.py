@@ -30,7 +30,6 @@ from vmsctl.control.controller import ControlOutput
 from vmsctl.control.tasks import JointTask
 from vmsctl.kernels import callback as KC
 from vmsctl.plants.known_model import UnmodelledMonitor
-from vmsctl.sim.compiled_callback import CompiledCallback
 from vmsctl.sim.diagnostics import run_warnings
 from vmsctl.sim.health import (
     JointLimitWatch,
@@ -41,6 +40,7 @@ from vmsctl.sim.health import (
 )
 from vmsctl.sim.recorder import RowColumns, RunDiagnostics, compute_metrics, recorded_site_tasks
 from vmsctl.sim.recording import FrameRecorder
+from vmsctl.sim.sensed_callback import build_callback
 from vmsctl.sim.timeseries import TimeSeries
 
 __all__ = ["RunResult", "control_callback", "CHUNKED", "SNAPSHOT_STEPS"]
@@ -199,12 +199,11 @@ class ClosedLoop:
         max_error = c.sim.max_error
         max_ori = c.sim.max_ori_error  # the ee orientation's own bound (|v| of the quaternion)
         limits = JointLimitWatch(m, c.scenario.transient, c.warnings.joint_limit_margin)
-        # the compiled callback evaluates the controller on the plant's own MjData: not with a
-        # perturbed model or sensing (exp.sensed), which run the Python callback
-        cb = (CompiledCallback.build(exp.controller, exp.disturbance, d,
-                                     sampled=not self.callback_mode)
-              if c.sim.compiled and exp.sensed is None else None)
-        sensed = exp.sensed
+        # the compiled callback; with a perturbed model or sensing (exp.sensed) the stage keeps
+        # the controller's own MjData itself (vmsctl.sensed_callback)
+        cb = (build_callback(exp, d, sampled=not self.callback_mode) if c.sim.compiled
+              else None)
+        sensed = exp.sensed if cb is None else cb.sensing
         dist = exp.disturbance if exp.disturbance.updates_model else None
         self.compiled = cb is not None
         if cb is not None:
