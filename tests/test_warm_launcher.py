@@ -166,3 +166,20 @@ def test_killing_or_interrupting_the_sweep_leaves_no_worker(tmp_path, how):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_expected_jobs_counts_the_basic_sweepers_jobs_with_public_parsing():
+    from omegaconf import OmegaConf
+
+    from benchmarks.sweep.aggregate import expected_jobs
+
+    def conf(params, task, target="hydra._internal.core_plugins.basic_sweeper.BasicSweeper"):
+        return OmegaConf.create({"hydra": {"sweeper": {"_target_": target, "params": params},
+                                           "overrides": {"task": task}}})
+
+    assert expected_jobs(conf({"controller": "a,b,c,d"}, ["x=1"])) == 4
+    assert expected_jobs(conf({"controller": "a,b"}, ["x=1,2,3", "y=[1,2]"])) == 6
+    assert expected_jobs(conf({"seed": "range(0,10)", "controller": "a,b,c,d"},
+                              ["seed=range(0,25)"])) == 100  # the command line wins
+    assert expected_jobs(conf({"a": "1,2"}, [], "hydra_plugins.other.Sweeper")) is None
+    assert expected_jobs(conf({}, ["x=glob(*)"])) is None

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from benchmarks.sweep.jobs import (  # noqa: F401 - the job-reading names, read from here too
     COVERED,
@@ -275,6 +275,31 @@ class AggregateCallback(Callback):
                   f"the job dirs are intact, rerun: python -m benchmarks.robustness "
                   f"{sweep_dir} --kind {self.kind}", file=sys.stderr, flush=True)
             raise
+
+
+def expected_jobs(config: DictConfig) -> int | None:
+    """How many jobs the multirun of ``config`` launches, where its sweeper is Hydra's basic
+    one: the product of the swept values' counts of its ``params`` and the command line's
+    overrides (the command line wins for a key in both), parsed by Hydra's public override
+    parser; None for another sweeper or what cannot be counted (e.g. a ``glob`` sweep). Only
+    a hint (the sweep's progress lines)."""
+    try:
+        sweeper = OmegaConf.select(config, "hydra.sweeper")
+        if sweeper is None or not str(sweeper.get("_target_", "")).endswith(".BasicSweeper"):
+            return None
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        params = [f"{k}={v}" for k, v in (sweeper.get("params") or {}).items()]
+        task = list(OmegaConf.select(config, "hydra.overrides.task", default=[]) or [])
+        by_key = {o.get_key_element(): o
+                  for o in OverridesParser.create().parse_overrides(params + task)}
+        n = 1
+        for o in by_key.values():
+            if o.is_sweep_override():
+                n *= len(list(o.sweep_string_iterator()))
+        return n
+    except Exception:
+        return None
 
 
 # ---------------------------------------------------------------------------- CLI
