@@ -68,7 +68,6 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 import benchmarks  # registers the config schemas
-from benchmarks._hydra_fast import compose_once, exit_now
 from benchmarks.config_checks import config_warnings
 from vmsctl import provenance
 from vmsctl.errors import ConfigError, VmsctlError
@@ -330,15 +329,13 @@ def cli(app=None) -> None:
         print(f"vmsctl: error: {error_message(exc)}", file=sys.stderr, flush=True)
         sys.exit(2)
     if _user_full_error():
-        with compose_once(sys.argv[1:]):
-            app()
+        _run_app(app)
         _exit_after_sweep()
         return
     os.environ["HYDRA_FULL_ERROR"] = "1"
     os.environ[_IMPLIED_FULL_ERROR] = "1"
     try:
-        with compose_once(sys.argv[1:]):
-            app()
+        _run_app(app)
         _exit_after_sweep()
     except _COMPOSE_ERRORS as exc:
         print(f"vmsctl: error: {describe_hydra_error(exc, sys.argv[1:])}", file=sys.stderr,
@@ -350,6 +347,18 @@ def cli(app=None) -> None:
         print(f"vmsctl: error: {mode_conflict_message(sys.argv[1:])}", file=sys.stderr,
               flush=True)
         sys.exit(2)
+
+
+def _run_app(app) -> None:
+    """``app()``; for :func:`main` and a command line of overrides only, the single run with
+    one composition instead (:mod:`benchmarks.single_run`: Hydra's Compose API)."""
+    from benchmarks import single_run
+
+    argv = sys.argv[1:]
+    if app is main and single_run.eligible(argv):
+        single_run.run(run_job, argv, str(benchmarks.CONF_DIR))
+    else:
+        app()
 
 
 def _exit_after_sweep() -> None:
@@ -399,7 +408,10 @@ if __name__ == "__main__":
     _import_mujoco_without_gl()
     try:
         cli()
-    except SystemExit as exc:
-        exit_now(exc.code)
-        raise
-    exit_now(0)
+    finally:
+        # every result is on disk: the interpreter's collections at exit skip the objects
+        # alive now (gc.freeze, a public API; measured 1.9 s -> 0.25 s of exit on a loaded
+        # 2-core machine); atexit handlers and module teardown run as always
+        import gc
+
+        gc.freeze()
