@@ -171,7 +171,7 @@ def test_full_m_from_the_sparse_inertia_is_mj_fullM(aiauv, random_state):
     ref = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, ref)
     M = np.full((m.nv, m.nv), np.nan)
-    K._cb_full_m(d.M, m.M_rownnz, m.M_rowadr, m.M_colind, M)
+    K.full_m_from_csr(d.M, m.M_rownnz, m.M_rowadr, m.M_colind, M)
     np.testing.assert_array_equal(M, ref)
 
 

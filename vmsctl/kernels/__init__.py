@@ -124,6 +124,7 @@ if HAVE_NUMBA:
         EVALUATE,
         _cb_disturbance,
         _cb_full_m,
+        full_m_from_csr,
         _i2p,
         _p2i,
         advance_pending,

@@ -59,6 +59,23 @@ __all__ = ["CB_STAGE", "CB_STATUS", "CB_NEVAL", "CB_CALLS", "CB_SAMPLE_DUE", "CB
            "evaluate_context", "advance_pending", "VARIANT_CODES", "make_stage", "EVALUATE"]
 
 # the callback's int64 state array
+@jit
+def full_m_from_csr(Ms, rownnz, rowadr, colind, M0):
+    """mj_fullM: the dense symmetric M0 (nv x nv) from MuJoCo's sparse lower triangle ``Ms``
+    (d.M) in CSR form (m.M_rownnz, m.M_rowadr, m.M_colind)."""
+    nv = M0.shape[0]
+    for i in range(nv):
+        for j in range(nv):
+            M0[i, j] = 0.0
+    for i in range(nv):
+        adr = rowadr[i]
+        for k in range(rownnz[i]):
+            j = colind[adr + k]
+            v = Ms[adr + k]
+            M0[i, j] = v
+            M0[j, i] = v
+
+
 CB_STAGE, CB_STATUS, CB_NEVAL, CB_CALLS, CB_SAMPLE_DUE, CB_MODE, CB_EE_ROW, CB_EE_KIND = range(8)
 CB_W_PENDING, CB_W_CLAMPED = 8, 9  # the law state's update is due; steps clamped (docstring)
 # the chunked loop (docstring): on; steps begun; stopped; stages per step; steps per sample;
@@ -439,16 +456,5 @@ if HAVE_NUMBA:
     @jit
     def _cb_full_m(c):
         """mj_fullM: the dense inertia M0 from MuJoCo's sparse lower triangle (d.M, CSR)."""
-        Ms, M0 = _cf1(c, CB.M), _cf2(c, CB.M0)
-        rownnz, rowadr, colind = _cj1(c, CB.M_rownnz), _cj1(c, CB.M_rowadr), _cj1(c, CB.M_colind)
-        nv = M0.shape[0]
-        for i in range(nv):
-            for j in range(nv):
-                M0[i, j] = 0.0
-        for i in range(nv):
-            adr = rowadr[i]
-            for k in range(rownnz[i]):
-                j = colind[adr + k]
-                v = Ms[adr + k]
-                M0[i, j] = v
-                M0[j, i] = v
+        full_m_from_csr(_cf1(c, CB.M), _cj1(c, CB.M_rownnz), _cj1(c, CB.M_rowadr),
+                        _cj1(c, CB.M_colind), _cf2(c, CB.M0))
