@@ -124,12 +124,12 @@ if HAVE_NUMBA:
         EVALUATE,
         _cb_disturbance,
         _cb_full_m,
-        full_m_from_csr,
         _i2p,
         _p2i,
         advance_pending,
         cb_stage,
         evaluate_context,
+        full_m_from_csr,
     )
 
 # the names the tests of the helpers use
