@@ -11,14 +11,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from same_run import assert_same_run
 
 from vmsctl.config import ExperimentConf
 from vmsctl.sim import compiled_callback as _callback
 from vmsctl.sim.disturbances import ConstantDisturbance
 from vmsctl.sim.experiment import Experiment
-
-VOLATILE = {"wall_time", "rtf", "first_step_s", "callback"}
-
 
 # every test starts and ends without a process-global control callback (conftest)
 pytestmark = pytest.mark.usefixtures("no_callback_left")
@@ -46,18 +44,6 @@ def run_both(c: ExperimentConf):
     return out[True], out[False]
 
 
-def assert_same_run(a, b):
-    assert a.status == b.status and a.message == b.message
-    for k, v in a.metrics.items():
-        if k in VOLATILE:
-            continue
-        w = b.metrics[k]
-        if isinstance(v, float) and np.isnan(v):
-            assert np.isnan(w), k
-        else:
-            assert v == w, k
-    assert list(a.timeseries.columns) == list(b.timeseries.columns)
-    np.testing.assert_array_equal(a.timeseries.to_numpy(), b.timeseries.to_numpy())
 
 
 @pytest.mark.parametrize("law", ["standard", "hydrodynamic", "smc", "csma"])

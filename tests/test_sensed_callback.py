@@ -15,11 +15,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from omegaconf import OmegaConf
+from same_run import assert_same_run
 
 from vmsctl.jobs.compose import compose
 from vmsctl.sim.experiment import Experiment
 
-VOLATILE = {"wall_time", "rtf", "first_step_s", "callback"}
 LAWS = ("standard", "hydrodynamic", "smc", "csma", "sta", "gsta", "osc", "osc_successive",
         "tpik")
 
@@ -46,19 +46,6 @@ def run_both(cfg: dict):
     return out[True], out[False]
 
 
-def assert_same_run(a, b):
-    """Status, message, every metric and the time series equal, bit for bit."""
-    assert a.status == b.status and a.message == b.message
-    for k, v in a.metrics.items():
-        if k in VOLATILE:
-            continue
-        w = b.metrics[k]
-        if isinstance(v, float) and np.isnan(v):
-            assert np.isnan(w), k
-        else:
-            assert v == w, k
-    assert list(a.timeseries.columns) == list(b.timeseries.columns)
-    np.testing.assert_array_equal(a.timeseries.to_numpy(), b.timeseries.to_numpy())
 
 
 @pytest.mark.parametrize("law", LAWS)
